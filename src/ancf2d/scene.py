@@ -1,0 +1,1016 @@
+"""Scene files: read, override and validate the TOML input of ``ancf2d run``.
+
+A scene file is the public contract of the command line
+``ancf2d run SCENE.toml [--json] [--set KEY=VALUE ...]``. This module reads it, applies the
+``--set`` overrides, checks every key against a declarative schema and returns a
+:class:`Scene`: a validated, normalised description. It does not build the model.
+
+The format (SI units)::
+
+    title = "..."                       # optional, default ""
+    [mesh]
+    element = "2432"                    # "2312" | "2412" | "2332" | "2432" | "1222"
+    rectangle = { length = 0.5, height = 0.05, nx = 4, ny = 1 }
+    # line = { length = 2.0, n = 16, height = 0.1 }   # element "1222" only
+    # file = "beam.msh"                # relative to the scene file
+    # (exactly one of rectangle / line / file)
+    [material]
+    E = 2.0e6                           # Pa, > 0
+    nu = 0.3                            # -1 < nu < 0.5
+    thickness = 0.01                    # m, > 0
+    density = 7800                      # kg/m^3, > 0, optional; a gravity load needs it
+    [[support]]                         # zero or more
+    on = "left"                         # a boundary name, or at = [x, y]: exactly one
+    fix = "clamp"                       # "clamp" | "pin" | "x" | "y"
+    [[load]]                            # zero or more, exactly one kind per entry:
+    at = [0.5, 0.0]                     #   at = [x, y] with force = [fx, fy]       (N)
+    force = [0.0, -0.0125]              #   on = "right" with traction = [tx, ty]   (N/m^2)
+                                        #   gravity = [gx, gy]                       (m/s^2)
+    [analysis]
+    type = "static"                     # optional, default "static"
+    load_steps = 10                     # int >= 1, default 10
+    tolerance = 1e-10                   # 0 < tolerance < 1, default 1e-10
+    max_iterations = 25                 # int >= 1, default 25
+    [probes]                            # optional: name (an identifier) -> [x, y]
+    tip = [0.5, 0.025]
+
+Sections ``mesh``, ``material`` and ``analysis`` are required. Unknown keys anywhere are errors.
+
+Type rules
+----------
+* Integers (``nx``, ``ny``, ``n``, ``load_steps``, ``max_iterations``) must be TOML integers:
+  booleans and floats are rejected, *including integral floats such as* ``4.0``.
+* Floats accept integers and are normalised to ``float``.
+* 2-vectors are arrays of exactly two numbers, normalised to a tuple of two floats.
+* Every number must be finite: ``nan`` and ``inf`` are rejected.
+* The element code may be the string ``"2432"`` or the integer ``2432`` (what ``--set
+  mesh.element=2432`` gives); it is normalised to the string.
+* ``mesh.file`` is resolved against the scene file's directory to an absolute path and must
+  name an existing file.
+
+Errors
+------
+Every problem raises :class:`ancf2d.errors.InputError` with a one-line message that names the
+culprit: a value error starts with the dotted key (``material.nu = 0.7: must satisfy
+-1 < nu < 0.5``), an unknown key reads ``unknown key 'mesh.rectangle.nz'``, a missing section
+reads ``missing section [analysis]``, file errors start with the file name. Messages carry
+**no** ``"error: "`` prefix: the command line prints ``error: <message>`` and exits with
+status 2.
+
+Extending the schema
+--------------------
+The schema is data: :class:`Key` describes one value, :class:`Table` a table of keys,
+:class:`TableArray` an ``[[array]]`` of tables, :class:`MapOf` a table of user-named entries,
+:class:`Variants` a table whose kind is given by which of its marker keys is present (loads)
+and :class:`Tagged` a table whose ``type`` key selects a sub-schema (analysis). One generic
+validator (each spec's ``validate``) walks the data. A new key is one more entry in a
+``Table``; a new analysis type is one more entry in :data:`ANALYSIS_TYPES` (see its comment).
+Rules that involve several keys are plain functions listed in a table's ``checks``.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import sys
+from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from ancf2d.errors import InputError
+
+if sys.version_info >= (3, 11):
+    import tomllib
+else:  # pragma: no cover - exercised on Python 3.10 only
+    import tomli as tomllib
+
+__all__ = [
+    "ANALYSIS_TYPES",
+    "BEAM_ELEMENT",
+    "ELEMENTS",
+    "SCHEMA",
+    "Key",
+    "MapOf",
+    "Range",
+    "Scene",
+    "Section",
+    "Table",
+    "TableArray",
+    "Tagged",
+    "Type",
+    "Variants",
+    "apply_override",
+    "load_scene",
+    "parse_override",
+    "validate_scene",
+]
+
+#: Element codes accepted by ``mesh.element``.
+ELEMENTS = ("2312", "2412", "2332", "2432", "1222")
+#: The planar ANCF beam: the only element meshed with ``mesh.line``, never with a rectangle.
+BEAM_ELEMENT = "1222"
+
+_OMIT = object()  # marks a value left out of Scene.raw (an absent optional key)
+
+
+# ------------------------------------------------------------------------------------------
+# Normalised, read-only views
+# ------------------------------------------------------------------------------------------
+
+
+class Section(Mapping):
+    """A read-only table of a validated scene: a mapping with attribute access.
+
+    ``scene.material.E`` and ``scene.material["E"]`` are the same. Every key of the schema is
+    present; an optional key without a default that the scene leaves out is ``None``. Use
+    item access for a key that collides with a mapping method (``keys``, ``items``, ...).
+
+    Parameters
+    ----------
+    data : Mapping
+        The normalised entries, in schema order.
+    """
+
+    __slots__ = ("_data",)
+
+    def __init__(self, data: Mapping[str, Any]) -> None:
+        object.__setattr__(self, "_data", dict(data))
+
+    def __getitem__(self, key: str) -> Any:
+        return self._data[key]
+
+    def __iter__(self) -> Iterator[str]:
+        return iter(self._data)
+
+    def __len__(self) -> int:
+        return len(self._data)
+
+    def __getattr__(self, name: str) -> Any:
+        if name.startswith("_"):
+            raise AttributeError(name)
+        try:
+            return self._data[name]
+        except KeyError:
+            raise AttributeError(f"scene section has no key {name!r}") from None
+
+    def __setattr__(self, name: str, value: Any) -> None:
+        raise AttributeError("scene sections are read-only")
+
+    def __repr__(self) -> str:
+        return f"Section({self._data!r})"
+
+
+@dataclass(frozen=True)
+class Scene:
+    """A validated, normalised scene.
+
+    Attributes
+    ----------
+    path : pathlib.Path or None
+        Absolute path of the scene file (``None`` for :func:`validate_scene` without a path).
+    title : str
+        The title, ``""`` if the scene has none.
+    mesh : Section
+        ``element`` (str, one of :data:`ELEMENTS`), and exactly one non-``None`` of
+        ``rectangle`` (Section: ``length``, ``height``, ``nx``, ``ny``), ``line`` (Section:
+        ``length``, ``n``, ``height``) and ``file`` (absolute :class:`pathlib.Path`).
+    material : Section
+        ``E``, ``nu``, ``thickness`` (floats) and ``density`` (float or ``None``).
+    supports : tuple of Section
+        Each has ``on`` (str or ``None``), ``at`` ((x, y) or ``None``; exactly one of the two is
+        set) and ``fix`` (``"clamp"``, ``"pin"``, ``"x"`` or ``"y"``).
+    loads : tuple of Section
+        Each has ``kind`` and that kind's keys: ``"force"``: ``at``, ``force``;
+        ``"traction"``: ``on``, ``traction``; ``"gravity"``: ``gravity``. Vectors are
+        ``(float, float)``.
+    analysis : Section
+        ``type`` (``"static"``) and that type's keys; static: ``load_steps``, ``tolerance``,
+        ``max_iterations``.
+    probes : Section
+        Probe name -> (x, y); empty if the scene has none.
+    raw : dict
+        The validated scene as plain data (dicts, lists, str, int, float), defaults filled in,
+        absent optional keys left out, ``mesh.file`` as an absolute path string, TOML key
+        names (``support``, ``load``). JSON-serialisable, for results that echo the scene.
+    """
+
+    path: Path | None
+    title: str
+    mesh: Section
+    material: Section
+    supports: tuple[Section, ...]
+    loads: tuple[Section, ...]
+    analysis: Section
+    probes: Section
+    raw: dict = field(repr=False, compare=False)
+
+
+# ------------------------------------------------------------------------------------------
+# Schema building blocks
+# ------------------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class _Context:
+    """What conversions need besides the value: the directory relative paths start from."""
+
+    base_dir: Path
+
+
+class _Invalid(Exception):
+    """Internal: a value failed a type check; the message is the reason only."""
+
+
+@dataclass(frozen=True)
+class Type:
+    """A value type: a name and a converter.
+
+    Parameters
+    ----------
+    name : str
+        Short name, for documentation.
+    convert : callable
+        ``convert(value, context) -> (normalised, plain)``; raises ``_Invalid(reason)``.
+    """
+
+    name: str
+    convert: Callable[[Any, _Context], tuple[Any, Any]]
+
+
+def _is_number(value: Any) -> bool:
+    return isinstance(value, (int, float)) and not isinstance(value, bool)
+
+
+def _convert_int(value: Any, ctx: _Context) -> tuple[int, int]:
+    if isinstance(value, int) and not isinstance(value, bool):
+        return value, value
+    if isinstance(value, float) and value.is_integer():
+        raise _Invalid(f"must be an integer (write {int(value)}, not {value!r})")
+    raise _Invalid("must be an integer")
+
+
+def _convert_float(value: Any, ctx: _Context) -> tuple[float, float]:
+    if not _is_number(value):
+        raise _Invalid("must be a number")
+    try:
+        number = float(value)
+    except OverflowError:
+        number = math.inf
+    if not math.isfinite(number):
+        raise _Invalid("must be finite")
+    return number, number
+
+
+def _convert_str(value: Any, ctx: _Context) -> tuple[str, str]:
+    if not isinstance(value, str):
+        raise _Invalid("must be a string")
+    if not value:
+        raise _Invalid("must not be empty")
+    return value, value
+
+
+def _convert_text(value: Any, ctx: _Context) -> tuple[str, str]:
+    if not isinstance(value, str):
+        raise _Invalid("must be a string")
+    return value, value
+
+
+def _convert_code(value: Any, ctx: _Context) -> tuple[str, str]:
+    if isinstance(value, int) and not isinstance(value, bool):
+        value = str(value)
+    if not isinstance(value, str):
+        raise _Invalid('must be an element code such as "2432"')
+    return value, value
+
+
+def _convert_vec2(value: Any, ctx: _Context) -> tuple[tuple[float, float], list[float]]:
+    if (
+        not isinstance(value, (list, tuple))
+        or len(value) != 2
+        or not all(_is_number(c) for c in value)
+    ):
+        raise _Invalid("must be a list of 2 numbers [x, y]")
+    try:
+        x, y = float(value[0]), float(value[1])
+    except OverflowError:
+        x = y = math.inf
+    if not (math.isfinite(x) and math.isfinite(y)):
+        raise _Invalid("components must be finite")
+    return (x, y), [x, y]
+
+
+def _convert_file(value: Any, ctx: _Context) -> tuple[Path, str]:
+    if not isinstance(value, str) or not value:
+        raise _Invalid("must be a file name (a string)")
+    path = Path(value)
+    if not path.is_absolute():
+        path = ctx.base_dir / path
+    path = Path(os.path.normpath(path))
+    if not path.is_file():
+        raise _Invalid(f"no such file: {path}")
+    return path, str(path)
+
+
+INT = Type("int", _convert_int)
+FLOAT = Type("float", _convert_float)
+STR = Type("str", _convert_str)  # non-empty
+TEXT = Type("text", _convert_text)  # any string, "" included
+CODE = Type("element code", _convert_code)
+VEC2 = Type("[x, y]", _convert_vec2)
+FILE = Type("file", _convert_file)
+
+
+@dataclass(frozen=True)
+class Range:
+    """A numeric range check; ``None`` bounds are open-ended.
+
+    Parameters
+    ----------
+    gt, ge, lt, le : float, optional
+        The value must be ``> gt``, ``>= ge``, ``< lt`` and ``<= le``.
+    """
+
+    gt: float | None = None
+    ge: float | None = None
+    lt: float | None = None
+    le: float | None = None
+
+    def contains(self, x: float) -> bool:
+        """Return whether ``x`` lies in the range."""
+        return (
+            (self.gt is None or x > self.gt)
+            and (self.ge is None or x >= self.ge)
+            and (self.lt is None or x < self.lt)
+            and (self.le is None or x <= self.le)
+        )
+
+    def describe(self, name: str) -> str:
+        """Return the requirement as text, e.g. ``"satisfy -1 < nu < 0.5"`` or ``"be > 0"``."""
+        low = f"{self.gt!r} < " if self.gt is not None else ""
+        low = f"{self.ge!r} <= " if self.ge is not None else low
+        high = f" < {self.lt!r}" if self.lt is not None else ""
+        high = f" <= {self.le!r}" if self.le is not None else high
+        if low and high:
+            return f"satisfy {low}{name}{high}"
+        if low:
+            bound, op = low.split()
+            return f"be {'>' if op == '<' else '>='} {bound}"
+        return f"be{high}"
+
+
+def _fmt(value: Any, limit: int = 60) -> str:
+    """Write a value the way TOML would (roughly), shortened to ``limit`` characters."""
+    if isinstance(value, bool):
+        text = "true" if value else "false"
+    elif isinstance(value, str):
+        text = '"' + value.replace("\\", "\\\\").replace('"', '\\"') + '"'
+    elif isinstance(value, float):
+        text = repr(value)
+    elif isinstance(value, (list, tuple)):
+        text = "[" + ", ".join(_fmt(v, limit) for v in value) + "]"
+    elif isinstance(value, Mapping):
+        text = "{ " + ", ".join(f"{k} = {_fmt(v, limit)}" for k, v in value.items()) + " }"
+    else:
+        text = str(value)
+    text = " ".join(text.split())  # one line, always
+    return text if len(text) <= limit else text[: limit - 3] + "..."
+
+
+def _join(prefix: str, key: str | int) -> str:
+    return f"{prefix}.{key}" if prefix else str(key)
+
+
+def _last(key: str) -> str:
+    return key.rsplit(".", 1)[-1]
+
+
+def _exactly_one(key: str, names: Sequence[str], present: Sequence[str]) -> InputError:
+    found = "none given" if not present else "got " + " and ".join(present)
+    return InputError(f"{key}: exactly one of {', '.join(names)} is required; {found}")
+
+
+@dataclass(frozen=True)
+class Key:
+    """One value.
+
+    Parameters
+    ----------
+    type : Type
+        Its type (``INT``, ``FLOAT``, ``STR`` (non-empty), ``TEXT``, ``CODE``, ``VEC2``,
+        ``FILE``).
+    required : bool
+        Whether the key must be given.
+    default : object, optional
+        Value used when the key is absent; ``None`` means absent stays ``None`` (and is left
+        out of ``Scene.raw``).
+    choices : tuple, optional
+        Allowed values (after conversion).
+    range : Range, optional
+        Numeric range check (after conversion).
+    doc : str
+        What the key means, with its unit.
+    """
+
+    type: Type
+    required: bool = False
+    default: Any = None
+    choices: tuple = ()
+    range: Range | None = None
+    doc: str = ""
+
+    def validate(self, value: Any, key: str, ctx: _Context) -> tuple[Any, Any]:
+        """Check and normalise ``value`` found at dotted ``key``; return (normalised, plain)."""
+        try:
+            norm, plain = self.type.convert(value, ctx)
+        except _Invalid as exc:
+            raise InputError(f"{key} = {_fmt(value)}: {exc}") from None
+        if self.choices and norm not in self.choices:
+            allowed = ", ".join(_fmt(c) for c in self.choices)
+            raise InputError(f"{key} = {_fmt(value)}: must be one of {allowed}")
+        if self.range is not None and not self.range.contains(norm):
+            reason = self.range.describe(_last(key))
+            raise InputError(f"{key} = {_fmt(value)}: must {reason}")
+        return norm, plain
+
+    def absent(self, key: str, ctx: _Context) -> tuple[Any, Any]:
+        """Return (normalised, plain) for a key the scene leaves out, or raise if required."""
+        if self.required:
+            raise InputError(f"{key}: required key is missing")
+        if self.default is None:
+            return None, _OMIT
+        return self.validate(self.default, key, ctx)
+
+
+Check = Callable[[str, Mapping[str, Any]], None]
+
+
+@dataclass(frozen=True)
+class Table:
+    """A table of known keys.
+
+    Parameters
+    ----------
+    keys : Mapping[str, spec]
+        Key name -> :class:`Key` or nested spec, in the order the normalised table lists them.
+    required : bool
+        Whether the table must be present.
+    one_of : tuple of tuple of str
+        Groups of keys of which exactly one must be given.
+    checks : tuple of callable
+        Cross-key rules ``check(dotted_key, normalised_table)`` that raise ``InputError``; run
+        after every key is validated.
+    doc : str
+        What the table describes.
+    """
+
+    keys: Mapping[str, Any]
+    required: bool = False
+    one_of: tuple[tuple[str, ...], ...] = ()
+    checks: tuple[Check, ...] = ()
+    doc: str = ""
+
+    def validate(self, value: Any, key: str, ctx: _Context) -> tuple[Section, dict]:
+        """Check and normalise the table ``value`` at dotted ``key``."""
+        if not isinstance(value, dict):
+            raise InputError(f"{key} = {_fmt(value)}: must be a table")
+        for name in value:
+            if name not in self.keys:
+                raise InputError(f"unknown key '{_join(key, name)}'")
+        for group in self.one_of:
+            present = [name for name in group if name in value]
+            if len(present) != 1:
+                raise _exactly_one(key, group, present)
+        norm: dict[str, Any] = {}
+        plain: dict[str, Any] = {}
+        for name, spec in self.keys.items():
+            child = _join(key, name)
+            if name in value:
+                n, p = spec.validate(value[name], child, ctx)
+            else:
+                n, p = spec.absent(child, ctx)
+            norm[name] = n
+            if p is not _OMIT:
+                plain[name] = p
+        for check in self.checks:
+            check(key, norm)
+        return Section(norm), plain
+
+    def absent(self, key: str, ctx: _Context) -> tuple[Any, Any]:
+        """Raise for a required table; an optional one that is absent is ``None``."""
+        if self.required:
+            raise InputError(f"missing section [{key}]")
+        return None, _OMIT
+
+
+@dataclass(frozen=True)
+class TableArray:
+    """An array of tables (``[[support]]``), each checked by ``item``; absent means empty.
+
+    Parameters
+    ----------
+    item : Table or Variants
+        The spec of one entry. Entry ``i`` of ``key`` is reported as ``key.i``.
+    doc : str
+        What an entry describes.
+    """
+
+    item: Any
+    doc: str = ""
+
+    def validate(self, value: Any, key: str, ctx: _Context) -> tuple[tuple, list]:
+        """Check and normalise every entry."""
+        if isinstance(value, dict):
+            raise InputError(f"{key}: must be an array of tables: write [[{key}]], not [{key}]")
+        if not isinstance(value, list):
+            raise InputError(f"{key} = {_fmt(value)}: must be an array of tables ([[{key}]])")
+        pairs = [self.item.validate(entry, _join(key, i), ctx) for i, entry in enumerate(value)]
+        return tuple(n for n, _ in pairs), [p for _, p in pairs]
+
+    def absent(self, key: str, ctx: _Context) -> tuple[tuple, list]:
+        """An absent array is empty."""
+        return (), []
+
+
+def _identifier(name: str) -> str | None:
+    if name.isidentifier():
+        return None
+    return "name must be an identifier (letters, digits and _, not starting with a digit)"
+
+
+@dataclass(frozen=True)
+class MapOf:
+    """A table of user-named entries (``[probes]``); absent means empty.
+
+    Parameters
+    ----------
+    value : Key
+        The spec of every entry's value.
+    name_rule : callable
+        ``name_rule(name) -> reason or None``; checks the user's entry names.
+    doc : str
+        What an entry describes.
+    """
+
+    value: Key
+    name_rule: Callable[[str], str | None] = _identifier
+    doc: str = ""
+
+    def validate(self, value: Any, key: str, ctx: _Context) -> tuple[Section, dict]:
+        """Check every entry name and value."""
+        if not isinstance(value, dict):
+            raise InputError(f"{key} = {_fmt(value)}: must be a table")
+        norm: dict[str, Any] = {}
+        plain: dict[str, Any] = {}
+        for name, item in value.items():
+            child = _join(key, name)
+            reason = self.name_rule(name)
+            if reason:
+                raise InputError(f"{child}: {reason}")
+            norm[name], plain[name] = self.value.validate(item, child, ctx)
+        return Section(norm), plain
+
+    def absent(self, key: str, ctx: _Context) -> tuple[Section, dict]:
+        """An absent map is empty."""
+        return Section({}), {}
+
+
+@dataclass(frozen=True)
+class Variants:
+    """A table whose kind is whichever of the marker keys it holds (a ``[[load]]`` entry).
+
+    Exactly one marker must be present; it selects ``variants[marker]`` and is recorded in the
+    normalised table as ``kind`` (not in ``Scene.raw``). A key of another kind is reported as
+    not allowed together with this kind.
+
+    Parameters
+    ----------
+    variants : Mapping[str, Table]
+        Marker key -> the table spec of that kind (which must list the marker itself).
+    doc : str
+        What an entry describes.
+    """
+
+    variants: Mapping[str, Table]
+    doc: str = ""
+
+    def validate(self, value: Any, key: str, ctx: _Context) -> tuple[Section, dict]:
+        """Select the kind, then check the table against it."""
+        if not isinstance(value, dict):
+            raise InputError(f"{key} = {_fmt(value)}: must be a table")
+        present = [marker for marker in self.variants if marker in value]
+        if len(present) != 1:
+            raise _exactly_one(key, list(self.variants), present)
+        kind = present[0]
+        spec = self.variants[kind]
+        for name in value:
+            if name not in spec.keys and any(name in t.keys for t in self.variants.values()):
+                raise InputError(f"{_join(key, name)}: not allowed together with {kind}")
+        norm, plain = spec.validate(value, key, ctx)
+        return Section({"kind": kind, **norm}), plain
+
+    def absent(self, key: str, ctx: _Context) -> tuple[Any, Any]:
+        """Variants are only used as array entries, which are never absent."""
+        raise InputError(f"missing section [{key}]")
+
+
+@dataclass(frozen=True)
+class Tagged:
+    """A table whose ``tag`` key selects a sub-schema (``[analysis]`` with ``type``).
+
+    Parameters
+    ----------
+    variants : Mapping[str, Table]
+        Tag value -> the table spec of the other keys. The mapping is read at validation time.
+    tag : str
+        The selecting key.
+    default : str, optional
+        Tag value used when the tag key is absent; ``None`` makes the tag required.
+    required : bool
+        Whether the table must be present.
+    doc : str
+        What the table describes.
+    """
+
+    variants: Mapping[str, Table]
+    tag: str = "type"
+    default: str | None = None
+    required: bool = False
+    doc: str = ""
+
+    def validate(self, value: Any, key: str, ctx: _Context) -> tuple[Section, dict]:
+        """Read the tag, then check the other keys against the selected sub-schema."""
+        if not isinstance(value, dict):
+            raise InputError(f"{key} = {_fmt(value)}: must be a table")
+        tag_key = _join(key, self.tag)
+        tag_spec = Key(
+            STR, required=self.default is None, default=self.default, choices=tuple(self.variants)
+        )
+        if self.tag in value:
+            tag, _ = tag_spec.validate(value[self.tag], tag_key, ctx)
+        else:
+            tag, _ = tag_spec.absent(tag_key, ctx)
+        spec = self.variants[tag]
+        rest = {name: v for name, v in value.items() if name != self.tag}
+        for name in rest:
+            if name not in spec.keys and any(name in t.keys for t in self.variants.values()):
+                raise InputError(f"{_join(key, name)}: not allowed for {tag_key} = {_fmt(tag)}")
+        norm, plain = spec.validate(rest, key, ctx)
+        return Section({self.tag: tag, **norm}), {self.tag: tag, **plain}
+
+    def absent(self, key: str, ctx: _Context) -> tuple[Any, Any]:
+        """Raise for a required table; an optional one that is absent is ``None``."""
+        if self.required:
+            raise InputError(f"missing section [{key}]")
+        return None, _OMIT
+
+
+# ------------------------------------------------------------------------------------------
+# Cross-key rules
+# ------------------------------------------------------------------------------------------
+
+
+def _check_mesh_shape(key: str, mesh: Mapping[str, Any]) -> None:
+    """Element 1222 (a beam) is meshed by a line or a file; a line is for 1222 only."""
+    element = mesh["element"]
+    if element == BEAM_ELEMENT and mesh["rectangle"] is not None:
+        raise InputError(
+            f'{key}.rectangle: element "{BEAM_ELEMENT}" is a beam element; '
+            f"give {key}.line or {key}.file instead"
+        )
+    if element != BEAM_ELEMENT and mesh["line"] is not None:
+        raise InputError(
+            f'{key}.line: only for element "{BEAM_ELEMENT}" ({key}.element = "{element}"); '
+            f"give {key}.rectangle or {key}.file instead"
+        )
+
+
+def _check_gravity_density(key: str, scene: Mapping[str, Any]) -> None:
+    """A gravity load needs the material density."""
+    if scene["material"]["density"] is not None:
+        return
+    for i, load in enumerate(scene["load"]):
+        if load["kind"] == "gravity":
+            raise InputError(
+                f"{_join(key, 'material.density')}: required by the gravity load "
+                f"{_join(key, f'load.{i}')}; give the density in kg/m^3"
+            )
+
+
+# ------------------------------------------------------------------------------------------
+# The schema
+# ------------------------------------------------------------------------------------------
+
+_POSITIVE = Range(gt=0)
+_AT_LEAST_ONE = Range(ge=1)
+
+#: Analysis types: ``analysis.type`` -> the spec of the other ``[analysis]`` keys.
+#:
+#: A new type adds one entry here; keys it shares with another type are simply listed again.
+#: Keys of another type are reported as "not allowed for analysis.type = ...", unknown keys as
+#: unknown. For example, a dynamic analysis::
+#:
+#:     "dynamic": Table({
+#:         "end_time": Key(FLOAT, required=True, range=Range(gt=0), doc="s"),
+#:         "time_step": Key(FLOAT, required=True, range=Range(gt=0), doc="s"),
+#:         "rho_inf": Key(FLOAT, default=0.8, range=Range(ge=0, le=1),
+#:                        doc="generalized-alpha spectral radius at infinity"),
+#:         "tolerance": Key(FLOAT, default=1e-10, range=Range(gt=0, lt=1)),
+#:         "max_iterations": Key(INT, default=25, range=Range(ge=1)),
+#:     }),
+#:
+#: A rule that spans sections (say, dynamic needs ``material.density``) is one more function
+#: in the root table's ``checks`` (see ``_check_gravity_density``). ``Scene.analysis`` then
+#: carries ``type == "dynamic"`` and the new keys, with no change to :class:`Scene`.
+ANALYSIS_TYPES: dict[str, Table] = {
+    "static": Table(
+        {
+            "load_steps": Key(
+                INT, default=10, range=_AT_LEAST_ONE, doc="number of load increments"
+            ),
+            "tolerance": Key(
+                FLOAT,
+                default=1e-10,
+                range=Range(gt=0, lt=1),
+                doc="Newton tolerance on the relative residual",
+            ),
+            "max_iterations": Key(
+                INT, default=25, range=_AT_LEAST_ONE, doc="Newton iterations allowed per load step"
+            ),
+        },
+        doc="quasi-static, load-incremented Newton solution",
+    ),
+}
+
+MESH = Table(
+    {
+        "element": Key(CODE, required=True, choices=ELEMENTS, doc="element code"),
+        "rectangle": Table(
+            {
+                "length": Key(FLOAT, required=True, range=_POSITIVE, doc="m, along x"),
+                "height": Key(FLOAT, required=True, range=_POSITIVE, doc="m, along y"),
+                "nx": Key(INT, required=True, range=_AT_LEAST_ONE, doc="elements along x"),
+                "ny": Key(INT, required=True, range=_AT_LEAST_ONE, doc="elements along y"),
+            },
+            doc="structured rectangle [0, length] x [0, height]",
+        ),
+        "line": Table(
+            {
+                "length": Key(FLOAT, required=True, range=_POSITIVE, doc="m, along x"),
+                "n": Key(INT, required=True, range=_AT_LEAST_ONE, doc="beam elements"),
+                "height": Key(FLOAT, required=True, range=_POSITIVE, doc="m, cross-section height"),
+            },
+            doc="straight beam from (0, 0) to (length, 0); element 1222 only",
+        ),
+        "file": Key(FILE, doc="mesh file, relative to the scene file"),
+    },
+    required=True,
+    one_of=(("rectangle", "line", "file"),),
+    checks=(_check_mesh_shape,),
+)
+
+MATERIAL = Table(
+    {
+        "E": Key(FLOAT, required=True, range=_POSITIVE, doc="Young's modulus, Pa"),
+        "nu": Key(FLOAT, required=True, range=Range(gt=-1, lt=0.5), doc="Poisson's ratio"),
+        "thickness": Key(FLOAT, required=True, range=_POSITIVE, doc="m, out of plane"),
+        "density": Key(FLOAT, range=_POSITIVE, doc="kg/m^3; needed by gravity"),
+    },
+    required=True,
+)
+
+SUPPORT = Table(
+    {
+        "on": Key(STR, doc="boundary name"),
+        "at": Key(VEC2, doc="m, the node nearest this point"),
+        "fix": Key(
+            STR,
+            required=True,
+            choices=("clamp", "pin", "x", "y"),
+            doc="clamp: all coordinates; pin: position; x / y: one displacement",
+        ),
+    },
+    one_of=(("on", "at"),),
+)
+
+LOAD = Variants(
+    {
+        "force": Table(
+            {
+                "at": Key(VEC2, required=True, doc="m, the node nearest this point"),
+                "force": Key(VEC2, required=True, doc="N"),
+            }
+        ),
+        "traction": Table(
+            {
+                "on": Key(STR, required=True, doc="boundary name"),
+                "traction": Key(VEC2, required=True, doc="N/m^2"),
+            }
+        ),
+        "gravity": Table(
+            {
+                "gravity": Key(VEC2, required=True, doc="m/s^2"),
+            }
+        ),
+    }
+)
+
+#: The whole scene file.
+SCHEMA = Table(
+    {
+        "title": Key(TEXT, default="", doc="free text"),
+        "mesh": MESH,
+        "material": MATERIAL,
+        "support": TableArray(SUPPORT),
+        "load": TableArray(LOAD),
+        "analysis": Tagged(ANALYSIS_TYPES, tag="type", default="static", required=True),
+        "probes": MapOf(Key(VEC2, required=True), doc="m, points to report"),
+    },
+    checks=(_check_gravity_density,),
+)
+
+
+# ------------------------------------------------------------------------------------------
+# Public functions
+# ------------------------------------------------------------------------------------------
+
+
+def validate_scene(data: Mapping[str, Any], path: str | os.PathLike | None = None) -> Scene:
+    """Validate scene data (as read from TOML) and return the normalised :class:`Scene`.
+
+    Parameters
+    ----------
+    data : Mapping
+        The parsed TOML document, overrides already applied.
+    path : path-like, optional
+        The scene file; relative mesh files are resolved against its directory (the current
+        directory without it).
+
+    Returns
+    -------
+    Scene
+
+    Raises
+    ------
+    InputError
+        One-line message naming the offending key, without an ``"error: "`` prefix.
+    """
+    scene_path = Path(os.path.abspath(path)) if path is not None else None
+    base_dir = scene_path.parent if scene_path is not None else Path.cwd()
+    norm, plain = SCHEMA.validate(dict(data), "", _Context(base_dir))
+    return Scene(
+        path=scene_path,
+        title=norm["title"],
+        mesh=norm["mesh"],
+        material=norm["material"],
+        supports=norm["support"],
+        loads=norm["load"],
+        analysis=norm["analysis"],
+        probes=norm["probes"],
+        raw=plain,
+    )
+
+
+def parse_override(text: str) -> tuple[list[str], Any]:
+    """Split a ``--set KEY=VALUE`` argument into its dotted key and its value.
+
+    The value is read as a TOML value (``8`` -> int, ``0.5`` -> float, ``[0, -1]`` -> list,
+    ``"left"`` -> str, ``true`` -> bool); if it is not valid TOML it is taken as a plain
+    string with surrounding blanks removed (``left`` -> ``"left"``). So ``mesh.element=2432``
+    gives the integer 2432, which validation accepts as the element code ``"2432"``.
+
+    Parameters
+    ----------
+    text : str
+        ``KEY=VALUE``; KEY is dotted (``mesh.rectangle.nx``), an array entry is addressed by
+        its index (``support.0.fix``). Quoted keys are not supported.
+
+    Returns
+    -------
+    key : list of str
+        The key's segments, e.g. ``["mesh", "rectangle", "nx"]``.
+    value : object
+        The parsed value.
+
+    Raises
+    ------
+    InputError
+        No ``=``, or an empty key or key segment.
+    """
+    name, sep, raw_value = text.partition("=")
+    segments = [s.strip() for s in name.split(".")]
+    if not sep or not all(segments):
+        raise InputError(
+            f"override {text!r}: expected KEY=VALUE with a dotted KEY, e.g. mesh.rectangle.nx=8"
+        )
+    try:
+        parsed = tomllib.loads("v = " + raw_value)
+    except tomllib.TOMLDecodeError:
+        return segments, raw_value.strip()
+    if set(parsed) != {"v"}:  # e.g. a value with a newline and a second assignment
+        return segments, raw_value.strip()
+    return segments, parsed["v"]
+
+
+def apply_override(data: dict, dotted_key: str | Sequence[str | int], value: Any) -> None:
+    """Set ``data[k1][k2]...[kn] = value`` in place, creating tables as needed.
+
+    A segment that addresses an array (``support.0.fix``, ``load.1.force``) is an index;
+    the index one past the end appends a new table. A missing container is created as a
+    table, or as an array if the next segment is an index. Whether the key is known is left
+    to validation.
+
+    Parameters
+    ----------
+    data : dict
+        The parsed scene document; modified in place.
+    dotted_key : str or sequence of str
+        ``"mesh.rectangle.nx"`` or ``["mesh", "rectangle", "nx"]``.
+    value : object
+        The new value.
+
+    Raises
+    ------
+    InputError
+        A segment goes through a value that is not a table, or an index is invalid.
+    """
+    segments = dotted_key.split(".") if isinstance(dotted_key, str) else list(dotted_key)
+    if not segments:
+        raise InputError("override: empty key")
+    node: Any = data
+    for depth, segment in enumerate(segments):
+        here = ".".join(str(s) for s in segments[:depth]) or "the scene"
+        last = depth == len(segments) - 1
+        if isinstance(node, list):
+            key = ".".join(str(s) for s in segments[: depth + 1])
+            if not str(segment).isdigit():
+                raise InputError(
+                    f"{key}: {here} is an array of tables; address an entry by its index, "
+                    f"e.g. {here}.0.{segment}"
+                )
+            index = int(segment)
+            if index > len(node):
+                raise InputError(
+                    f"{key}: index {index} out of range ({here} has {len(node)} entries; "
+                    f"index {len(node)} appends one)"
+                )
+            if index == len(node):
+                node.append(value if last else {})
+            elif last:
+                node[index] = value
+            node = node[index]
+        elif isinstance(node, dict):
+            segment = str(segment)
+            if last:
+                node[segment] = value
+            else:
+                if segment not in node:
+                    node[segment] = [] if str(segments[depth + 1]).isdigit() else {}
+                node = node[segment]
+        else:
+            key = ".".join(str(s) for s in segments)
+            raise InputError(f"{key}: cannot set it, {here} = {_fmt(node)} is not a table")
+
+
+def load_scene(
+    path: str | os.PathLike,
+    overrides: Iterable[str | tuple[str | Sequence[str], Any]] = (),
+) -> Scene:
+    """Read a scene file, apply overrides, validate it and return the :class:`Scene`.
+
+    Parameters
+    ----------
+    path : path-like
+        The TOML scene file.
+    overrides : iterable
+        ``"KEY=VALUE"`` strings as given to ``--set`` (see :func:`parse_override`), or
+        already parsed ``(key, value)`` pairs; applied in order, before validation.
+
+    Returns
+    -------
+    Scene
+
+    Raises
+    ------
+    InputError
+        The file is missing, unreadable or not valid TOML (the message starts with the file
+        name; a syntax error carries tomllib's line and column), an override is malformed,
+        or the scene is invalid (the message names the key). Messages are one line and carry
+        no ``"error: "`` prefix: the command line adds it.
+    """
+    path = Path(path)
+    try:
+        with open(path, "rb") as stream:
+            data = tomllib.load(stream)
+    except FileNotFoundError:
+        raise InputError(f"{path}: scene file not found") from None
+    except OSError as exc:
+        raise InputError(f"{path}: cannot read scene file: {exc.strerror or exc}") from None
+    except UnicodeDecodeError:
+        raise InputError(f"{path}: scene file is not UTF-8 text") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise InputError(f"{path}: invalid TOML: {exc}") from None
+    for override in overrides:
+        key, value = parse_override(override) if isinstance(override, str) else override
+        apply_override(data, key, value)
+    return validate_scene(data, path)
