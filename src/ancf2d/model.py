@@ -1,0 +1,299 @@
+"""A planar ANCF body: mesh + element family + material, and its constant operators.
+
+:class:`Model` owns the scalar scikit-fem basis, the undeformed coordinates ``reference``, the
+elastic kernel (force and tangent), the constant mass matrix (Eq. 21), and the maps from
+coordinates to material points: evaluation ``r(X) = S(X) e`` and the generalised force of a dead
+point load ``S(X)ᵀ F``. Global coordinate vectors interleave the two components of each scalar
+DOF (``e[2 a + c]``), as :class:`skfem.ElementVector` numbers them.
+
+Units are SI throughout: m, N, Pa, kg/m³.
+"""
+
+from dataclasses import dataclass
+from functools import cached_property
+
+import numpy as np
+import scipy.sparse as sp
+from skfem import BilinearForm, CellBasis, FacetBasis, LinearForm
+
+from .elements.registry import ElementFamily
+from .errors import InputError
+from .kernel import ElasticKernel
+from .laws import PlaneStressStVenantKirchhoff, ThinBeam
+
+_J = np.array([[0.0, -1.0], [1.0, 0.0]])
+
+
+@dataclass(frozen=True)
+class Material:
+    """Isotropic linear-elastic material and section data.
+
+    Attributes
+    ----------
+    young : float
+        Young's modulus E, Pa.
+    poisson : float
+        Poisson's ratio ν.
+    thickness : float
+        Out-of-plane thickness b, m.
+    density : float or None
+        Mass density ρ, kg/m³ (``None`` when only statics without gravity is needed).
+    """
+
+    young: float
+    poisson: float
+    thickness: float
+    density: float | None = None
+
+
+class Model:
+    """A body meshed with one element family.
+
+    Parameters
+    ----------
+    mesh : skfem.Mesh
+        ``MeshQuad1``/``MeshTri1`` for plane elements, ``MeshLine1`` along x for the beam, in the
+        undeformed configuration, m. Named boundaries in ``mesh.boundaries``.
+    family : ElementFamily
+        The element family (see :mod:`ancf2d.elements.registry`).
+    material : Material
+        Material and thickness.
+    section_height : float, optional
+        In-plane section height h of a beam (1222 only), m. EA = E b h, EI = E b h³/12.
+    """
+
+    def __init__(self, mesh, family: ElementFamily, material: Material, section_height=None):
+        self.mesh = mesh
+        self.family = family
+        self.material = material
+        self.is_beam = family.kind == "beam"
+        if self.is_beam and not section_height:
+            raise InputError("mesh.line.height: the 1222 beam needs its section height")
+        self.section_height = section_height
+        self.element = family.make_scalar()  # a fresh instance per basis
+        self.basis = CellBasis(mesh, self.element, intorder=family.intorder)
+        self.n_scalar = self.basis.N
+        self.n = 2 * self.n_scalar
+        self.reference = self._reference_coordinates()
+        self.kernel = self._make_kernel()
+
+    # -- set-up ------------------------------------------------------------------------------
+    @property
+    def section_area(self):
+        """Cross-section area b h of a beam, or the thickness b of a plane body (m² or m)."""
+        if self.is_beam:
+            return self.material.thickness * self.section_height
+        return self.material.thickness
+
+    def _reference_coordinates(self):
+        e0 = np.zeros((self.n_scalar, 2))
+        points = self.mesh.p.T
+        if points.shape[1] == 1:
+            points = np.column_stack([points[:, 0], np.zeros(len(points))])
+        for j, name in enumerate(self.element.dofnames):
+            dofs = self.basis.nodal_dofs[j]
+            if name == "u":
+                e0[dofs] = points
+            elif name == "u_x":
+                e0[dofs] = (1.0, 0.0)
+            elif name == "u_y":
+                e0[dofs] = (0.0, 1.0)
+        return e0.ravel()
+
+    def _make_kernel(self):
+        fields = [b[0] for b in self.basis.basis]
+        if self.is_beam:
+            d = np.stack([np.stack([f.grad[0], f.hess[0, 0]], axis=-1) for f in fields], axis=-1)
+            ei = self.material.young * self.material.thickness * self.section_height**3 / 12
+            law = ThinBeam(self.material.young * self.section_area, ei)
+            weights = self.basis.dx
+        else:
+            d = np.stack([np.stack([f.grad[0], f.grad[1]], axis=-1) for f in fields], axis=-1)
+            law = PlaneStressStVenantKirchhoff(self.material.young, self.material.poisson)
+            weights = self.basis.dx * self.material.thickness
+        return ElasticKernel(d, weights, self.basis.element_dofs.T, self.n_scalar, law)
+
+    # -- constant operators -----------------------------------------------------------------
+    def _density(self, purpose):
+        if self.material.density is None:
+            raise InputError(f"material.density: needed for {purpose}")
+        return self.material.density
+
+    @cached_property
+    def scalar_mass(self):
+        """∫ N_a N_b dA (plane, m²) or dx (beam, m), without density and section."""
+        return BilinearForm(lambda u, v, w: u * v).assemble(self.basis).tocsr()
+
+    @cached_property
+    def mass_matrix(self):
+        """Constant mass matrix M = ρ b ∫ Sᵀ S dA (Eq. 21), kg; beam: ρ b h ∫ Sᵀ S dx."""
+        rho = self._density("the mass matrix")
+        return sp.kron(self.scalar_mass * (rho * self.section_area), sp.eye(2), format="csr")
+
+    @property
+    def total_mass(self):
+        """ρ b A (plane) or ρ b h L (beam), kg."""
+        integral_of_one = LinearForm(lambda v, w: v).assemble(self.basis)
+        return float(self._density("the mass") * self.section_area
+                     * integral_of_one[self.basis.nodal_dofs[0]].sum())
+
+    def gravity_force(self, acceleration):
+        """Generalised gravity force ρ b ∫ Sᵀ g dA, N, for a constant acceleration g, m/s²."""
+        rho = self._density("gravity")
+        integral = LinearForm(lambda v, w: v).assemble(self.basis) * (rho * self.section_area)
+        return np.outer(integral, np.asarray(acceleration, float)).ravel()
+
+    def traction_force(self, boundary, traction):
+        """Generalised force of a dead traction on a named boundary, N.
+
+        ``traction`` (tx, ty) is in N/m² of undeformed boundary area; it is multiplied by the
+        thickness (plane) or by the section area b h (at a beam end).
+        """
+        traction = np.asarray(traction, float)
+        facets = self.boundary_facets(boundary)
+        if self.is_beam:
+            nodes = self.mesh.facets[0, facets]
+            force = np.zeros((self.n_scalar, 2))
+            force[self.basis.nodal_dofs[0, nodes]] += traction * self.section_area
+            return force.ravel()
+        fbasis = FacetBasis(self.mesh, self.element, facets=facets, intorder=self.family.intorder)
+        integral = LinearForm(lambda v, w: v).assemble(fbasis) * self.material.thickness
+        return np.outer(integral, traction).ravel()
+
+    def point_force(self, point, force, key="load.at"):
+        """Generalised force S(X)ᵀ F of a dead force F (N) at the material point X (m)."""
+        self._require_on_axis(point, key)
+        values = self.shape_matrix([point], key=key)  # (1, n_scalar)
+        return np.outer(values.toarray()[0], np.asarray(force, float)).ravel()
+
+    # -- material points ---------------------------------------------------------------------
+    def boundary_facets(self, name, key="on"):
+        """Facet indices of a named boundary."""
+        boundaries = self.mesh.boundaries or {}
+        if name not in boundaries:
+            known = ", ".join(sorted(boundaries)) or "none"
+            raise InputError(f"{key} = {name!r}: the mesh has no boundary of that name "
+                             f"(it has: {known})")
+        return np.asarray(boundaries[name])
+
+    def boundary_nodes(self, name, key="on"):
+        """Vertex indices on a named boundary."""
+        return np.unique(self.mesh.facets[:, self.boundary_facets(name, key)])
+
+    def _require_on_axis(self, point, key):
+        if self.is_beam and abs(point[1]) > 1e-12 * max(1.0, abs(point[0])):
+            raise InputError(f"{key} = {list(point)}: points of a beam for loads and supports "
+                             "must lie on its axis y = 0")
+
+    def locate(self, points, key="point"):
+        """Element index and local coordinates of material points.
+
+        Parameters
+        ----------
+        points : array_like, shape (npoints, 2)
+            Undeformed coordinates, m. For a beam only x is used.
+
+        Returns
+        -------
+        cells : ndarray of int, shape (npoints,)
+        local : ndarray, shape (dim, npoints)
+
+        Raises
+        ------
+        InputError
+            If a point lies outside the body.
+        """
+        points = np.atleast_2d(np.asarray(points, float))
+        mesh, mapping = self.mesh, self.basis.mapping
+        dim = mesh.p.shape[0]
+        vertices = mesh.p[:, mesh.t]
+        lo, hi = vertices.min(axis=1), vertices.max(axis=1)
+        tol = 1e-9 * max(1.0, float(np.ptp(mesh.p)))
+        cells, local = [], []
+        for point in points:
+            x = point[:dim]
+            if self.is_beam and abs(point[1]) > 0.5 * self.section_height * (1 + 1e-12):
+                raise InputError(f"{key} = {list(point)}: outside the beam's section "
+                                 f"|y| <= h/2 = {0.5 * self.section_height:g}")
+            candidates = np.flatnonzero(np.all((lo - tol <= x[:, None]) & (x[:, None] <= hi + tol),
+                                               axis=0))
+            found = None
+            if len(candidates):
+                target = np.repeat(x[:, None, None], len(candidates), axis=1)
+                try:
+                    X = mapping.invF(target, tind=candidates)
+                except Exception:  # noqa: BLE001 - Newton of the inverse map failed: not inside
+                    X = None
+                if X is not None:
+                    inside = self._inside_reference(X[:, :, 0], tol)
+                    back = mapping.F(X, tind=candidates)[:, :, 0]
+                    inside &= np.linalg.norm(back - x[:, None], axis=0) <= tol
+                    hits = np.flatnonzero(inside)
+                    if len(hits):
+                        found = (candidates[hits[0]], X[:, hits[0], 0])
+            if found is None:
+                raise InputError(f"{key} = {list(point)}: the point lies outside the body")
+            cells.append(found[0])
+            local.append(found[1])
+        return np.array(cells), np.array(local).T
+
+    def _inside_reference(self, X, tol):
+        cell = self.family.cell
+        if cell == "tri":
+            return (X[0] >= -tol) & (X[1] >= -tol) & (X[0] + X[1] <= 1 + tol)
+        return np.all((X >= -tol) & (X <= 1 + tol), axis=0)
+
+    def _local_fields(self, points, key):
+        cells, local = self.locate(points, key)
+        fields = [self.element.gbasis(self.basis.mapping, local[:, :, None], a, tind=cells)[0]
+                  for a in range(self.basis.Nbfun)]
+        return cells, fields
+
+    def shape_matrix(self, points, derivative=None, key="point"):
+        """Sparse matrix (npoints, n_scalar) of the scalar functions at material points.
+
+        ``derivative=None`` gives S(X); ``0`` or ``1`` gives ∂S/∂x or ∂S/∂y at X.
+        Position at the points: ``(S @ e.reshape(-1, 2))``.
+        """
+        cells, fields = self._local_fields(points, key)
+        npoints = len(cells)
+        values = np.array([(f if derivative is None else f.grad[derivative]).reshape(npoints)
+                           for f in fields])  # (nb, npoints)
+        rows = np.tile(np.arange(npoints), (len(fields), 1))
+        cols = self.basis.element_dofs[:, cells]
+        return sp.csr_matrix((values.ravel(), (rows.ravel(), cols.ravel())),
+                             shape=(npoints, self.n_scalar))
+
+    def displacements(self, displacement, points, key="probe"):
+        """Displacements of material points (npoints, 2), m, for the coordinate displacement u.
+
+        The current position is X + displacement. For a beam a point (x, y) off the axis is
+        carried by the cross-section director: r(x) + y n(x), n = J r'/|r'| (the Euler-Bernoulli
+        kinematics of the thin beam), so its displacement is u(x) + y (n - e_y).
+        """
+        points = np.atleast_2d(np.asarray(points, float))
+        u = displacement.reshape(-1, 2)
+        result = self.shape_matrix(points, key=key) @ u
+        if self.is_beam:
+            slope = self.shape_matrix(points, derivative=0, key=key) @ u + (1.0, 0.0)
+            normal = slope @ _J.T / np.linalg.norm(slope, axis=1)[:, None]
+            result = result + points[:, 1:2] * (normal - (0.0, 1.0))
+        return result
+
+    # -- rigid-body motions --------------------------------------------------------------------
+    def rigid_modes(self):
+        """Coordinate vectors of the plane rigid motions: x- and y-translation, rotation.
+
+        Returns an array (n, 3). The rotation is the infinitesimal one about the origin, r -> J r,
+        applied to every nodal coordinate (positions and slopes alike).
+        """
+        modes = np.zeros((self.n_scalar, 2, 3))
+        position_dofs = self.basis.nodal_dofs[0]
+        modes[position_dofs, 0, 0] = 1.0
+        modes[position_dofs, 1, 1] = 1.0
+        modes[:, :, 2] = self.reference.reshape(-1, 2) @ _J.T
+        return modes.reshape(self.n, 3)
+
+    def strain_energy(self, displacement):
+        """Elastic strain energy, J, at the coordinate displacement u."""
+        return self.kernel.energy(displacement)
