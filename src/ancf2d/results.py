@@ -1,0 +1,59 @@
+"""The results JSON: what a run reports, and writing it without leaving half files.
+
+Static results (``version`` 1)::
+
+    {"version": 1, "title": str, "element": "2432", "dofs": N, "analysis": "static",
+     "mesh": {"cells": int, "nodes": int},
+     "probes": {name: {"reference": [x, y], "position": [x, y], "displacement": [ux, uy]}},
+     "stats": {"newton_iterations": k, "load_steps": m, "cutbacks": c, "wall_time_s": t}}
+
+Lengths in m; ``wall_time_s`` is the solver's time (assembly and linear solves), without
+start-up and mesh loading. New keys may be added; existing ones keep their meaning.
+"""
+
+import json
+import os
+import tempfile
+from pathlib import Path
+
+RESULTS_VERSION = 1
+
+
+def probe_results(model, names, points, displacement):
+    """Reference point, position and displacement of every probe, as plain lists."""
+    if not names:
+        return {}
+    moved = model.displacements(displacement, points)
+    return {name: {"reference": [float(v) for v in point],
+                   "position": [float(v) for v in point + du],
+                   "displacement": [float(v) for v in du]}
+            for name, point, du in zip(names, points, moved, strict=True)}
+
+
+def static_results(scene, model, names, points, displacement, stats):
+    """The results dictionary of a static run."""
+    return {
+        "version": RESULTS_VERSION,
+        "title": scene.title,
+        "element": model.family.code,
+        "dofs": int(model.n),
+        "analysis": "static",
+        "mesh": {"cells": int(model.mesh.t.shape[1]), "nodes": int(model.mesh.p.shape[1])},
+        "probes": probe_results(model, names, points, displacement),
+        "stats": stats.as_dict(),
+    }
+
+
+def write_json_atomic(path, data):
+    """Write JSON to ``path`` through a temporary file in the same folder and a rename."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    handle, temporary = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(handle, "w") as stream:
+            json.dump(data, stream, indent=2)
+            stream.write("\n")
+        os.replace(temporary, path)
+    except BaseException:
+        Path(temporary).unlink(missing_ok=True)
+        raise
