@@ -1,0 +1,57 @@
+"""The studies run in their quick mode and reproduce their golden numbers."""
+
+import importlib.util
+import json
+from pathlib import Path
+
+import pytest
+
+STUDIES = Path(__file__).resolve().parents[1] / "studies"
+
+
+def load_study(name):
+    spec = importlib.util.spec_from_file_location(name, STUDIES / f"{name}.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+@pytest.fixture(scope="module")
+def table1(tmp_path_factory):
+    out = tmp_path_factory.mktemp("table1")
+    results = load_study("table1_small_cantilever").run(quick=True, out=out)
+    return results, out
+
+
+def test_table1_writes_json_and_markdown(table1):
+    results, out = table1
+    assert json.loads((out / "table1.json").read_text())["rows"] == results["rows"]
+    markdown = (out / "table1.md").read_text()
+    assert "| 2432 | 8 | 108 |" in markdown
+
+
+def test_table1_golden_2432(table1):
+    rows = {(r["element"], r["n"]): r["delta_V"] for r in table1[0]["rows"]}
+    # golden values of this implementation (clamp holds r and r_y on x = 0; corner forces)
+    assert rows[("2432", 1)] == pytest.approx(0.004700418858544, rel=1e-9)
+    assert rows[("2432", 8)] == pytest.approx(0.004987428022583, rel=1e-9)
+    # within 1 % of the plane-stress value of NOTES.md at n = 8
+    assert rows[("2432", 8)] == pytest.approx(0.005030, rel=0.01)
+
+
+def test_table1_converges_monotonically(table1):
+    for element in ("2432", "2332", "2412", "2312"):
+        values = [r["delta_V"] for r in table1[0]["rows"] if r["element"] == element]
+        assert all(b > a for a, b in zip(values, values[1:], strict=False)), element
+
+
+def test_table1_translational_elements_lock(table1):
+    rows = {(r["element"], r["n"]): r["delta_V"] for r in table1[0]["rows"]}
+    assert rows[("2412", 8)] < 0.7 * rows[("2432", 8)]
+    assert rows[("2312", 8)] < 0.3 * rows[("2432", 8)]
+
+
+def test_table1_converged_reference_near_notes(table1):
+    converged = table1[0]["converged_plane_stress"]
+    # corner forces instead of a parabolic traction: the converged values agree to ~0.1 %
+    assert converged["value"] == pytest.approx(0.005030, rel=2e-3)
