@@ -195,9 +195,15 @@ def eliminate(C, d, n):
     InputError
         If the constraints contradict each other.
     """
-    C = sp.csc_matrix(C)
+    C = sp.csr_matrix(C)
     d = np.asarray(d, float)
     m = C.shape[0]
+    if m:  # equilibrate the rows so that the rank decision does not depend on their scale
+        row_scale = abs(C).max(axis=1).toarray().ravel()
+        row_scale[row_scale == 0] = 1.0
+        C = sp.diags(1.0 / row_scale) @ C
+        d = d / row_scale
+    C = sp.csc_matrix(C)
     if m == 0:
         eye = sp.identity(n, format="csr")
         return Elimination(eye, np.zeros(n), np.arange(n), np.array([], int), 0)
@@ -244,8 +250,8 @@ def check_restrained(model, C):
     modes = model.rigid_modes()
     product = np.asarray(C @ modes) if C.shape[0] else np.zeros((1, 3))
     _, s, vt = np.linalg.svd(product)
-    scale = max(s.max(initial=0.0), 1.0)
-    free = [vt[i] for i in range(3) if i >= len(s) or s[i] <= 1e-10 * scale]
+    scale = s.max(initial=0.0)
+    free = [vt[i] for i in range(3) if i >= len(s) or s[i] <= 1e-10 * scale or scale == 0.0]
     if free:
         mode = free[0]
         name = RIGID_NAMES[int(np.argmax(np.abs(mode)))]

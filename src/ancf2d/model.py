@@ -24,6 +24,11 @@ from .laws import PlaneStressStVenantKirchhoff, ThinBeam
 _J = np.array([[0.0, -1.0], [1.0, 0.0]])
 
 
+def _format_point(point):
+    """A point as the scene file writes it, e.g. [0.5, 0.025]."""
+    return "[" + ", ".join(repr(float(v)) for v in point) + "]"
+
+
 @dataclass(frozen=True)
 class Material:
     """Isotropic linear-elastic material and section data.
@@ -182,8 +187,8 @@ class Model:
 
     def _require_on_axis(self, point, key):
         if self.is_beam and abs(point[1]) > 1e-12 * max(1.0, abs(point[0])):
-            raise InputError(f"{key} = {list(point)}: points of a beam for loads and supports "
-                             "must lie on its axis y = 0")
+            raise InputError(f"{key} = {_format_point(point)}: points of a beam for loads and "
+                             "supports must lie on its axis y = 0")
 
     def locate(self, points, key="point"):
         """Element index and local coordinates of material points.
@@ -213,26 +218,23 @@ class Model:
         for point in points:
             x = point[:dim]
             if self.is_beam and abs(point[1]) > 0.5 * self.section_height * (1 + 1e-12):
-                raise InputError(f"{key} = {list(point)}: outside the beam's section "
+                raise InputError(f"{key} = {_format_point(point)}: outside the beam's section "
                                  f"|y| <= h/2 = {0.5 * self.section_height:g}")
             candidates = np.flatnonzero(np.all((lo - tol <= x[:, None]) & (x[:, None] <= hi + tol),
                                                axis=0))
             found = None
-            if len(candidates):
-                target = np.repeat(x[:, None, None], len(candidates), axis=1)
+            for cell in candidates:  # one at a time: the inverse map may fail for a far cell
                 try:
-                    X = mapping.invF(target, tind=candidates)
+                    X = mapping.invF(x[:, None, None], tind=np.array([cell]))
                 except Exception:  # noqa: BLE001 - Newton of the inverse map failed: not inside
-                    X = None
-                if X is not None:
-                    inside = self._inside_reference(X[:, :, 0], tol)
-                    back = mapping.F(X, tind=candidates)[:, :, 0]
-                    inside &= np.linalg.norm(back - x[:, None], axis=0) <= tol
-                    hits = np.flatnonzero(inside)
-                    if len(hits):
-                        found = (candidates[hits[0]], X[:, hits[0], 0])
+                    continue
+                back = mapping.F(X, tind=np.array([cell]))[:, 0, 0]
+                if (self._inside_reference(X[:, :, 0], tol)[0]
+                        and np.linalg.norm(back - x) <= tol):
+                    found = (cell, X[:, 0, 0])
+                    break
             if found is None:
-                raise InputError(f"{key} = {list(point)}: the point lies outside the body")
+                raise InputError(f"{key} = {_format_point(point)}: the point lies outside the body")
             cells.append(found[0])
             local.append(found[1])
         return np.array(cells), np.array(local).T
@@ -284,14 +286,19 @@ class Model:
     def rigid_modes(self):
         """Coordinate vectors of the plane rigid motions: x- and y-translation, rotation.
 
-        Returns an array (n, 3). The rotation is the infinitesimal one about the origin, r -> J r,
-        applied to every nodal coordinate (positions and slopes alike).
+        Returns an array (n, 3). The rotation is the infinitesimal one about the centroid of the
+        nodes, r -> J (r - c), applied to every nodal coordinate (positions and slopes alike),
+        and scaled by 1/extent so that the three columns are of comparable size.
         """
         modes = np.zeros((self.n_scalar, 2, 3))
         position_dofs = self.basis.nodal_dofs[0]
         modes[position_dofs, 0, 0] = 1.0
         modes[position_dofs, 1, 1] = 1.0
-        modes[:, :, 2] = self.reference.reshape(-1, 2) @ _J.T
+        about = self.reference.reshape(-1, 2).copy()
+        centre = about[position_dofs].mean(axis=0)
+        about[position_dofs] -= centre
+        extent = max(float(np.ptp(about[position_dofs], axis=0).max()), 1e-300)
+        modes[:, :, 2] = about @ _J.T / extent
         return modes.reshape(self.n, 3)
 
     def strain_energy(self, displacement):

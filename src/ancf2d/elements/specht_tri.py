@@ -61,6 +61,10 @@ def specht_basis(vertices, x):
     gradients : ndarray, shape (9, 2, nel, npoints)
         d/dx and d/dy, 1/m.
     """
+    # work relative to the centroid: absolute coordinates far from the origin would cancel
+    centroid = vertices.mean(axis=1)  # (2, nel)
+    vertices = vertices - centroid[:, None, :]
+    x = x - centroid[:, :, None]
     xv, yv = vertices[0][..., None], vertices[1][..., None]  # (3, nel, 1)
     c1 = np.array([yv[j] - yv[k] for _, j, k in _CYCLIC])
     c2 = np.array([xv[k] - xv[j] for _, j, k in _CYCLIC])
