@@ -1,0 +1,340 @@
+"""Transient dynamics with exact constraints: generalized-α, Dormand-Prince 5(4), central
+difference.
+
+Equations of motion (Eq. 22 with mass-proportional damping), in the displacement u of the
+coordinates from the undeformed ones, with the supports eliminated exactly, u = T z + g:
+
+    M_r z'' + α M_r z' + Tᵀ Q(T z + g) = Tᵀ Q_e,     M_r = Tᵀ M T,
+
+M the constant consistent mass matrix (Eq. 21), α the damping coefficient (1/s), Q the elastic
+force and Q_e the constant dead load (gravity and others). M_r is factorised once. The system
+starts at rest in the undeformed configuration.
+
+* ``generalized-alpha`` (Chung & Hulbert 1993): implicit, second order, with spectral radius
+  ρ∞ at infinite frequency; ρ∞ = 1 gives no numerical dissipation. Newton on each step with the
+  effective tangent (1-α_m)/(β h²) M_r + (1-α_f) γ/(β h) D_r + (1-α_f) K_r. The factorised
+  tangent is kept while Newton contracts fast (ratio of successive residuals < 0.1) and is
+  rebuilt otherwise; ``jacobian_evaluations`` counts the rebuilds.
+* ``rk45``: explicit Dormand-Prince 5(4) with adaptive steps (scipy's RK45, like MATLAB's
+  ode45, which the paper used), driven step by step so that rejections are counted.
+* ``central-difference``: explicit, fixed step, second order (velocity Verlet; the damping term
+  is treated implicitly in closed form since D = α M). Stable for h < 2/ω_max (undamped), ω_max
+  the highest eigenfrequency of the constrained system.
+
+An explicit run that produces a non-finite state, or whose total energy grows beyond a hundred
+times the energy scale of the run, stops with :class:`~ancf2d.errors.SolverError`, giving the
+estimated critical step 2/ω_max.
+
+Energy bookkeeping: kinetic ½ z'ᵀ M_r z', strain U(u), potential of the dead loads −Q_eᵀ u
+(gravity and other loads separately), and the dissipated work ∫ α z'ᵀ M_r z' dt (trapezoidal
+rule over the steps). Without damping, kinetic + strain + potentials is conserved by the
+physics; with damping, that sum plus the dissipated work is.
+"""
+
+import math
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+import scipy.sparse as sp
+import scipy.sparse.linalg as spla
+
+from ..errors import InputError, SolverError
+
+INTEGRATORS = ("generalized-alpha", "rk45", "central-difference")
+
+
+@dataclass
+class DynamicStats:
+    """Counters of a transient run."""
+
+    steps: int = 0
+    rejected_steps: int = 0
+    newton_iterations: int = 0
+    jacobian_evaluations: int = 0
+    force_evaluations: int = 0
+    wall_time_s: float = 0.0
+
+    def as_dict(self):
+        return dict(self.__dict__)
+
+
+@dataclass
+class Trajectory:
+    """Sampled output of a run: times, reduced states and energies."""
+
+    t: list = field(default_factory=list)
+    displacement: list = field(default_factory=list)  # full u at each sample
+    kinetic: list = field(default_factory=list)
+    strain: list = field(default_factory=list)
+    gravity: list = field(default_factory=list)
+    external: list = field(default_factory=list)
+    dissipated: list = field(default_factory=list)
+
+    @property
+    def total(self):
+        return [k + s + g + e for k, s, g, e in zip(self.kinetic, self.strain, self.gravity,
+                                                    self.external, strict=True)]
+
+
+class DynamicProblem:
+    """A transient problem that owns its integrator.
+
+    Parameters
+    ----------
+    model : ancf2d.model.Model
+    elimination : ancf2d.constraints.Elimination
+        The supports, eliminated for the displacement u.
+    gravity_force, other_force : ndarray
+        Constant generalised loads (N): gravity, and all other dead loads.
+    integrator : str
+        One of ``INTEGRATORS``.
+    t_end, dt : float
+        End time and step (first step for rk45), s.
+    rho_inf : float
+        Spectral radius at infinity of generalized-α, 0 <= ρ∞ <= 1.
+    rtol, atol : float
+        Tolerances of rk45 (atol in m and m/s).
+    damping : float
+        Mass-proportional damping α, 1/s.
+    output_dt : float
+        Sampling interval of the trajectory, s.
+    progress : callable, optional
+        Called with the current time after each step (for a progress bar).
+    """
+
+    def __init__(self, model, elimination, gravity_force, other_force,
+                 integrator="generalized-alpha", t_end=1.0, dt=1e-3, rho_inf=0.9, rtol=1e-6,
+                 atol=1e-9, damping=0.0, output_dt=0.01, max_newton=25, newton_tolerance=1e-8,
+                 progress=None):
+        if integrator not in INTEGRATORS:
+            raise InputError(f"analysis.integrator = {integrator!r}: unknown integrator "
+                             f"(choose one of {', '.join(INTEGRATORS)})")
+        self.model = model
+        self.elimination = elimination
+        self.gravity_force = np.asarray(gravity_force, float)
+        self.other_force = np.asarray(other_force, float)
+        self.integrator = integrator
+        self.t_end, self.dt = float(t_end), float(dt)
+        self.rho_inf, self.rtol, self.atol = float(rho_inf), float(rtol), float(atol)
+        self.damping, self.output_dt = float(damping), float(output_dt)
+        self.max_newton, self.newton_tolerance = int(max_newton), float(newton_tolerance)
+        self.progress = progress
+        self.stats = DynamicStats()
+        T = elimination.T
+        self.T = T
+        self.mass = elimination.reduce_matrix(model.mass_matrix)
+        self._mass_lu = spla.splu(self.mass)
+        self.load = T.T @ (self.gravity_force + self.other_force)
+        self.trajectory = Trajectory()
+        self._dissipated = 0.0
+
+    # -- pieces ------------------------------------------------------------------------------
+    def expand(self, z):
+        return self.elimination.expand(z)
+
+    def internal(self, z):
+        """Reduced elastic force Tᵀ Q(u)."""
+        self.stats.force_evaluations += 1
+        return self.T.T @ self.model.kernel.force(self.expand(z))
+
+    def acceleration(self, z, v):
+        """z'' = M_r⁻¹ (Tᵀ(Q_e − Q)) − α z'."""
+        return self._mass_lu.solve(self.load - self.internal(z)) - self.damping * v
+
+    def energies(self, z, v):
+        u = self.expand(z)
+        return (0.5 * float(v @ (self.mass @ v)), self.model.kernel.energy(u),
+                -float(self.gravity_force @ u), -float(self.other_force @ u))
+
+    def critical_step(self):
+        """Estimated stable step of the explicit central difference, 2/ω_max (s)."""
+        stiffness = self.elimination.reduce_matrix(self.model.kernel.tangent(
+            np.zeros(self.model.n)))
+        n = stiffness.shape[0]
+        if n <= 400:
+            import scipy.linalg as la
+
+            omega2 = la.eigh(stiffness.toarray(), self.mass.toarray(), eigvals_only=True)[-1]
+        else:
+            omega2 = spla.eigsh(stiffness, k=1, M=self.mass, which="LM",
+                                return_eigenvectors=False)[0]
+        return 2.0 / math.sqrt(max(omega2, 1e-300))
+
+    def _record(self, t, z, v):
+        kinetic, strain, gravity, external = self.energies(z, v)
+        traj = self.trajectory
+        traj.t.append(t)
+        traj.displacement.append(self.expand(z))
+        traj.kinetic.append(kinetic)
+        traj.strain.append(strain)
+        traj.gravity.append(gravity)
+        traj.external.append(external)
+        traj.dissipated.append(self._dissipated)
+
+    def _dissipation_rate(self, v):
+        return self.damping * float(v @ (self.mass @ v))
+
+    def _check_explicit(self, t, z, v, scale):
+        if not (np.all(np.isfinite(z)) and np.all(np.isfinite(v))):
+            self._unstable(t, "the state became non-finite")
+        kinetic, strain, gravity, external = self.energies(z, v)
+        total = kinetic + strain + gravity + external + self._dissipated
+        if abs(total) > 100.0 * scale:
+            self._unstable(t, f"the energy grew to {total:.3g} J (scale {scale:.3g} J)")
+
+    def _unstable(self, t, what):
+        critical = self.critical_step()
+        raise SolverError(f"{self.integrator} is unstable at t = {t:.6g} s: {what}; step "
+                          f"dt = {self.dt:g} s, estimated stable step 2/omega_max = "
+                          f"{critical:.3g} s; last converged time {self.trajectory.t[-1]:.6g} s")
+
+    def _energy_scale(self):
+        """A work scale for the blow-up test: |Q_e| times the body size, at least 1 µJ."""
+        extent = float(np.ptp(self.model.mesh.p)) if self.model.mesh.p.size else 1.0
+        return max(np.linalg.norm(self.gravity_force + self.other_force, 1) * extent, 1e-6)
+
+    # -- driver ------------------------------------------------------------------------------
+    def solve(self):
+        """Integrate from rest to ``t_end``. Returns the :class:`Trajectory`."""
+        start = time.perf_counter()
+        m = self.mass.shape[0]
+        z, v = np.zeros(m), np.zeros(m)
+        self._record(0.0, z, v)
+        step = {"generalized-alpha": self._run_generalized_alpha, "rk45": self._run_rk45,
+                "central-difference": self._run_central_difference}[self.integrator]
+        step(z, v)
+        self.stats.wall_time_s = time.perf_counter() - start
+        return self.trajectory
+
+    def _sample_times(self):
+        count = int(math.floor(self.t_end / self.output_dt + 1e-9))
+        times = [self.output_dt * k for k in range(1, count + 1)]
+        if not times or times[-1] < self.t_end - 1e-12:
+            times.append(self.t_end)
+        return times
+
+    def _advance_samples(self, t0, z0, v0, t1, z1, v1, samples):
+        """Record samples in (t0, t1] by cubic Hermite interpolation of z (linear in v)."""
+        h = t1 - t0
+        while samples and samples[0] <= t1 + 1e-12:
+            ts = samples.pop(0)
+            s = (ts - t0) / h if h > 0 else 1.0
+            h00, h10 = 2 * s**3 - 3 * s**2 + 1, s**3 - 2 * s**2 + s
+            h01, h11 = -2 * s**3 + 3 * s**2, s**3 - s**2
+            z = h00 * z0 + h10 * h * v0 + h01 * z1 + h11 * h * v1
+            v = (1 - s) * v0 + s * v1
+            self._record(ts, z, v)
+
+    def _run_generalized_alpha(self, z, v):
+        rho = self.rho_inf
+        am = (2.0 * rho - 1.0) / (rho + 1.0)
+        af = rho / (rho + 1.0)
+        gamma = 0.5 - am + af
+        beta = 0.25 * (1.0 - am + af) ** 2
+        h = self.dt
+        a = self.acceleration(z, v)
+        samples = self._sample_times()
+        t = 0.0
+        lu = None
+        load_norm = max(np.linalg.norm(self.load), 1e-300)
+        while t < self.t_end - 1e-12:
+            h = min(self.dt, self.t_end - t)
+            z_new = z + h * v + h * h * (0.5 - beta) * a  # predictor: a_new = 0 ...
+            a_new = np.zeros_like(a)
+            v_new = v + h * (1.0 - gamma) * a
+            # ... corrected so that the Newmark relations hold for the unknown z_new
+            converged = False
+            previous = None
+            for _ in range(self.max_newton):
+                a_new = (z_new - z - h * v) / (beta * h * h) - (0.5 / beta - 1.0) * a
+                v_new = v + h * ((1.0 - gamma) * a + gamma * a_new)
+                z_mid = (1.0 - af) * z_new + af * z
+                v_mid = (1.0 - af) * v_new + af * v
+                a_mid = (1.0 - am) * a_new + am * a
+                residual = (self.mass @ (a_mid + self.damping * v_mid) + self.internal(z_mid)
+                            - self.load)
+                norm = np.linalg.norm(residual) / load_norm
+                if not np.isfinite(norm):
+                    break
+                if norm <= self.newton_tolerance and previous is not None:
+                    converged = True
+                    break
+                if lu is None or (previous is not None and norm > 0.1 * previous):
+                    stiffness = self.elimination.reduce_matrix(
+                        self.model.kernel.tangent(self.expand(z_mid)))
+                    matrix = ((1.0 - am) / (beta * h * h) + (1.0 - af) * gamma * self.damping
+                              / (beta * h)) * self.mass + (1.0 - af) * stiffness
+                    lu = spla.splu(sp.csc_matrix(matrix))
+                    self.stats.jacobian_evaluations += 1
+                z_new = z_new - lu.solve(residual)
+                self.stats.newton_iterations += 1
+                previous = norm
+            if not converged:
+                raise SolverError(f"generalized-alpha: Newton did not converge at t = {t + h:.6g}"
+                                  f" s (dt = {h:g} s); last converged time {t:.6g} s")
+            self._dissipated += 0.5 * h * (self._dissipation_rate(v) + self._dissipation_rate(
+                v_new))
+            self._advance_samples(t, z, v, t + h, z_new, v_new, samples)
+            t += h
+            z, v, a = z_new, v_new, a_new
+            self.stats.steps += 1
+            if self.progress:
+                self.progress(t)
+
+    def _run_central_difference(self, z, v):
+        h = self.dt
+        a = self.acceleration(z, v)
+        samples = self._sample_times()
+        scale = self._energy_scale()
+        t = 0.0
+        shrink = 1.0 / (1.0 + 0.5 * self.damping * h)
+        while t < self.t_end - 1e-12:
+            v_half = v + 0.5 * h * a
+            z_new = z + h * v_half
+            force = self._mass_lu.solve(self.load - self.internal(z_new))
+            v_new = (v_half + 0.5 * h * force) * shrink
+            a_new = force - self.damping * v_new
+            self._dissipated += 0.5 * h * (self._dissipation_rate(v) + self._dissipation_rate(
+                v_new))
+            self._check_explicit(t + h, z_new, v_new, scale)
+            self._advance_samples(t, z, v, t + h, z_new, v_new, samples)
+            t += h
+            z, v, a = z_new, v_new, a_new
+            self.stats.steps += 1
+            if self.progress:
+                self.progress(t)
+
+    def _run_rk45(self, z, v):
+        from scipy.integrate import RK45
+
+        m = len(z)
+
+        def rhs(_, y):
+            return np.concatenate([y[m:], self.acceleration(y[:m], y[m:])])
+
+        solver = RK45(rhs, 0.0, np.concatenate([z, v]), self.t_end, rtol=self.rtol,
+                      atol=self.atol, first_step=min(self.dt, self.t_end))
+        samples = self._sample_times()
+        scale = self._energy_scale()
+        while solver.status == "running":
+            t0, y0 = solver.t, solver.y.copy()
+            before = solver.nfev
+            message = solver.step()
+            if solver.status == "failed":
+                self._unstable(t0, f"rk45 failed ({message})")
+            attempts = max(1, round((solver.nfev - before) / 6))
+            self.stats.rejected_steps += attempts - 1
+            self.stats.steps += 1
+            y1 = solver.y
+            z1, v1 = y1[:m], y1[m:]
+            self._dissipated += 0.5 * (solver.t - t0) * (
+                self._dissipation_rate(y0[m:]) + self._dissipation_rate(v1))
+            self._check_explicit(solver.t, z1, v1, scale)
+            dense = solver.dense_output()
+            while samples and samples[0] <= solver.t + 1e-12:
+                ts = samples.pop(0)
+                y = dense(min(ts, solver.t))
+                self._record(ts, y[:m], y[m:])
+            if self.progress:
+                self.progress(solver.t)

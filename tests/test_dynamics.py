@@ -1,0 +1,102 @@
+"""Transient dynamics: energy balance, agreement of integrators, rigid limit, constraints,
+explicit stability."""
+
+import numpy as np
+import pytest
+from scipy.integrate import solve_ivp
+
+from ancf2d.constraints import Constraints, point_rows
+from ancf2d.constraints import eliminate as eliminate_constraints
+from ancf2d.elements import get_element
+from ancf2d.errors import SolverError
+from ancf2d.mesh import create_rectangle
+from ancf2d.model import Material, Model
+from ancf2d.solvers.dynamic import DynamicProblem
+
+L, H, G = 0.5, 0.1, 9.81
+
+
+def pendulum(code="2432", nx=2, ny=1, young=2e5, **settings):
+    """The flying lasagna: pinned at the left end's centroid, released from rest, horizontal."""
+    family = get_element(code)
+    mesh = create_rectangle(L, H, nx, ny, cells="quad" if family.cell == "quad" else "tri")
+    model = Model(mesh, family, Material(young, 0.3, 0.01, 7800))
+    constraints = Constraints(model.n)
+    constraints.add(point_rows(model, [0.0, H / 2], "pin"), "pin")
+    elimination = eliminate_constraints(constraints.matrix, np.zeros(len(constraints)), model.n)
+    problem = DynamicProblem(model, elimination, model.gravity_force([0.0, -G]),
+                             np.zeros(model.n), **settings)
+    trajectory = problem.solve()
+    point_a = np.array([model.displacements(u, [[L, H / 2]])[0]
+                        for u in trajectory.displacement])
+    return problem, trajectory, point_a, constraints.matrix
+
+
+def test_undamped_energy_is_conserved_by_generalized_alpha():
+    problem, trajectory, _, _ = pendulum(integrator="generalized-alpha", rho_inf=1.0, dt=1e-3,
+                                         t_end=1.0, output_dt=0.01)
+    total = np.array(trajectory.total)
+    scale = problem.model.total_mass * G * L / 2
+    # the pendulum swings through: kinetic energy reaches a sizeable part of m g L/2
+    assert max(trajectory.kinetic) > 0.3 * scale
+    assert np.abs(total - total[0]).max() < 1e-4 * scale
+
+
+def test_damped_energy_decreases_and_balance_holds():
+    problem, trajectory, _, _ = pendulum(integrator="generalized-alpha", rho_inf=1.0, dt=1e-3,
+                                         t_end=0.6, output_dt=0.01, damping=0.5)
+    total = np.array(trajectory.total)
+    dissipated = np.array(trajectory.dissipated)
+    scale = problem.model.total_mass * G * L / 2
+    assert np.all(np.diff(total) < 1e-9 * scale)
+    assert dissipated[-1] > 1e-3 * scale
+    assert np.abs(total + dissipated - total[0]).max() < 1e-4 * scale
+
+
+def test_rk45_and_generalized_alpha_agree_at_the_free_end():
+    _, _, a_implicit, _ = pendulum(integrator="generalized-alpha", rho_inf=1.0, dt=2.5e-4,
+                                   t_end=0.4, output_dt=0.05)
+    problem, _, a_explicit, _ = pendulum(integrator="rk45", rtol=1e-9, atol=1e-11, dt=1e-4,
+                                         t_end=0.4, output_dt=0.05)
+    assert np.abs(a_implicit - a_explicit).max() < 1e-4
+    assert problem.stats.steps > 0 and problem.stats.rejected_steps >= 0
+
+
+def rigid_pendulum_point_a(times):
+    """Point A of a rigid L x H plate pinned at (0, H/2), released horizontal (own ODE)."""
+    inertia = L**2 / 3 + H**2 / 12  # per unit mass, about the pin
+
+    def rhs(_, y):
+        return [y[1], -G * (L / 2) * np.cos(y[0]) / inertia]
+
+    solution = solve_ivp(rhs, (0, times[-1]), [0.0, 0.0], t_eval=times, rtol=1e-12, atol=1e-14,
+                         method="DOP853")
+    theta = solution.y[0]
+    return np.column_stack([L * np.cos(theta) - L, L * np.sin(theta)])
+
+
+def test_very_stiff_pendulum_is_the_rigid_pendulum():
+    _, trajectory, point_a, _ = pendulum(young=2e10, integrator="generalized-alpha",
+                                         rho_inf=0.8, dt=1e-3, t_end=0.5, output_dt=0.05)
+    exact = rigid_pendulum_point_a(np.array(trajectory.t))
+    assert np.abs(point_a - exact).max() < 2e-4 * L
+
+
+def test_constraints_hold_along_the_run():
+    for integrator in ("generalized-alpha", "rk45"):
+        _, trajectory, _, constraint_matrix = pendulum(integrator=integrator, dt=1e-3,
+                                                       t_end=0.2, output_dt=0.02)
+        residual = max(np.abs(constraint_matrix @ u).max() for u in trajectory.displacement)
+        assert residual < 1e-10
+
+
+def test_explicit_central_difference_below_and_above_its_critical_step():
+    problem, _, _, _ = pendulum(integrator="central-difference", dt=1e-5, t_end=1e-5)
+    critical = problem.critical_step()
+    stable, _, a_stable, _ = pendulum(integrator="central-difference", dt=0.8 * critical,
+                                      t_end=0.05, output_dt=0.05)
+    _, _, a_reference, _ = pendulum(integrator="generalized-alpha", rho_inf=1.0, dt=1e-4,
+                                    t_end=0.05, output_dt=0.05)
+    assert np.abs(a_stable - a_reference).max() < 1e-5
+    with pytest.raises(SolverError, match="stable step"):
+        pendulum(integrator="central-difference", dt=1.5 * critical, t_end=0.2)
