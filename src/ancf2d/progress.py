@@ -1,0 +1,52 @@
+"""A minimal progress bar on stderr, shown only when stderr is a terminal.
+
+Long runs (transient integration) report their simulated time; with ``--json`` or when stderr
+is piped or redirected the bar stays silent, so that logs and machine-read output stay clean.
+"""
+
+import sys
+import time
+
+
+class ProgressBar:
+    """Progress of a quantity from 0 to ``total`` (e.g. simulated time in s).
+
+    Parameters
+    ----------
+    total : float
+        The value at completion.
+    label : str
+        Shown before the bar.
+    enabled : bool, optional
+        Force on or off; by default on only when ``stream`` is a terminal.
+    stream : file, optional
+        Defaults to ``sys.stderr``.
+    """
+
+    def __init__(self, total, label="", enabled=None, stream=None, width=30, interval=0.1):
+        self.stream = stream or sys.stderr
+        self.enabled = (self.stream.isatty() if enabled is None else enabled) and total > 0
+        self.total, self.label, self.width, self.interval = float(total), label, width, interval
+        self._last = 0.0
+        self._start = time.perf_counter()
+
+    def __call__(self, value):
+        """Report the current value; draws at most every ``interval`` seconds."""
+        if not self.enabled:
+            return
+        now = time.perf_counter()
+        if now - self._last < self.interval and value < self.total:
+            return
+        self._last = now
+        fraction = min(max(value / self.total, 0.0), 1.0)
+        filled = int(round(fraction * self.width))
+        bar = "#" * filled + "-" * (self.width - filled)
+        self.stream.write(f"\r{self.label} [{bar}] {100 * fraction:5.1f}% "
+                          f"({value:.4g}/{self.total:.4g}, {now - self._start:.1f} s)")
+        self.stream.flush()
+
+    def close(self):
+        """End the bar's line."""
+        if self.enabled:
+            self.stream.write("\n")
+            self.stream.flush()
