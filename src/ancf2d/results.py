@@ -7,6 +7,11 @@ Static results (``version`` 1)::
      "probes": {name: {"reference": [x, y], "position": [x, y], "displacement": [ux, uy]}},
      "stats": {"newton_iterations": k, "load_steps": m, "cutbacks": c, "wall_time_s": t}}
 
+Relaxation results (``analysis`` ``"relaxation"``) have the same layout; their stats are
+``{"pseudo_time_steps", "period_s", "newton_iterations", "wall_time_s", "relative_residual",
+"factorizations", "load_steps": 1, "cutbacks"}`` (T in s of pseudo-time; ``cutbacks`` counts
+halved pseudo-time steps).
+
 Lengths in m; ``wall_time_s`` is the solver's time (assembly and linear solves), without
 start-up and mesh loading. New keys may be added; existing ones keep their meaning.
 """
@@ -42,6 +47,13 @@ def static_results(scene, model, names, points, displacement, stats):
         "probes": probe_results(model, names, points, displacement),
         "stats": stats.as_dict(),
     }
+
+
+def relaxation_results(scene, model, names, points, displacement, stats):
+    """The results dictionary of a dynamic-relaxation run: the static layout, its own stats."""
+    results = static_results(scene, model, names, points, displacement, stats)
+    results["analysis"] = "relaxation"
+    return results
 
 
 def write_json_atomic(path, data):
