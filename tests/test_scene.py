@@ -194,7 +194,7 @@ def test_missing_mesh_file(tmp_path):
 
 
 def test_analysis_type_is_extensible():
-    assert set(ANALYSIS_TYPES) == {"static"}
+    assert {"static", "relaxation"} <= set(ANALYSIS_TYPES)
 
 
 # ------------------------------------------------------------------------------ file errors

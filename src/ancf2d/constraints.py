@@ -13,6 +13,7 @@ contradictory ones are an error.
 """
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 import scipy.linalg as la
@@ -142,7 +143,7 @@ def point_rows(model, point, fix, key="support.at"):
     return sp.vstack(rows, format="csr")
 
 
-@dataclass(frozen=True)
+@dataclass
 class Elimination:
     """Exact elimination e = T z + g of C e = d.
 
@@ -172,9 +173,25 @@ class Elimination:
         """Independent coordinates z of a full vector that satisfies the constraints."""
         return e[self.independent]
 
+    @cached_property
+    def Tt(self):
+        """Tᵀ, CSR (cached: it is applied to every residual)."""
+        return self.T.T.tocsr()
+
+    @cached_property
+    def _selection(self):
+        """True when T only picks coordinates (supports that hold single coordinates)."""
+        return self.T.nnz == self.T.shape[1]
+
+    def reduce_vector(self, vector):
+        """Tᵀ v."""
+        return vector[self.independent] if self._selection else self.Tt @ vector
+
     def reduce_matrix(self, matrix):
-        """Tᵀ A T for a sparse square matrix A."""
-        return (self.T.T @ matrix @ self.T).tocsc()
+        """Tᵀ A T for a sparse square matrix A (CSC)."""
+        if self._selection:
+            return matrix[self.independent][:, self.independent].tocsc()
+        return (self.Tt @ matrix @ self.T).tocsc()
 
 
 def eliminate(C, d, n):

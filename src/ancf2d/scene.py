@@ -740,6 +740,32 @@ ANALYSIS_TYPES: dict[str, Table] = {
         },
         doc="quasi-static, load-incremented Newton solution",
     ),
+    "relaxation": Table(
+        {
+            "tolerance": Key(
+                FLOAT,
+                default=1e-10,
+                range=Range(gt=0, lt=1),
+                doc="relative residual at rest",
+            ),
+            "period": Key(
+                FLOAT, range=_POSITIVE, doc="s, period of the lowest mode; skips the estimate"
+            ),
+            "period_method": Key(
+                STR,
+                default="eigen",
+                choices=("eigen", "trial"),
+                doc="estimate of the period: lowest eigenvalue, or an undamped trial run",
+            ),
+            "steps_per_period": Key(
+                INT, default=20, range=Range(ge=4), doc="pseudo-time steps per period"
+            ),
+            "max_steps": Key(
+                INT, default=10000, range=_AT_LEAST_ONE, doc="pseudo-time steps allowed"
+            ),
+        },
+        doc="statics by damped dynamic relaxation, D = (4 pi / T) M (Eqs. 23-24)",
+    ),
 }
 
 MESH = Table(

@@ -72,8 +72,8 @@ class StaticProblem:
     def residual(self, z, load_factor):
         """Reduced residual Tᵀ(Q(u) - λ Q_e)."""
         u = self.elimination.expand(z)
-        return self.elimination.T.T @ (self.model.kernel.force(u) - load_factor
-                                       * self.external_force)
+        return self.elimination.reduce_vector(self.model.kernel.force(u) - load_factor
+                                              * self.external_force)
 
     def _newton(self, z, load_factor, reduced_load):
         """Newton iterations at a fixed load factor. Returns (z, iterations, residual, ok)."""
@@ -83,7 +83,7 @@ class StaticProblem:
         growth = 0
         for iteration in range(1, self.max_iterations + 1):
             force, tangent = kernel.force_and_tangent(elim.expand(z))
-            residual = elim.T.T @ (force - load_factor * self.external_force)
+            residual = elim.reduce_vector(force - load_factor * self.external_force)
             norm = np.linalg.norm(residual) / scale
             if not np.isfinite(norm):
                 return z, iteration, norm, False
@@ -121,7 +121,7 @@ class StaticProblem:
         start = time.perf_counter()
         elim = self.elimination
         z = elim.restrict(np.zeros(self.model.n) if initial is None else initial)
-        reduced_load = elim.T.T @ self.external_force
+        reduced_load = elim.reduce_vector(self.external_force)
         if not np.any(reduced_load):
             self.stats.wall_time_s = time.perf_counter() - start
             return elim.expand(z)
