@@ -100,3 +100,64 @@ def test_explicit_central_difference_below_and_above_its_critical_step():
     assert np.abs(a_stable - a_reference).max() < 1e-5
     with pytest.raises(SolverError, match="stable step"):
         pendulum(integrator="central-difference", dt=1.5 * critical, t_end=0.2)
+
+
+# -- the scene contract -------------------------------------------------------------------
+SCENES = __import__("pathlib").Path(__file__).resolve().parents[1] / "studies" / "scenes"
+
+
+def run_cli(argv, capsys):
+    from ancf2d.cli import main
+
+    status = main(argv)
+    captured = capsys.readouterr()
+    return status, captured.out, captured.err
+
+
+def test_dynamic_scene_end_to_end(capsys):
+    import json
+
+    status, out, err = run_cli(["run", str(SCENES / "pendulum.toml"), "--json",
+                                "--set", "analysis.t_end=0.1"], capsys)
+    assert status == 0, err
+    assert err == ""  # no progress bar with --json
+    results = json.loads(out)
+    assert results["analysis"] == "dynamic" and results["integrator"] == "generalized-alpha"
+    probe = results["probes"]["A"]
+    assert len(probe["t"]) == len(probe["position"]) == len(probe["displacement"]) == 11
+    assert probe["t"][-1] == pytest.approx(0.1)
+    assert set(results["energy"]) >= {"t", "kinetic", "strain", "gravity", "dissipated",
+                                      "total"}
+    assert results["stats"]["constraint_residual"] < 1e-10
+    for key in ("steps", "rejected_steps", "newton_iterations", "jacobian_evaluations",
+                "wall_time_s"):
+        assert key in results["stats"]
+
+
+@pytest.mark.parametrize("override, text", [
+    ("analysis.dt=0", "analysis.dt"),
+    ("analysis.dt=-1e-3", "analysis.dt"),
+    ("analysis.t_end=0", "analysis.t_end"),
+    ('analysis.integrator="euler"', "analysis.integrator"),
+])
+def test_dynamic_bad_input(override, text, capsys):
+    status, out, err = run_cli(["run", str(SCENES / "pendulum.toml"), "--json", "--set",
+                                override], capsys)
+    assert status == 2 and out == ""
+    assert err.count("\n") == 1 and err.startswith("error: ") and text in err
+
+
+def test_dynamics_needs_density(tmp_path, capsys):
+    text = (SCENES / "pendulum.toml").read_text().replace("density = 7800\n", "")
+    text = text.replace('[[load]]\ngravity = [0.0, -9.81]\n', "")
+    scene = tmp_path / "no_density.toml"
+    scene.write_text(text)
+    status, out, err = run_cli(["run", str(scene)], capsys)
+    assert status == 2 and "material.density" in err and err.count("\n") == 1
+
+
+def test_explicit_instability_exits_3(capsys):
+    status, out, err = run_cli(["run", str(SCENES / "pendulum.toml"), "--set",
+                                'analysis.integrator="central-difference"', "--set",
+                                "analysis.dt=5e-3", "--set", "analysis.t_end=0.5"], capsys)
+    assert status == 3 and "stable step" in err and err.count("\n") == 1

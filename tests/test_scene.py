@@ -348,7 +348,7 @@ def test_line_with_plane_element(tmp_path):
             "analysis.tolerance = 1.0: must satisfy 0 < tolerance < 1",
         ),
         ('title = "cantilever"', "title = 3", "title = 3: must be a string"),
-        ('type = "static"', 'type = "dynamic"', 'analysis.type = "dynamic": must be one of'),
+        ('type = "static"', 'type = "modal"', 'analysis.type = "modal": must be one of'),
         (
             "rectangle = { length = 0.5, height = 0.05, nx = 4, ny = 1 }",
             "rectangle = 3",

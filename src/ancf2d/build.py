@@ -99,3 +99,24 @@ def build_static(scene):
     force = build_external_force(model, scene)
     probes = build_probes(model, scene)
     return model, elimination, force, probes
+
+
+def build_dynamic(scene):
+    """Model, elimination, gravity and other dead loads, and probes of a dynamic scene.
+
+    Unlike statics, a mechanism is allowed (the ellipsograph has one rigid degree of freedom).
+    """
+    model = build_model(scene)
+    constraints = build_constraints(model, scene)
+    elimination = eliminate(constraints.matrix, np.zeros(len(constraints)), model.n)
+    gravity = np.zeros(model.n)
+    other = np.zeros(model.n)
+    for index, load in enumerate(scene.loads):
+        if load.kind == "gravity":
+            gravity += model.gravity_force(load.gravity)
+        elif load.kind == "force":
+            other += model.point_force(load.at, load.force, key=f"load.{index}.at")
+        else:
+            model.boundary_facets(load.on, key=f"load.{index}.on")
+            other += model.traction_force(load.on, load.traction)
+    return model, constraints, elimination, gravity, other, build_probes(model, scene)

@@ -41,10 +41,24 @@ def _summary(results):
     if results.get("title"):
         lines.append(results["title"])
     stats = results["stats"]
-    lines.append(f"element {results['element']}, {results['dofs']} DOF, "
-                 f"{results['mesh']['cells']} cells; {results['analysis']}: "
-                 f"{stats['load_steps']} load steps, {stats['newton_iterations']} Newton "
-                 f"iterations, {stats['cutbacks']} cut-backs, {stats['wall_time_s']:.3f} s")
+    head = (f"element {results['element']}, {results['dofs']} DOF, "
+            f"{results['mesh']['cells']} cells; {results['analysis']}: ")
+    if results["analysis"] == "dynamic":
+        lines.append(head + f"{results['integrator']}, {stats['steps']} steps "
+                     f"({stats['rejected_steps']} rejected), {stats['newton_iterations']} "
+                     f"Newton iterations, {stats['wall_time_s']:.3f} s")
+        lines.append(f"{'probe':<12} {'t':>8} {'ux':>14} {'uy':>14}   (at the end time)")
+        for name, probe in results["probes"].items():
+            ux, uy = probe["displacement"][-1]
+            lines.append(f"{name:<12} {probe['t'][-1]:8.4g} {ux:14.8g} {uy:14.8g}")
+        return "\n".join(lines)
+    if results["analysis"] == "relaxation":
+        lines.append(head + f"{stats['pseudo_time_steps']} pseudo-time steps, period "
+                     f"{stats['period_s']:.4g} s, {stats['wall_time_s']:.3f} s")
+    else:
+        lines.append(head + f"{stats['load_steps']} load steps, {stats['newton_iterations']} "
+                     f"Newton iterations, {stats['cutbacks']} cut-backs, "
+                     f"{stats['wall_time_s']:.3f} s")
     if results["probes"]:
         lines.append(f"{'probe':<12} {'x':>12} {'y':>12} {'ux':>14} {'uy':>14}")
         for name, probe in results["probes"].items():
@@ -55,12 +69,20 @@ def _summary(results):
 
 
 def _run(args):
+    from .progress import ProgressBar
     from .results import write_json_atomic
     from .run import run_scene
     from .scene import load_scene
 
     scene = load_scene(args.scene, args.set)
-    results = run_scene(scene)
+    bar = None
+    if scene.analysis.type == "dynamic":
+        bar = ProgressBar(scene.analysis.t_end, label="t", enabled=None if not args.json else False)
+    try:
+        results = run_scene(scene, progress=bar)
+    finally:
+        if bar is not None:
+            bar.close()
     if args.output:
         write_json_atomic(args.output, results)
     if args.json:

@@ -1,12 +1,15 @@
 """Run a scene: dispatch on ``analysis.type`` and return the results dictionary."""
 
-from .build import build_static
-from .results import relaxation_results, static_results
+import numpy as np
+
+from .build import build_dynamic, build_static
+from .results import dynamic_results, relaxation_results, static_results
+from .solvers.dynamic import DynamicProblem
 from .solvers.relaxation import RelaxationProblem
 from .solvers.static import StaticProblem
 
 
-def run_static(scene):
+def run_static(scene, progress=None):
     """Solve a static scene by Newton with load stepping."""
     model, elimination, force, (names, points) = build_static(scene)
     a = scene.analysis
@@ -16,7 +19,7 @@ def run_static(scene):
     return static_results(scene, model, names, points, displacement, problem.stats)
 
 
-def run_relaxation(scene):
+def run_relaxation(scene, progress=None):
     """Solve a static scene by damped dynamic relaxation (the full load from the start)."""
     model, elimination, force, (names, points) = build_static(scene)
     a = scene.analysis
@@ -27,9 +30,28 @@ def run_relaxation(scene):
     return relaxation_results(scene, model, names, points, displacement, problem.stats)
 
 
-RUNNERS = {"static": run_static, "relaxation": run_relaxation}
+def run_dynamic(scene, progress=None):
+    """Integrate a dynamic scene from rest; ``progress(t)`` is called after each step."""
+    model, constraints, elimination, gravity, other, (names, points) = build_dynamic(scene)
+    a = scene.analysis
+    problem = DynamicProblem(model, elimination, gravity, other, integrator=a.integrator,
+                             t_end=a.t_end, dt=a.dt, rho_inf=a.rho_inf, rtol=a.rtol,
+                             atol=a.atol, damping=a.damping, output_dt=a.output_dt,
+                             max_newton=a.max_iterations, newton_tolerance=a.tolerance,
+                             progress=progress)
+    trajectory = problem.solve()
+    matrix = constraints.matrix
+    residual = max((float(np.abs(matrix @ u).max(initial=0.0)) for u in trajectory.displacement),
+                   default=0.0)
+    return dynamic_results(scene, model, names, points, trajectory, problem.stats, residual)
 
 
-def run_scene(scene):
-    """Solve a validated scene and return its results dictionary (see :mod:`ancf2d.results`)."""
-    return RUNNERS[scene.analysis.type](scene)
+RUNNERS = {"static": run_static, "relaxation": run_relaxation, "dynamic": run_dynamic}
+
+
+def run_scene(scene, progress=None):
+    """Solve a validated scene and return its results dictionary (see :mod:`ancf2d.results`).
+
+    ``progress``, if given, is called with the simulated time during transient runs.
+    """
+    return RUNNERS[scene.analysis.type](scene, progress=progress)

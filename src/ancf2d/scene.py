@@ -697,6 +697,15 @@ def _check_gravity_density(key: str, scene: Mapping[str, Any]) -> None:
             )
 
 
+def _check_dynamic_density(key: str, scene: Mapping[str, Any]) -> None:
+    """A dynamic analysis needs the mass: material.density."""
+    if scene["analysis"]["type"] == "dynamic" and scene["material"]["density"] is None:
+        raise InputError(
+            f"{_join(key, 'material.density')}: required by analysis.type = \"dynamic\"; "
+            "give the density in kg/m^3"
+        )
+
+
 # ------------------------------------------------------------------------------------------
 # The schema
 # ------------------------------------------------------------------------------------------
@@ -765,6 +774,36 @@ ANALYSIS_TYPES: dict[str, Table] = {
             ),
         },
         doc="statics by damped dynamic relaxation, D = (4 pi / T) M (Eqs. 23-24)",
+    ),
+    "dynamic": Table(
+        {
+            "integrator": Key(
+                STR,
+                default="generalized-alpha",
+                choices=("generalized-alpha", "rk45", "central-difference"),
+                doc="time integrator",
+            ),
+            "t_end": Key(FLOAT, required=True, range=_POSITIVE, doc="s, end time"),
+            "dt": Key(FLOAT, default=1e-3, range=_POSITIVE, doc="s, step (first step of rk45)"),
+            "rho_inf": Key(
+                FLOAT, default=0.9, range=Range(ge=0, le=1),
+                doc="generalized-alpha spectral radius at infinity",
+            ),
+            "rtol": Key(FLOAT, default=1e-6, range=Range(gt=0, lt=1), doc="rk45 tolerance"),
+            "atol": Key(FLOAT, default=1e-9, range=_POSITIVE, doc="rk45 absolute tolerance"),
+            "damping": Key(
+                FLOAT, default=0.0, range=Range(ge=0), doc="1/s, mass-proportional D = alpha M"
+            ),
+            "output_dt": Key(FLOAT, default=0.01, range=_POSITIVE, doc="s, output sampling"),
+            "tolerance": Key(
+                FLOAT, default=1e-8, range=Range(gt=0, lt=1),
+                doc="generalized-alpha Newton tolerance (relative residual)",
+            ),
+            "max_iterations": Key(
+                INT, default=25, range=_AT_LEAST_ONE, doc="Newton iterations per step"
+            ),
+        },
+        doc="transient dynamics from rest in the undeformed state",
     ),
 }
 
@@ -852,7 +891,7 @@ SCHEMA = Table(
         "analysis": Tagged(ANALYSIS_TYPES, tag="type", default="static", required=True),
         "probes": MapOf(Key(VEC2, required=True), doc="m, points to report"),
     },
-    checks=(_check_gravity_density,),
+    checks=(_check_gravity_density, _check_dynamic_density),
 )
 
 
