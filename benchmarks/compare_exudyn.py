@@ -114,6 +114,20 @@ class SumKernel:
         parts = [k.force_and_tangent(u) for k in self.kernels]
         return sum(p[0] for p in parts), sum(p[1] for p in parts)
 
+    def tangent(self, u):
+        return self.force_and_tangent(u)[1]
+
+    def force_and_magnitude(self, u):
+        parts = [k.force_and_magnitude(u) for k in self.kernels]
+        return sum(p[0] for p in parts), sum(p[1] for p in parts)
+
+    def reduced_pattern(self, kept):
+        return self.kernels[0].reduced_pattern(kept)  # same mesh and DOF: the same pattern
+
+    def reduced_force_and_tangent(self, u, pattern):
+        parts = [k.reduced_force_and_tangent(u, pattern) for k in self.kernels]
+        return sum(p[0] for p in parts), sum(p[1] for p in parts)
+
 
 def split_quadrature_model(model, axial_points, bending_points):
     """A stand-in for ``model`` whose kernel integrates ½EAε² and ½EIκ² with their own

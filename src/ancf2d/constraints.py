@@ -179,17 +179,17 @@ class Elimination:
         return self.T.T.tocsr()
 
     @cached_property
-    def _selection(self):
+    def is_selection(self):
         """True when T only picks coordinates (supports that hold single coordinates)."""
         return self.T.nnz == self.T.shape[1]
 
     def reduce_vector(self, vector):
         """Tᵀ v."""
-        return vector[self.independent] if self._selection else self.Tt @ vector
+        return vector[self.independent] if self.is_selection else self.Tt @ vector
 
     def reduce_matrix(self, matrix):
         """Tᵀ A T for a sparse square matrix A (CSC)."""
-        if self._selection:
+        if self.is_selection:
             return matrix[self.independent][:, self.independent].tocsc()
         return (self.Tt @ matrix @ self.T).tocsc()
 

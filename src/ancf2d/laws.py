@@ -1,26 +1,145 @@
 """Strain-energy densities in terms of the position gradients at a quadrature point.
 
-Each law sees, at every quadrature point, m derivative vectors g_1 ... g_m of the position r
-(each a 2-vector) and returns the energy density W, its first derivatives ∂W/∂g_i and its second
-derivatives ∂²W/∂g_i∂g_j. The kernel turns these into forces and tangents for any element.
-Arrays carry the quadrature points in their leading axes ``...``.
+Each law sees, at one quadrature point, m = 2 derivative vectors g_1, g_2 of the position r
+(each a 2-vector, stored as the rows of a 2 x 2 array) and returns the energy density W, its
+first derivatives ∂W/∂g_i and its second derivatives ∂²W/∂g_i∂g_j. The kernel turns these into
+forces and tangents for any element.
+
+* :class:`PlaneStressStVenantKirchhoff`, g = (r_x, r_y): the paper's Eqs. (15)-(17).
+* :class:`ThinBeam`, g = (r', r''): the 1222 element's axial and bending energy.
 
 The laws are called with the *displacement* part h = g - g_ref of the gradients, g_ref being
 the exact undeformed value (the identity for a plane body, (e_x, 0) for a straight beam), and
 form the strains from h without cancellation: E = (h + hᵀ + h hᵀ)/2 rather than (g gᵀ - I)/2.
 With positions of order 1 m and strains of 1e-6 the difference is many digits of the force.
 
-* :class:`PlaneStressStVenantKirchhoff`, g = (r_x, r_y): the paper's Eqs. (15)-(17).
-* :class:`ThinBeam`, g = (r', r''): the 1222 element's axial and bending energy.
+Each law is one compiled point function (numba), ``point(h, parameters, first, second) -> W``,
+used by the kernel's element loop; the classes wrap it for arrays of points.
 """
 
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
+
+PLANE_STRESS, THIN_BEAM = 0, 1
+
+
+@njit(cache=True)
+def plane_stress_point(h, parameters, first, second):
+    """Plane-stress St. Venant-Kirchhoff at one point; fills ∂W/∂g, ∂²W/∂g∂g, returns W."""
+    young, nu = parameters[0], parameters[1]
+    c = young / (1.0 - nu * nu)
+    shear = 0.5 * c * (1.0 - nu)
+    e11 = h[0, 0] + 0.5 * (h[0, 0] * h[0, 0] + h[0, 1] * h[0, 1])
+    e22 = h[1, 1] + 0.5 * (h[1, 0] * h[1, 0] + h[1, 1] * h[1, 1])
+    e12 = 0.5 * (h[0, 1] + h[1, 0] + h[0, 0] * h[1, 0] + h[0, 1] * h[1, 1])
+    s11 = c * (e11 + nu * e22)
+    s22 = c * (e22 + nu * e11)
+    s12 = 2.0 * shear * e12
+    g10, g11 = 1.0 + h[0, 0], h[0, 1]  # g_1 = r_x
+    g20, g21 = h[1, 0], 1.0 + h[1, 1]  # g_2 = r_y
+    first[0, 0] = s11 * g10 + s12 * g20
+    first[0, 1] = s11 * g11 + s12 * g21
+    first[1, 0] = s12 * g10 + s22 * g20
+    first[1, 1] = s12 * g11 + s22 * g21
+    g1 = (g10, g11)
+    g2 = (g20, g21)
+    for a in range(2):
+        for b in range(2):
+            o11 = g1[a] * g1[b]
+            o22 = g2[a] * g2[b]
+            eye = 1.0 if a == b else 0.0
+            second[0, a, 0, b] = c * o11 + shear * o22 + s11 * eye
+            second[1, a, 1, b] = c * o22 + shear * o11 + s22 * eye
+            m12 = c * nu * g1[a] * g2[b] + shear * g2[a] * g1[b]
+            second[0, a, 1, b] = m12 + s12 * eye
+            second[1, b, 0, a] = m12 + s12 * eye
+    return 0.5 * (s11 * e11 + s22 * e22 + 2.0 * s12 * e12)
+
+
+@njit(cache=True)
+def thin_beam_point(h, parameters, first, second):
+    """Thin-beam axial + bending energy at one point; fills ∂W/∂g, ∂²W/∂g∂g, returns W."""
+    ea, ei = parameters[0], parameters[1]
+    a0, a1 = 1.0 + h[0, 0], h[0, 1]  # r'
+    b0, b1 = h[1, 0], h[1, 1]  # r''
+    gg = a0 * a0 + a1 * a1
+    norm = np.sqrt(gg)
+    eps = (2.0 * h[0, 0] + h[0, 0] * h[0, 0] + h[0, 1] * h[0, 1]) / (norm + 1.0)
+    cross = a0 * b1 - a1 * b0
+    kappa = cross / gg
+    t = (a0 / norm, a1 / norm)
+    a = (a0, a1)
+    jb = (-b1, b0)  # J b, J the rotation by +90°
+    ja = (-a1, a0)
+    jm = ((0.0, -1.0), (1.0, 0.0))
+    kappa_a = (-jb[0] / gg - 2.0 * cross * a0 / gg**2, -jb[1] / gg - 2.0 * cross * a1 / gg**2)
+    kappa_b = (ja[0] / gg, ja[1] / gg)
+    for c in range(2):
+        first[0, c] = ea * eps * t[c] + ei * kappa * kappa_a[c]
+        first[1, c] = ei * kappa * kappa_b[c]
+        for d in range(2):
+            eye = 1.0 if c == d else 0.0
+            eps_aa = (eye - t[c] * t[d]) / norm
+            kappa_aa = (2.0 * (jb[c] * a[d] + a[c] * jb[d]) / gg**2 - 2.0 * cross * eye / gg**2
+                        + 8.0 * cross * a[c] * a[d] / gg**3)
+            kappa_ab = -jm[c][d] / gg - 2.0 * a[c] * ja[d] / gg**2
+            second[0, c, 0, d] = (ea * (t[c] * t[d] + eps * eps_aa)
+                                  + ei * (kappa_a[c] * kappa_a[d] + kappa * kappa_aa))
+            mixed = ei * (kappa_a[c] * kappa_b[d] + kappa * kappa_ab)
+            second[0, c, 1, d] = mixed
+            second[1, d, 0, c] = mixed
+            second[1, c, 1, d] = ei * kappa_b[c] * kappa_b[d]
+    return 0.5 * (ea * eps * eps + ei * kappa * kappa)
+
+
+@njit(cache=True)
+def evaluate_point(law, h, parameters, first, second):
+    """Dispatch on the law's id (one compiled kernel serves every law)."""
+    if law == PLANE_STRESS:
+        return plane_stress_point(h, parameters, first, second)
+    return thin_beam_point(h, parameters, first, second)
+
+
+@njit(cache=True)
+def _evaluate_many(law, hs, parameters, energy, first, second):
+    for k in range(hs.shape[0]):
+        energy[k] = evaluate_point(law, hs[k], parameters, first[k], second[k])
+
+
+class _Law:
+    """Array wrapper around a compiled point law."""
+
+    law_id = -1
+
+    @property
+    def parameters(self):
+        raise NotImplementedError
+
+    def second(self, h):
+        """W (…), ∂W/∂g (…, 2, 2) and ∂²W/∂g_i^c∂g_j^d (…, 2, 2, 2, 2) ordered (i, c, j, d)."""
+        h = np.asarray(h, float)
+        shape = h.shape[:-2]
+        flat = np.ascontiguousarray(h.reshape(-1, 2, 2))
+        energy = np.empty(len(flat))
+        first = np.empty((len(flat), 2, 2))
+        second = np.empty((len(flat), 2, 2, 2, 2))
+        _evaluate_many(self.law_id, flat, self.parameters, energy, first, second)
+        return (energy.reshape(shape), first.reshape(shape + (2, 2)),
+                second.reshape(shape + (2, 2, 2, 2)))
+
+    def energy(self, h):
+        """Energy density W."""
+        return self.second(h)[0]
+
+    def first(self, h):
+        """∂W/∂g_i (rows i)."""
+        return self.second(h)[1]
 
 
 @dataclass(frozen=True)
-class PlaneStressStVenantKirchhoff:
+class PlaneStressStVenantKirchhoff(_Law):
     """Plane-stress St. Venant-Kirchhoff energy per undeformed volume (Eqs. 15-17).
 
     With F = [r_x r_y] the Green-Lagrange strain is E = (FᵀF - I)/2 and
@@ -28,7 +147,10 @@ class PlaneStressStVenantKirchhoff:
         W = E_mod/(2(1-ν²)) (E11² + E22² + 2ν E11 E22) + 2G E12²,   G = E_mod/(2(1+ν)),
 
     which is Eq. (15)'s εᵀ𝐄ε/2 with the tensor shear ε_3 = r_x·r_y/2 and the entry 2(1-ν) of
-    Eq. (17). Units: J/m³ (multiply by the thickness for J/m²).
+    Eq. (17). ∂W/∂g_i = Σ_j S_ij g_j (the columns of the first Piola-Kirchhoff stress F S) and
+    ∂²W/∂g_i^c ∂g_j^d = S_ij δ_cd + M_ij[c, d] with M_11 = c g1 g1ᵀ + G g2 g2ᵀ,
+    M_22 = c g2 g2ᵀ + G g1 g1ᵀ, M_12 = cν g1 g2ᵀ + G g2 g1ᵀ, c = E_mod/(1-ν²).
+    Units: J/m³ (the kernel multiplies by the thickness).
 
     Parameters
     ----------
@@ -40,61 +162,16 @@ class PlaneStressStVenantKirchhoff:
 
     young: float
     poisson: float
-
+    law_id = PLANE_STRESS
     reference = np.eye(2)
 
-    def stress(self, h):
-        """Second Piola-Kirchhoff stress S (…, 2, 2) and Green-Lagrange strain E (…, 2, 2)."""
-        c = self.young / (1.0 - self.poisson**2)
-        strain = 0.5 * (h + np.swapaxes(h, -1, -2) + np.einsum("...ic,...jc->...ij", h, h))
-        e11, e22, e12 = strain[..., 0, 0], strain[..., 1, 1], strain[..., 0, 1]
-        s = np.empty_like(strain)
-        s[..., 0, 0] = c * (e11 + self.poisson * e22)
-        s[..., 1, 1] = c * (e22 + self.poisson * e11)
-        s[..., 0, 1] = s[..., 1, 0] = c * (1.0 - self.poisson) * e12
-        return s, strain
-
-    def energy(self, h):
-        """Energy density W, J/m³."""
-        s, strain = self.stress(h)
-        return 0.5 * np.einsum("...ij,...ij->...", s, strain)
-
-    def first(self, h):
-        """∂W/∂g_i = Σ_j S_ij g_j (the columns of the first Piola-Kirchhoff stress F S)."""
-        s, _ = self.stress(h)
-        return np.einsum("...ij,...jc->...ic", s, h + self.reference)
-
-    def second(self, h):
-        """W, ∂W/∂g (…, 2, 2) and ∂²W/∂g_i^c∂g_j^d (…, 2, 2, 2, 2) ordered (i, c, j, d).
-
-        ∂²W/∂g_i^c ∂g_j^d = S_ij δ_cd + M_ij[c, d] with the material part
-        M_11 = c g1 g1ᵀ + G g2 g2ᵀ, M_22 = c g2 g2ᵀ + G g1 g1ᵀ, M_12 = cν g1 g2ᵀ + G g2 g1ᵀ.
-        """
-        c = self.young / (1.0 - self.poisson**2)
-        shear = 0.5 * c * (1.0 - self.poisson)
-        s, strain = self.stress(h)
-        g = h + self.reference
-        energy = 0.5 * np.einsum("...ij,...ij->...", s, strain)
-        first = np.einsum("...ij,...jc->...ic", s, g)
-        g1, g2 = g[..., 0, :], g[..., 1, :]
-        o11 = g1[..., :, None] * g1[..., None, :]
-        o22 = g2[..., :, None] * g2[..., None, :]
-        o12 = g1[..., :, None] * g2[..., None, :]
-        second = np.empty(h.shape[:-2] + (2, 2, 2, 2))
-        eye = np.eye(2)
-        second[..., 0, :, 0, :] = c * o11 + shear * o22 + s[..., 0, 0, None, None] * eye
-        second[..., 1, :, 1, :] = c * o22 + shear * o11 + s[..., 1, 1, None, None] * eye
-        m12 = c * self.poisson * o12 + shear * np.swapaxes(o12, -1, -2)
-        second[..., 0, :, 1, :] = m12 + s[..., 0, 1, None, None] * eye
-        second[..., 1, :, 0, :] = np.swapaxes(m12, -1, -2) + s[..., 0, 1, None, None] * eye
-        return energy, first, second
-
-
-_J = np.array([[0.0, -1.0], [1.0, 0.0]])  # rotation by +90 degrees
+    @property
+    def parameters(self):
+        return np.array([self.young, self.poisson], float)
 
 
 @dataclass(frozen=True)
-class ThinBeam:
+class ThinBeam(_Law):
     """Axial and bending energy per undeformed length of the planar ANCF thin beam (1222).
 
         W = ½ EA ε² + ½ EI κ²,   ε = |r'| - 1,   κ = (r' × r'') / |r'|²,
@@ -113,62 +190,9 @@ class ThinBeam:
 
     axial_stiffness: float
     bending_stiffness: float
+    law_id = THIN_BEAM
     reference = np.array([[1.0, 0.0], [0.0, 0.0]])
 
-    @staticmethod
-    def measures(h):
-        """Axial strain ε and curvature κ (1/m) from the displacement part h of (r', r'')."""
-        a = h[..., 0, :] + (1.0, 0.0)
-        b = h[..., 1, :]
-        norm = np.sqrt(np.einsum("...c,...c->...", a, a))
-        hx, hy = h[..., 0, 0], h[..., 0, 1]
-        eps = (2.0 * hx + hx**2 + hy**2) / (norm + 1.0)  # |r'| - 1 without cancellation
-        cross = a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]
-        return eps, cross / norm**2, norm, a, b
-
-    def energy(self, h):
-        """Energy density W, J/m."""
-        eps, kappa = self.measures(h)[:2]
-        return 0.5 * (self.axial_stiffness * eps**2 + self.bending_stiffness * kappa**2)
-
-    def first(self, h):
-        """∂W/∂r' and ∂W/∂r'' stacked as (…, 2, 2)."""
-        return self.second(h)[1]
-
-    def second(self, h):
-        """W, ∂W/∂g (…, 2, 2) and ∂²W/∂g_i^c ∂g_j^d (…, 2, 2, 2, 2)."""
-        ea, ei = self.axial_stiffness, self.bending_stiffness
-        eps, kappa, norm, a, b = self.measures(h)
-        gg = norm**2
-        t = a / norm[..., None]
-        cross = kappa * gg
-        jb = b @ _J.T  # J b
-        ja = a @ _J.T  # J a
-        # derivatives of ε and κ with respect to a = r' and b = r''
-        kappa_a = -jb / gg[..., None] - 2.0 * cross[..., None] * a / gg[..., None] ** 2
-        kappa_b = ja / gg[..., None]
-        outer = np.einsum
-        eye = np.eye(2)
-        eps_aa = (eye - outer("...c,...d->...cd", t, t)) / norm[..., None, None]
-        kappa_aa = (2.0 * (outer("...c,...d->...cd", jb, a) + outer("...c,...d->...cd", a, jb))
-                    / gg[..., None, None] ** 2
-                    - 2.0 * cross[..., None, None] * eye / gg[..., None, None] ** 2
-                    + 8.0 * cross[..., None, None] * outer("...c,...d->...cd", a, a)
-                    / gg[..., None, None] ** 3)
-        kappa_ab = -_J / gg[..., None, None] - 2.0 * outer("...c,...d->...cd", a, ja) / gg[
-            ..., None, None] ** 2
-
-        energy = 0.5 * (ea * eps**2 + ei * kappa**2)
-        first = np.empty(h.shape)
-        first[..., 0, :] = ea * eps[..., None] * t + ei * kappa[..., None] * kappa_a
-        first[..., 1, :] = ei * kappa[..., None] * kappa_b
-        second = np.empty(h.shape[:-2] + (2, 2, 2, 2))
-        second[..., 0, :, 0, :] = (ea * (outer("...c,...d->...cd", t, t)
-                                         + eps[..., None, None] * eps_aa)
-                                   + ei * (outer("...c,...d->...cd", kappa_a, kappa_a)
-                                           + kappa[..., None, None] * kappa_aa))
-        ab = ei * (outer("...c,...d->...cd", kappa_a, kappa_b) + kappa[..., None, None] * kappa_ab)
-        second[..., 0, :, 1, :] = ab
-        second[..., 1, :, 0, :] = np.swapaxes(ab, -1, -2)
-        second[..., 1, :, 1, :] = ei * outer("...c,...d->...cd", kappa_b, kappa_b)
-        return energy, first, second
+    @property
+    def parameters(self):
+        return np.array([self.axial_stiffness, self.bending_stiffness], float)

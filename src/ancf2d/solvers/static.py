@@ -7,7 +7,9 @@ Each load step starts from the last converged state; a step whose Newton iterati
 (non-finite or growing residual, a singular tangent, too many iterations) is cut back to half
 and retried, and the step grows back (doubling, up to the initial increment) after easy steps.
 A step is converged when the residual, relative to the full external load, is below
-``tolerance`` and the last increment is small compared with the size of the body.
+``tolerance`` and the last increment is small compared with the size of the body. Where the
+tolerance asks for more than the arithmetic can give, the residual's round-off floor (100 ε
+times the sum of the magnitudes of the force contributions) takes its place.
 """
 
 import time
@@ -68,6 +70,9 @@ class StaticProblem:
         self.increment_tolerance = (increment_tolerance if increment_tolerance is not None
                                     else max(np.sqrt(self.tolerance), 1e-12) * extent)
         self.stats = StaticStats()
+        # supports that only remove coordinates: assemble the reduced tangent directly
+        self._pattern = (model.kernel.reduced_pattern(elimination.independent)
+                         if elimination.is_selection else None)
 
     def residual(self, z, load_factor):
         """Reduced residual Tᵀ(Q(u) - λ Q_e)."""
@@ -75,34 +80,56 @@ class StaticProblem:
         return self.elimination.reduce_vector(self.model.kernel.force(u) - load_factor
                                               * self.external_force)
 
-    def _newton(self, z, load_factor, reduced_load):
-        """Newton iterations at a fixed load factor. Returns (z, iterations, residual, ok)."""
+    def _residual_and_floor(self, z, load_factor):
+        """Reduced residual and its round-off floor, 100 ε ‖Tᵀ(|Q| + λ|Q_e|)‖ summed by parts."""
+        elim = self.elimination
+        force, magnitude = self.model.kernel.force_and_magnitude(elim.expand(z))
+        residual = elim.reduce_vector(force - load_factor * self.external_force)
+        scale = elim.reduce_vector(magnitude + load_factor * np.abs(self.external_force))
+        return residual, 100.0 * np.finfo(float).eps * np.linalg.norm(scale)
+
+    def _correction(self, z, residual):
+        """Newton correction -K_r⁻¹ r at z, or None when the tangent is singular."""
         elim, kernel = self.elimination, self.model.kernel
+        u = elim.expand(z)
+        try:
+            if self._pattern is not None:
+                _, data = kernel.reduced_force_and_tangent(u, self._pattern)
+                return self._pattern.solve(data, -residual)
+            return spla.splu(elim.reduce_matrix(kernel.tangent(u))).solve(-residual)
+        except (RuntimeError, np.linalg.LinAlgError):
+            return None
+
+    def _newton(self, z, load_factor, reduced_load):
+        """Newton iterations at a fixed load factor. Returns (z, iterations, residual, ok).
+
+        The residual is evaluated after every update (a force-only pass), so a converged
+        iterate costs no extra tangent.
+        """
         scale = np.linalg.norm(reduced_load)
-        previous = np.inf
+        residual, floor = self._residual_and_floor(z, load_factor)
+        norm = np.linalg.norm(residual) / scale
         growth = 0
         for iteration in range(1, self.max_iterations + 1):
-            force, tangent = kernel.force_and_tangent(elim.expand(z))
-            residual = elim.reduce_vector(force - load_factor * self.external_force)
+            dz = self._correction(z, residual)
+            if dz is None or not np.all(np.isfinite(dz)):
+                return z, iteration, norm, False
+            z = z + dz
+            self.stats.newton_iterations += 1
+            previous = norm
+            residual, floor = self._residual_and_floor(z, load_factor)
             norm = np.linalg.norm(residual) / scale
             if not np.isfinite(norm):
                 return z, iteration, norm, False
             growth = growth + 1 if norm > previous else 0
-            if growth >= 3 or norm > 1e6 * max(previous, 1.0) and iteration > 1:
+            if growth >= 3 or norm > 1e6 * max(previous, 1.0):
                 return z, iteration, norm, False
-            previous = norm
-            try:
-                dz = spla.splu(elim.reduce_matrix(tangent)).solve(-residual)
-            except RuntimeError:  # singular tangent
-                return z, iteration, norm, False
-            if not np.all(np.isfinite(dz)):
-                return z, iteration, norm, False
-            z = z + dz
-            self.stats.newton_iterations += 1
-            if norm <= self.tolerance and np.linalg.norm(dz) <= self.increment_tolerance:
+            # converged: residual below the tolerance, or at its round-off floor, with a small
+            # last increment
+            if (norm <= max(self.tolerance, floor / scale)
+                    and np.linalg.norm(dz) <= self.increment_tolerance):
                 return z, iteration, norm, True
-        norm = np.linalg.norm(self.residual(z, load_factor)) / scale
-        return z, self.max_iterations, norm, norm <= self.tolerance
+        return z, self.max_iterations, norm, False
 
     def solve(self, initial=None):
         """Run the load stepping from ``initial`` (default: undeformed).
