@@ -8,7 +8,7 @@ Each load step starts from the last converged state; a step whose Newton iterati
 and retried, and the step grows back (doubling, up to the initial increment) after easy steps.
 A step is converged when the residual, relative to the full external load, is below
 ``tolerance`` and the last increment is small compared with the size of the body. Where the
-tolerance asks for more than the arithmetic can give, the residual's round-off floor (100 ε
+tolerance asks for more than the arithmetic can give, the residual's round-off floor (1000 ε
 times the sum of the magnitudes of the force contributions) takes its place.
 """
 
@@ -81,12 +81,12 @@ class StaticProblem:
                                               * self.external_force)
 
     def _residual_and_floor(self, z, load_factor):
-        """Reduced residual and its round-off floor, 100 ε ‖Tᵀ(|Q| + λ|Q_e|)‖ summed by parts."""
+        """Reduced residual and its round-off floor, 1000 ε ‖Tᵀ(|Q| + λ|Q_e|)‖ summed by parts."""
         elim = self.elimination
         force, magnitude = self.model.kernel.force_and_magnitude(elim.expand(z))
         residual = elim.reduce_vector(force - load_factor * self.external_force)
         scale = elim.reduce_vector(magnitude + load_factor * np.abs(self.external_force))
-        return residual, 100.0 * np.finfo(float).eps * np.linalg.norm(scale)
+        return residual, 1000.0 * np.finfo(float).eps * np.linalg.norm(scale)
 
     def _correction(self, z, residual):
         """Newton correction -K_r⁻¹ r at z, or None when the tangent is singular."""
