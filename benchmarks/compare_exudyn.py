@@ -121,11 +121,11 @@ class SumKernel:
         parts = [k.force_and_magnitude(u) for k in self.kernels]
         return sum(p[0] for p in parts), sum(p[1] for p in parts)
 
-    def reduced_pattern(self, kept):
-        return self.kernels[0].reduced_pattern(kept)  # same mesh and DOF: the same pattern
+    def reduced_pattern(self, elimination):
+        return self.kernels[0].reduced_pattern(elimination)  # same mesh and DOF: same pattern
 
-    def reduced_force_and_tangent(self, u, pattern):
-        parts = [k.reduced_force_and_tangent(u, pattern) for k in self.kernels]
+    def tangent_data(self, u):
+        parts = [k.tangent_data(u) for k in self.kernels]
         return sum(p[0] for p in parts), sum(p[1] for p in parts)
 
 

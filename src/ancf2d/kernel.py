@@ -13,10 +13,11 @@ lost to round-off in the absolute coordinates. A law gives W(g), ∂W/∂g and �
     Q_a = Σ_q w_q Σ_i D_ia ∂W/∂g_i,      K_ab = Σ_q w_q Σ_ij D_ia ∂²W/∂g_i∂g_j D_jb   (2 x 2 blocks)
 
 are Eq. (18) and its consistent tangent. One compiled loop (numba) runs over the elements and
-their points and scatters each element's entries through a map built once: into the CSR data
-of the full tangent, or straight into a reduced matrix (:meth:`ElasticKernel.reduced_pattern`)
-when the supports only remove coordinates. Small problems are thereby not dominated by the
-per-call overhead of many small array operations, and large ones do no temporary work.
+their points and scatters each element's entries through a map built once into the CSR data of
+the tangent; a sparse operator, also built once, takes that data to the storage of the reduced
+tangent Tᵀ K T of the supports (:class:`ReducedPattern`). Small problems are thereby not
+dominated by the per-call overhead of many small array operations, and large ones do no
+temporary work.
 """
 
 import numpy as np
@@ -101,11 +102,11 @@ def _element_loop(derivatives, weights, elements, displacement, law, parameters,
 
 
 @njit(cache=True)
-def _banded_ldlt_solve(band_matrix, rhs):
-    """Solve A x = rhs for symmetric A in lower band storage, by LDLᵀ without pivoting.
+def _banded_ldlt_factor(band_matrix):
+    """LDLᵀ without pivoting of a symmetric matrix in lower band storage, in place.
 
-    ``band_matrix[k, j] = A[j + k, j]`` (k = 0 … b); it is overwritten by the factors. Returns
-    x, or an empty array when a pivot vanishes (the caller then reports a singular tangent).
+    ``band_matrix[k, j] = A[j + k, j]`` (k = 0 … b) becomes L below and D on row 0. Returns
+    False when a pivot vanishes (the matrix is singular to working precision).
     """
     b = band_matrix.shape[0] - 1
     n = band_matrix.shape[1]
@@ -118,40 +119,100 @@ def _banded_ldlt_solve(band_matrix, rhs):
             ljk = band_matrix[j - k, k]
             d -= ljk * ljk * band_matrix[0, k]
         if abs(d) <= 1e-14 * scale:
-            return np.empty(0)
+            return False
         band_matrix[0, j] = d
         for i in range(j + 1, min(n, j + b + 1)):
             s = band_matrix[i - j, j]
             for k in range(max(0, i - b), j):
                 s -= band_matrix[i - k, k] * band_matrix[j - k, k] * band_matrix[0, k]
             band_matrix[i - j, j] = s / d
+    return True
+
+
+@njit(cache=True)
+def _banded_ldlt_substitute(factors, rhs):
+    """Solve L D Lᵀ x = rhs with the factors of :func:`_banded_ldlt_factor`."""
+    b = factors.shape[0] - 1
+    n = factors.shape[1]
     x = rhs.copy()
-    for i in range(n):  # L y = rhs
-        for k in range(max(0, i - b), i):
-            x[i] -= band_matrix[i - k, k] * x[k]
     for i in range(n):
-        x[i] /= band_matrix[0, i]
-    for i in range(n - 1, -1, -1):  # Lᵀ x = y
+        for k in range(max(0, i - b), i):
+            x[i] -= factors[i - k, k] * x[k]
+    for i in range(n):
+        x[i] /= factors[0, i]
+    for i in range(n - 1, -1, -1):
         for k in range(i + 1, min(n, i + b + 1)):
-            x[i] -= band_matrix[k - i, i] * x[k]
+            x[i] -= factors[k - i, i] * x[k]
     return x
 
 
-class ReducedPattern:
-    """A tangent restricted to kept coordinates, assembled straight into its storage.
+class _BandFactorization:
+    """A factorised banded reduced matrix; ``solve(rhs)`` in the reduced numbering."""
 
-    Built by :meth:`ElasticKernel.reduced_pattern`. The storage is either CSR (``kind ==
-    "csr"``, factorised by SuperLU) or the lower band of the symmetric matrix with its rows and
-    columns permuted by reverse Cuthill-McKee (``kind == "banded"``, a compiled band LDLᵀ),
-    chosen by the cost of the factorisation (n b² <= 2e7 flops): strips and beams are banded.
+    def __init__(self, factors, order):
+        self._factors, self._order = factors, order
+
+    def solve(self, rhs):
+        x = _banded_ldlt_substitute(self._factors, np.ascontiguousarray(rhs[self._order]))
+        out = np.empty_like(x)
+        out[self._order] = x
+        return out
+
+
+@njit(cache=True)
+def _reduction_triplets(k_indptr, k_indices, t_indptr, t_indices, t_data):
+    """Entries of Tᵀ K T: for every stored K entry p = (a, b) and every pair of T entries
+    T[a, i], T[b, j], the triplet (i, j, p, T[a, i] T[b, j])."""
+    count = 0
+    for a in range(len(k_indptr) - 1):
+        na = t_indptr[a + 1] - t_indptr[a]
+        for p in range(k_indptr[a], k_indptr[a + 1]):
+            b = k_indices[p]
+            count += na * (t_indptr[b + 1] - t_indptr[b])
+    rows = np.empty(count, np.int64)
+    cols = np.empty(count, np.int64)
+    source = np.empty(count, np.int64)
+    weight = np.empty(count)
+    k = 0
+    for a in range(len(k_indptr) - 1):
+        for p in range(k_indptr[a], k_indptr[a + 1]):
+            b = k_indices[p]
+            for qa in range(t_indptr[a], t_indptr[a + 1]):
+                for qb in range(t_indptr[b], t_indptr[b + 1]):
+                    rows[k] = t_indices[qa]
+                    cols[k] = t_indices[qb]
+                    source[k] = p
+                    weight[k] = t_data[qa] * t_data[qb]
+                    k += 1
+    return rows, cols, source, weight
+
+
+class ReducedPattern:
+    """The reduced tangent Tᵀ K T of an elimination, with its storage chosen once.
+
+    A sparse operator built once maps the kernel's CSR data of K straight to the storage of
+    Tᵀ K T. The storage is either CSR (``kind == "csr"``, factorised by SuperLU) or the lower
+    band of the symmetric matrix with its rows and columns permuted by reverse Cuthill-McKee
+    (``kind == "banded"``, a compiled band LDLᵀ), chosen by the cost of the factorisation
+    (n b² <= 2e7 flops): strips and beams are banded.
+
+    Parameters
+    ----------
+    indptr, indices : ndarray
+        CSR pattern of K (n x n).
+    T : scipy.sparse matrix, shape (n, m)
+        The elimination's map from independent to all coordinates.
     """
 
-    def __init__(self, kept, rows, cols, element_index, n_elements, block):
+    def __init__(self, indptr, indices, T):
         from scipy.sparse.csgraph import reverse_cuthill_mckee
 
-        self.kept = kept
-        m = len(kept)
+        T = sp.csr_matrix(T)
+        m = T.shape[1]
         self.size = m
+        rows, cols, source, weight = _reduction_triplets(
+            indptr.astype(np.int64), indices.astype(np.int64), T.indptr.astype(np.int64),
+            T.indices.astype(np.int64), T.data.astype(float))
         graph = sp.csr_matrix((np.ones(len(rows)), (rows, cols)), shape=(m, m))
         order = reverse_cuthill_mckee(graph, symmetric_mode=True)
         position = np.empty(m, np.int64)
@@ -162,42 +223,48 @@ class ReducedPattern:
             self.order, self.band = order, band
             self.shape = (band + 1, m)  # lower band: [i - j, j] for i >= j
             pr, pc = position[rows], position[cols]
-            targets = np.where(pr >= pc, (pr - pc) * m + pc, -1)
+            lower = pr >= pc
+            targets = ((pr - pc) * m + pc)[lower]
+            source, weight = source[lower], weight[lower]
         else:
-            key, inverse = np.unique(rows * m + cols, return_inverse=True)
+            key, targets = np.unique(rows * m + cols, return_inverse=True)
             csr_rows, csr_cols = np.divmod(key, m)
             self.indptr = np.searchsorted(csr_rows, np.arange(m + 1))
             self.indices = csr_cols.astype(np.int32)
             self.shape = (len(key),)
-            targets = inverse
-        scatter = np.full(n_elements * block, -1, np.int64)
-        scatter[element_index] = targets  # entries above the band's diagonal stay -1
-        self.scatter = scatter.reshape(n_elements, block)
+        self._operator = sp.csr_matrix((weight, (targets, source)),
+                                       shape=(int(np.prod(self.shape)), len(indices)))
 
-    def empty(self):
-        """Zeroed storage for one assembly."""
-        return np.zeros(int(np.prod(self.shape)))
+    def reduce(self, data):
+        """Storage of Tᵀ K T from the CSR data of K (in the kernel's pattern)."""
+        return self._operator @ data
 
-    def solve(self, data, rhs):
-        """Solve K x = rhs for the assembled data (band LDLᵀ or sparse LU); data is consumed.
+    def factorize(self, data):
+        """Factorise reduced storage ``data`` (consumed); returns an object with ``solve(b)``.
 
         Raises
         ------
         numpy.linalg.LinAlgError, RuntimeError
-            When the tangent is singular.
+            When the matrix is singular.
         """
         if self.kind == "banded":
-            x = _banded_ldlt_solve(data.reshape(self.shape), np.ascontiguousarray(rhs[self.order]))
-            if len(x) != len(rhs):
-                raise np.linalg.LinAlgError("singular tangent (zero pivot)")
-            out = np.empty_like(x)
-            out[self.order] = x
-            return out
+            factors = data.reshape(self.shape)
+            if not _banded_ldlt_factor(factors):
+                raise np.linalg.LinAlgError("singular matrix (zero pivot)")
+            return _BandFactorization(factors, self.order)
         import scipy.sparse.linalg as spla
 
-        matrix = sp.csc_matrix(sp.csr_matrix((data, self.indices, self.indptr),
-                                             shape=(self.size, self.size)))
-        return spla.splu(matrix).solve(rhs)
+        return spla.splu(self.as_sparse(data).tocsc())
+
+    def as_sparse(self, data):
+        """The reduced matrix as a scipy sparse matrix (CSR storage only; for diagnostics)."""
+        if self.kind == "banded":
+            raise ValueError("banded storage: no sparse view")
+        return sp.csr_matrix((data, self.indices, self.indptr), shape=(self.size, self.size))
+
+    def solve(self, data, rhs):
+        """Solve (Tᵀ K T) x = rhs for reduced storage ``data`` (consumed)."""
+        return self.factorize(data).solve(rhs)
 
 
 class ElasticKernel:
@@ -289,25 +356,22 @@ class ElasticKernel:
         """Consistent tangent K = ∂Q/∂e (CSR)."""
         return self.force_and_tangent(displacement)[1]
 
-    def reduced_pattern(self, kept):
-        """A :class:`ReducedPattern` for the tangent restricted to the coordinates ``kept``.
-
-        Built once per set of kept coordinates and cached.
-        """
-        kept = np.asarray(kept, np.int64)
-        key = kept.tobytes()
-        if key not in self._patterns:
-            column = np.full(self.n, -1, np.int64)
-            column[kept] = np.arange(len(kept))
-            rows, cols = column[self._rows], column[self._cols]
-            keep = (rows >= 0) & (cols >= 0)
-            nel, _, _, nb = self._shape
-            self._patterns[key] = ReducedPattern(kept, rows[keep], cols[keep],
-                                                 np.flatnonzero(keep), nel, 4 * nb * nb)
-        return self._patterns[key]
-
-    def reduced_force_and_tangent(self, displacement, pattern):
-        """Full force and the tangent's data in ``pattern``'s storage."""
-        data = pattern.empty()
-        _, force = self._run(displacement, True, pattern.scatter, data)
+    def tangent_data(self, displacement):
+        """Elastic force and the CSR data of the tangent in the kernel's fixed pattern."""
+        data = np.zeros(self._nnz)
+        _, force = self._run(displacement, True, self._scatter, data)
         return force, data
+
+    def pattern_data(self, matrix):
+        """The entries of a sparse matrix at the kernel's pattern positions (e.g. the mass
+        matrix, whose pattern is the same element coupling)."""
+        rows = np.repeat(np.arange(self.n), np.diff(self._indptr))
+        return np.asarray(sp.csr_matrix(matrix)[rows, self._indices]).ravel()
+
+    def reduced_pattern(self, elimination):
+        """The :class:`ReducedPattern` of Tᵀ K T for an elimination (built once, cached)."""
+        key = id(elimination)
+        if key not in self._patterns:
+            self._patterns[key] = (elimination, ReducedPattern(self._indptr, self._indices,
+                                                               elimination.T))
+        return self._patterns[key][1]

@@ -21,6 +21,9 @@ starts at rest in the undeformed configuration.
   is treated implicitly in closed form since D = α M). Stable for h < 2/ω_max (undamped), ω_max
   the highest eigenfrequency of the constrained system.
 
+Mass and tangent are reduced by the support elimination's operator built once
+(:class:`~ancf2d.kernel.ReducedPattern`): band LDLᵀ for strips and beams, SuperLU otherwise.
+
 An explicit run that produces a non-finite state, or whose total energy grows beyond a hundred
 times the energy scale of the run, stops with :class:`~ancf2d.errors.SolverError`, giving the
 estimated critical step 2/ω_max.
@@ -36,7 +39,6 @@ import time
 from dataclasses import dataclass, field
 
 import numpy as np
-import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
 from ..errors import InputError, SolverError
@@ -121,11 +123,12 @@ class DynamicProblem:
         self.max_newton, self.newton_tolerance = int(max_newton), float(newton_tolerance)
         self.progress = progress
         self.stats = DynamicStats()
-        T = elimination.T
-        self.T = T
-        self.mass = elimination.reduce_matrix(model.mass_matrix)
-        self._mass_lu = spla.splu(self.mass)
-        self.load = T.T @ (self.gravity_force + self.other_force)
+        kernel = model.kernel
+        self._pattern = kernel.reduced_pattern(elimination)
+        self._mass_data = self._pattern.reduce(kernel.pattern_data(model.mass_matrix))
+        self.mass = elimination.reduce_matrix(model.mass_matrix)  # for products
+        self._mass_lu = self._pattern.factorize(self._mass_data.copy())
+        self.load = elimination.reduce_vector(self.gravity_force + self.other_force)
         self.trajectory = Trajectory()
         self._dissipated = 0.0
 
@@ -136,7 +139,7 @@ class DynamicProblem:
     def internal(self, z):
         """Reduced elastic force Tᵀ Q(u)."""
         self.stats.force_evaluations += 1
-        return self.T.T @ self.model.kernel.force(self.expand(z))
+        return self.elimination.reduce_vector(self.model.kernel.force(self.expand(z)))
 
     def acceleration(self, z, v):
         """z'' = M_r⁻¹ (Tᵀ(Q_e − Q)) − α z'."""
@@ -261,11 +264,11 @@ class DynamicProblem:
                     converged = True
                     break
                 if lu is None or (previous is not None and norm > 0.1 * previous):
-                    stiffness = self.elimination.reduce_matrix(
-                        self.model.kernel.tangent(self.expand(z_mid)))
-                    matrix = ((1.0 - am) / (beta * h * h) + (1.0 - af) * gamma * self.damping
-                              / (beta * h)) * self.mass + (1.0 - af) * stiffness
-                    lu = spla.splu(sp.csc_matrix(matrix))
+                    _, stiffness = self.model.kernel.tangent_data(self.expand(z_mid))
+                    mass_factor = ((1.0 - am) / (beta * h * h)
+                                   + (1.0 - af) * gamma * self.damping / (beta * h))
+                    lu = self._pattern.factorize(mass_factor * self._mass_data
+                                                 + (1.0 - af) * self._pattern.reduce(stiffness))
                     self.stats.jacobian_evaluations += 1
                 z_new = z_new - lu.solve(residual)
                 self.stats.newton_iterations += 1

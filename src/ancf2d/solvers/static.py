@@ -16,7 +16,6 @@ import time
 from dataclasses import dataclass, field
 
 import numpy as np
-import scipy.sparse.linalg as spla
 
 from ..errors import SolverError
 
@@ -70,9 +69,7 @@ class StaticProblem:
         self.increment_tolerance = (increment_tolerance if increment_tolerance is not None
                                     else max(np.sqrt(self.tolerance), 1e-12) * extent)
         self.stats = StaticStats()
-        # supports that only remove coordinates: assemble the reduced tangent directly
-        self._pattern = (model.kernel.reduced_pattern(elimination.independent)
-                         if elimination.is_selection else None)
+        self._pattern = model.kernel.reduced_pattern(elimination)
 
     def residual(self, z, load_factor):
         """Reduced residual Tᵀ(Q(u) - λ Q_e)."""
@@ -93,10 +90,8 @@ class StaticProblem:
         elim, kernel = self.elimination, self.model.kernel
         u = elim.expand(z)
         try:
-            if self._pattern is not None:
-                _, data = kernel.reduced_force_and_tangent(u, self._pattern)
-                return self._pattern.solve(data, -residual)
-            return spla.splu(elim.reduce_matrix(kernel.tangent(u))).solve(-residual)
+            _, data = kernel.tangent_data(u)
+            return self._pattern.solve(self._pattern.reduce(data), -residual)
         except (RuntimeError, np.linalg.LinAlgError):
             return None
 
