@@ -1,6 +1,7 @@
 """The ``ancf2d`` command line.
 
 ``ancf2d run SCENE.toml [--json] [--set KEY=VALUE ...] [--output FILE]``
+``[--vtk DIR] [--png FILE] [--gif FILE] [--subdivide K] [--field NAME] [--size WxH]``
 
 Exit status: 0 success; 2 bad input (one line ``error: ...`` on stderr naming the key, value or
 file); 3 the solver failed (the message says what was last converged). Heavy modules are
@@ -20,6 +21,20 @@ class _Parser(argparse.ArgumentParser):
         self.exit(EXIT_INPUT, f"error: {message} (see 'ancf2d --help')\n")
 
 
+#: Colour fields of --png/--gif (kept here so that --help needs no pyvista).
+_COLOR_FIELDS = ("von_mises", "displacement", "Sxx", "Syy", "Sxy", "Exx", "Eyy", "Exy")
+
+
+def _subdivide(text):
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from None
+    if not 1 <= value <= 64:
+        raise argparse.ArgumentTypeError(f"{value} is out of range 1 ... 64")
+    return value
+
+
 def _parser():
     from . import __version__
 
@@ -32,6 +47,24 @@ def _parser():
     run.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                      help="override a scene key, e.g. mesh.rectangle.nx=8 (repeatable)")
     run.add_argument("-o", "--output", metavar="FILE", help="also write the results JSON here")
+    out = run.add_argument_group("pictures and files (see README, 'Output')")
+    out.add_argument("--vtk", metavar="DIR",
+                     help="write the deformed state(s) for ParaView into DIR: SCENE.vtu, or "
+                          "SCENE.pvd with one .vtu per output sample (dynamic)")
+    out.add_argument("--png", metavar="FILE",
+                     help="picture of the deformed shape over the undeformed outline (dynamic: "
+                          "several instants in one picture)")
+    out.add_argument("--gif", metavar="FILE",
+                     help="animation of a dynamic run, a frame per output sample (.gif; .mp4 "
+                          "with imageio-ffmpeg)")
+    out.add_argument("--subdivide", metavar="K", type=_subdivide, default=4,
+                     help="draw each element as K x K sub-cells (beam: K along the axis); "
+                          "default 4")
+    out.add_argument("--field", default="von_mises", choices=_COLOR_FIELDS,
+                     help="colour of --png/--gif (default von_mises: von Mises of the Cauchy "
+                          "stress, Pa)")
+    out.add_argument("--size", "--png-size", dest="size", metavar="WxH", default=None,
+                     help="pixels of --png (default 1200x600) and --gif (default 800x400)")
     commands.add_parser("elements", help="list the element families")
     return parser
 
@@ -75,21 +108,142 @@ def _run(args):
     from .scene import load_scene
 
     scene = load_scene(args.scene, args.set)
+    wants_output = bool(args.vtk or args.png or args.gif)
+    if wants_output:
+        _check_output_args(args, scene)
     bar = None
     if scene.analysis.type == "dynamic":
         bar = ProgressBar(scene.analysis.t_end, label="t", enabled=None if not args.json else False)
     try:
-        results = run_scene(scene, progress=bar)
+        if wants_output:
+            results, model, state = _solve_with_state(scene, progress=bar)
+        else:
+            results = run_scene(scene, progress=bar)
     finally:
         if bar is not None:
             bar.close()
     if args.output:
         write_json_atomic(args.output, results)
+    written = _write_outputs(args, scene, model, state) if wants_output else []
     if args.json:
         json.dump(results, sys.stdout, indent=2)
         sys.stdout.write("\n")
     else:
         print(_summary(results))
+        for line in written:
+            print(line)
+
+
+def _check_output_args(args, scene):
+    """Fail fast (exit 2), before solving, on output flags that cannot be honoured."""
+    import importlib.util
+
+    from .errors import InputError
+
+    if args.gif and scene.analysis.type != "dynamic":
+        raise InputError(f"--gif needs a dynamic analysis (analysis.type = "
+                         f"{scene.analysis.type!r})")
+    if args.vtk:
+        from .output.vtk import check_output_dir
+
+        check_output_dir(args.vtk, key="--vtk")
+    if args.png or args.gif:
+        from .output.render import ANIMATION_SUFFIXES, check_picture_path, parse_size
+
+        if args.size is not None:
+            args.size = parse_size(args.size)
+        if args.png:
+            check_picture_path(args.png, key="--png")
+        if args.gif:
+            check_picture_path(args.gif, ANIMATION_SUFFIXES, key="--gif")
+        for module, purpose in (("pyvista", "pictures"), ("imageio", "picture files")):
+            if importlib.util.find_spec(module) is None:
+                flag = "--png" if args.png else "--gif"
+                raise InputError(f"{flag}: {purpose} need {module} (pip install {module})")
+
+
+def _solve_with_state(scene, progress=None):
+    """Like :func:`ancf2d.run.run_scene`, and also return the model and the solved state.
+
+    The state is the coordinate displacement u (static, relaxation) or the trajectory
+    (dynamic). This mirrors ``run.py`` step by step (same builders, solvers and results), until
+    ``run.py`` offers the model and the state itself.
+    """
+    import numpy as np
+
+    from .build import build_dynamic, build_static
+    from .results import dynamic_results, relaxation_results, static_results
+
+    a = scene.analysis
+    if a.type == "dynamic":
+        from .solvers.dynamic import DynamicProblem
+
+        model, constraints, elimination, gravity, other, (names, points) = build_dynamic(scene)
+        problem = DynamicProblem(model, elimination, gravity, other, integrator=a.integrator,
+                                 t_end=a.t_end, dt=a.dt, rho_inf=a.rho_inf, rtol=a.rtol,
+                                 atol=a.atol, damping=a.damping, output_dt=a.output_dt,
+                                 max_newton=a.max_iterations, newton_tolerance=a.tolerance,
+                                 progress=progress)
+        trajectory = problem.solve()
+        residual = max((float(np.abs(constraints.matrix @ u).max(initial=0.0))
+                        for u in trajectory.displacement), default=0.0)
+        results = dynamic_results(scene, model, names, points, trajectory, problem.stats,
+                                  residual)
+        return results, model, trajectory
+    model, elimination, force, (names, points) = build_static(scene)
+    if a.type == "relaxation":
+        from .solvers.relaxation import RelaxationProblem
+
+        problem = RelaxationProblem(model, elimination, force, tolerance=a.tolerance,
+                                    period=a.period, period_method=a.period_method,
+                                    max_steps=a.max_steps, steps_per_period=a.steps_per_period)
+        displacement = problem.solve()
+        results = relaxation_results(scene, model, names, points, displacement, problem.stats)
+    else:
+        from .solvers.static import StaticProblem
+
+        problem = StaticProblem(model, elimination, force, load_steps=a.load_steps,
+                                tolerance=a.tolerance, max_iterations=a.max_iterations)
+        displacement = problem.solve()
+        results = static_results(scene, model, names, points, displacement, problem.stats)
+    return results, model, displacement
+
+
+def _write_outputs(args, scene, model, state):
+    """Write --vtk, --png, --gif; returns one line per file for the summary."""
+    from pathlib import Path
+
+    from .errors import InputError
+
+    dynamic = scene.analysis.type == "dynamic"
+    name = Path(args.scene).stem
+    title = scene.title or f"{Path(args.scene).name}: element {model.family.code}"
+    lines = []
+    try:
+        if args.vtk:
+            from .output.vtk import write_vtk
+
+            path = write_vtk(args.vtk, model, state, name=name, subdivide=args.subdivide)
+            frames = f" ({len(state.displacement)} frames)" if dynamic else ""
+            lines.append(f"vtk: {path}{frames}")
+        if args.png or args.gif:
+            from .output import render
+
+            options = dict(field=args.field, title=title, subdivide=args.subdivide)
+            if args.png:
+                size = args.size or render.DEFAULT_SIZE
+                if dynamic:
+                    render.render_filmstrip(args.png, model, state, size=size, **options)
+                else:
+                    render.render_png(args.png, model, state, size=size, **options)
+                lines.append(f"png: {args.png}")
+            if args.gif:
+                size = args.size or render.DEFAULT_ANIMATION_SIZE
+                count = render.render_animation(args.gif, model, state, size=size, **options)
+                lines.append(f"animation: {args.gif} ({count} frames)")
+    except OSError as error:
+        raise InputError(f"cannot write output: {error}") from None
+    return lines
 
 
 def _elements():
