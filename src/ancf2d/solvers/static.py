@@ -9,7 +9,11 @@ and retried, and the step grows back (doubling, up to the initial increment) aft
 A step is converged when the residual, relative to the full external load, is below
 ``tolerance`` and the last increment is small compared with the size of the body. Where the
 tolerance asks for more than the arithmetic can give, the residual's round-off floor (1000 ε
-times the sum of the magnitudes of the force contributions) takes its place.
+times the sum of the magnitudes of the force contributions) takes its place; and a step whose
+Newton increment is at the round-off of the coordinates (1e3 ε of their norm) is converged when
+its residual is below √tolerance: in slender bodies the strains are formed from rotations much
+larger than themselves, and the residual stalls above the floor while the state no longer
+changes.
 """
 
 import time
@@ -66,6 +70,7 @@ class StaticProblem:
         self.max_iterations = int(max_iterations)
         self.min_step = float(min_step)
         extent = float(np.ptp(model.mesh.p)) if model.mesh.p.size else 1.0
+        self._extent = extent
         self.increment_tolerance = (increment_tolerance if increment_tolerance is not None
                                     else max(np.sqrt(self.tolerance), 1e-12) * extent)
         self.stats = StaticStats()
@@ -84,6 +89,10 @@ class StaticProblem:
         residual = elim.reduce_vector(force - load_factor * self.external_force)
         scale = elim.reduce_vector(magnitude + load_factor * np.abs(self.external_force))
         return residual, 1000.0 * np.finfo(float).eps * np.linalg.norm(scale)
+
+    def _roundoff_step(self, z):
+        """Size of an increment lost in the round-off of the coordinates, 1e3 ε (‖z‖ + L)."""
+        return 1e3 * np.finfo(float).eps * (np.linalg.norm(z) + self._extent)
 
     def _correction(self, z, residual):
         """Newton correction -K_r⁻¹ r at z, or None when the tangent is singular."""
@@ -120,9 +129,11 @@ class StaticProblem:
             if growth >= 3 or norm > 1e6 * max(previous, 1.0):
                 return z, iteration, norm, False
             # converged: residual below the tolerance, or at its round-off floor, with a small
-            # last increment
-            if (norm <= max(self.tolerance, floor / scale)
-                    and np.linalg.norm(dz) <= self.increment_tolerance):
+            # last increment; or an increment at the round-off of the coordinates themselves
+            # (nothing left to improve in double precision) with a residual below √tolerance
+            step = np.linalg.norm(dz)
+            if ((norm <= max(self.tolerance, floor / scale) and step <= self.increment_tolerance)
+                    or (step <= self._roundoff_step(z) and norm <= np.sqrt(self.tolerance))):
                 return z, iteration, norm, True
         return z, self.max_iterations, norm, False
 
