@@ -1,6 +1,6 @@
-"""Side-by-side statics of the 1222 beam in ancf2d and Exudyn's ANCFCable2D.
+"""Side-by-side statics and dynamics of the 1222 beam in ancf2d and Exudyn's ANCFCable2D.
 
-The paper's beam (L = 0.5 m, h = 0.05 m, b = 0.01 m, E = 2e6 Pa: EA = 1000 N,
+**Statics.** The paper's beam (L = 0.5 m, h = 0.05 m, b = 0.01 m, E = 2e6 Pa: EA = 1000 N,
 EI = 0.2083 N m²), clamped at x = 0 (position and slope direction), a dead tip load
 P = p EI / L² along -y with p = 10, as n = 4 … 64 cubic ANCF beam elements in both codes, with
 10 equal load steps and with 1 load step. For every case: the tip displacement (ux, uy) of both
@@ -16,15 +16,32 @@ the axial work with 5 and the bending work with 3. The column "Δ matched" repea
 solve with Exudyn's split quadrature (built here from ancf2d's own kernel and law, 5 + 3 or
 4 + 2 points) and shows that the two codes then agree to the solver tolerance.
 
+**Dynamics.** The flexible pendulum of NOTES (L = 0.5 m, h = 0.1 m, b = 0.01 m, E = 2e5 Pa,
+ν = 0.3, ρ = 7800 kg/m³: EA = 200 N, EI = 0.1667 N m², ρbh = 7.8 kg/m) as a 1222 beam, pinned
+at x = 0 (position held, slope free), released horizontal from rest under gravity (-9.81 y),
+generalized-α with the same ρ∞ (``--rho-inf``, 0.9) and Newton tolerance (``--dyn-tolerance``,
+1e-8 relative) in both codes, t = 0 … 1 s, for the ``--cases`` N:DT (default 16:1e-3, then
+16:5e-4, 16:2e-3, 8:1e-3, 32:1e-3). ancf2d: the scene TOML through ``run_scene`` (its
+``stats.wall_time_s``), then ``DynamicProblem.solve()`` of problems built beforehand as
+``ancf2d.run.run_dynamic`` builds them. Exudyn: ``ObjectANCFCable2D`` elements on
+``NodePoint2DSlope1`` nodes, ``CoordinateConstraint`` s on x and y of the first node,
+``LoadMassProportional`` on a ``MarkerBodyMass`` per element, ``exu.SolveDynamic`` with
+``DynamicSolverType.GeneralizedAlpha`` (otherwise its default settings: index-3 constraints,
+modified Newton) of the assembled system, with EXUdense and EigenSparse. Best of
+``--dyn-repeat`` solves, interleaved between the codes. Reported: the tip position at 1 s in
+both, their difference, Newton iterations and Jacobians, the times and their ratio.
+
 Usage::
 
-    python benchmarks/compare_exudyn.py [--n 4 8 16 32 64] [--steps 10 1] [--repeat 5]
-                                        [--integration 0|1] [--out DIR] [--profile]
+    python benchmarks/compare_exudyn.py [--part static dynamic] [--n 4 8 16 32 64]
+        [--steps 10 1] [--repeat 5] [--integration 0|1] [--cases 16:1e-3 ...]
+        [--dyn-repeat 3] [--rho-inf 0.9] [--dyn-tolerance 1e-8] [--out DIR] [--profile]
 
 Writes ``compare_exudyn.json`` and ``compare_exudyn.md`` to ``--out`` (default
 ``benchmarks/results``) and prints the Markdown. Without Exudyn (``pip install ".[bench]"``)
-only the ancf2d side is run. ``--profile`` adds where a Newton iteration of the ancf2d solve
-(n = 16, 10 load steps) spends its time, and a cProfile top list.
+only the ancf2d side is run. ``--profile`` adds where the ancf2d solves spend their time: a
+Newton iteration of the static solve (n = 16, 10 load steps), and the dynamic solve of the first
+case (parts timed in place, microbenchmarks, a leaner prototype of the step loop, cProfile).
 """
 
 import argparse
@@ -40,13 +57,14 @@ from pathlib import Path
 
 import numpy as np
 
-from ancf2d.build import build_static
+from ancf2d.build import build_dynamic, build_static
 from ancf2d.kernel import ElasticKernel
 from ancf2d.laws import ThinBeam
 from ancf2d.references import elastica_reissner
 from ancf2d.results import write_json_atomic
 from ancf2d.run import run_scene
 from ancf2d.scene import load_scene
+from ancf2d.solvers.dynamic import DynamicProblem
 from ancf2d.solvers.static import StaticProblem
 
 LENGTH, HEIGHT, THICKNESS, YOUNG, POISSON = 0.5, 0.05, 0.01, 2.0e6, 0.3
@@ -387,21 +405,24 @@ class Timed:
             return self.function(*args, **kwargs)
         finally:
             self.totals[self.name] = self.totals.get(self.name, 0.0) + time.perf_counter() - start
+            self.totals[self.name + " calls"] = self.totals.get(self.name + " calls", 0) + 1
 
 
 def profile(path, n=16, steps=10, repeat=20):
-    """Where a Newton iteration of the ancf2d solve spends its time (n = 16, 10 load steps).
+    """Where a Newton iteration of the ancf2d static solve spends its time (n = 16, 10 load
+    steps).
 
     The parts are timed in place during ``repeat`` solves (the quickest of 5 passes) by
-    wrapping the law, the kernel, the reduction Tᵀ K T and the LU factorisation and solve
-    (about 1 µs of overhead per wrapped call); the rest of the solve time is the Newton loop
-    itself (residual products, norms, Python). Then a cProfile of the same solves lists the
-    top functions by own time."""
-    import scipy.sparse.linalg as spla
-
+    wrapping the compiled kernel calls (residual with its round-off magnitude, tangent data),
+    the reduction to Tᵀ K T storage and the band LDLᵀ factorisation with its solve (about 1 µs
+    of overhead per wrapped call); the rest of the solve time is the Newton loop itself
+    (expansion, reduction of the residual, norms, Python). Then a cProfile of the same solves
+    lists the top functions by own time."""
     scene = ancf2d_scene(path, n, steps)
     model, elimination, force, _ = build_static(scene)
     a = scene.analysis
+    kernel = model.kernel
+    pattern = kernel.reduced_pattern(elimination)
 
     def solve():
         problem = StaticProblem(model, elimination, force, load_steps=a.load_steps,
@@ -412,26 +433,10 @@ def profile(path, n=16, steps=10, repeat=20):
     solve()
     plain, stats = best_of(solve, repeat)
     totals = {}
-    kernel, law = model.kernel, model.kernel.law
-
-    class TimedLaw:  # the law is a frozen dataclass: wrap it instead of patching it
-        def __init__(self):
-            self.second = Timed(law.second, "law", totals)
-
-        def __getattr__(self, name):
-            return getattr(law, name)
-
-    class TimedLU:
-        def __init__(self, lu):
-            self.solve = Timed(lu.solve, "lu solve", totals)
-
-    splu = spla.splu
-    saved = (kernel.law, kernel.force_and_tangent, elimination.reduce_matrix)
-    object.__setattr__(kernel, "law", TimedLaw())
-    kernel.force_and_tangent = Timed(kernel.force_and_tangent, "kernel", totals)
-    object.__setattr__(elimination, "reduce_matrix",  # a frozen dataclass: set it anyway
-                       Timed(elimination.reduce_matrix, "reduce", totals))
-    spla.splu = Timed(lambda m: TimedLU(splu(m)), "splu", totals)
+    kernel.force_and_magnitude = Timed(kernel.force_and_magnitude, "residual", totals)
+    kernel.tangent_data = Timed(kernel.tangent_data, "tangent", totals)
+    pattern.reduce = Timed(pattern.reduce, "reduce", totals)
+    pattern.solve = Timed(pattern.solve, "solve", totals)
     try:
         best = (np.inf, None, 0)
         for _ in range(5):  # the quietest of 5 passes (other processes share the cores)
@@ -443,27 +448,28 @@ def profile(path, n=16, steps=10, repeat=20):
                 best = (elapsed, dict(totals), iterations)
         wrapped, totals, iterations = best
     finally:
-        spla.splu = splu
-        object.__setattr__(kernel, "law", saved[0])
-        del kernel.force_and_tangent
-        object.__delattr__(elimination, "reduce_matrix")
-    parts = [("law: ThinBeam.second (ε, κ and their 1st, 2nd derivatives)", totals["law"]),
-             ("kernel rest: gather, einsum, matmul, bincount, csr_matrix",
-              totals["kernel"] - totals["law"]),
-             ("Tᵀ K T: elimination.reduce_matrix (2 sparse products, tocsc)", totals["reduce"]),
-             ("splu (SuperLU factorisation, COLAMD)", totals["splu"]),
-             ("LU solve", totals["lu solve"])]
-    parts.append(("Newton loop rest: Tᵀ(Q − λQₑ), expand, norms, Python",
+        for name in ("force_and_magnitude", "tangent_data"):
+            delattr(kernel, name)
+        for name in ("reduce", "solve"):
+            delattr(pattern, name)
+    parts = [("kernel.force_and_magnitude (compiled; residual and its round-off scale)",
+              totals["residual"]),
+             ("kernel.tangent_data (compiled; force and CSR data of K)", totals["tangent"]),
+             ("ReducedPattern.reduce (operator built once: CSR data → band of Tᵀ K T)",
+              totals["reduce"]),
+             (f"ReducedPattern.solve ({pattern.kind} storage; band LDLᵀ, numba)",
+              totals["solve"])]
+    parts.append(("Newton loop rest: expand, Tᵀ(Q − λQₑ), norms, Python",
                   wrapped - sum(v for _, v in parts)))
     out = io.StringIO()
-    out.write(f"\n\n**Profile of ancf2d**, n = {n}, {steps} load steps "
+    out.write(f"\n\n**Profile of the ancf2d static solve**, n = {n}, {steps} load steps "
               f"({elimination.T.shape[1]} unknowns, {model.mesh.t.shape[1] * 5} quadrature "
               f"points): {1e3 * plain:.2f} ms per solve, {stats.newton_iterations} Newton "
               f"iterations, {1e6 * plain / stats.newton_iterations:.0f} µs per iteration "
               f"(timed in place: {1e6 * wrapped / iterations:.0f} µs)\n\n")
     out.write("| part of a Newton iteration | µs | share |\n|---|---|---|\n")
     for name, value in parts:
-        out.write(f"| {name} | {1e6 * value / iterations:.0f} | {value / wrapped:.0%} |\n")
+        out.write(f"| {name} | {1e6 * value / iterations:.1f} | {value / wrapped:.0%} |\n")
 
     profiler = cProfile.Profile()
     profiler.enable()
@@ -478,17 +484,607 @@ def profile(path, n=16, steps=10, repeat=20):
     return out.getvalue()
 
 
+# -- dynamics: the flexible pendulum -----------------------------------------------------------
+P_LENGTH, P_HEIGHT, P_THICKNESS, P_YOUNG, P_POISSON, P_DENSITY = 0.5, 0.1, 0.01, 2.0e5, 0.3, 7800.0
+P_GRAVITY = 9.81
+P_EA = P_YOUNG * P_THICKNESS * P_HEIGHT
+P_EI = P_YOUNG * P_THICKNESS * P_HEIGHT**3 / 12.0
+P_MASS_PER_LENGTH = P_DENSITY * P_THICKNESS * P_HEIGHT
+T_END = 1.0
+DYNAMIC_CASES = ((16, 1e-3), (16, 5e-4), (16, 2e-3), (8, 1e-3), (32, 1e-3))  # (n, dt); first: main
+
+PENDULUM = f"""\
+title = "Flexible pendulum, 1222 beam, released horizontal from rest"
+[mesh]
+element = "1222"
+line = {{ length = {P_LENGTH!r}, n = 16, height = {P_HEIGHT!r} }}
+[material]
+E = {P_YOUNG!r}
+nu = {P_POISSON!r}
+thickness = {P_THICKNESS!r}
+density = {P_DENSITY!r}
+[[support]]
+at = [0.0, 0.0]
+fix = "pin"
+[[load]]
+gravity = [0.0, {-P_GRAVITY!r}]
+[analysis]
+type = "dynamic"
+integrator = "generalized-alpha"
+t_end = {T_END!r}
+dt = 1e-3
+rho_inf = 0.9
+tolerance = 1e-8
+[probes]
+tip = [{P_LENGTH!r}, 0.0]
+"""
+
+
+def pendulum_scene(path, n, dt, rho_inf, tolerance):
+    return load_scene(path, [(["mesh", "line", "n"], n), (["analysis", "dt"], dt),
+                             (["analysis", "rho_inf"], rho_inf),
+                             (["analysis", "tolerance"], tolerance)])
+
+
+def dynamic_problem(scene, output_dt=None):
+    """A built DynamicProblem of a scene, as ancf2d.run.run_dynamic makes it; and the model,
+    the probes."""
+    model, _, elimination, gravity, other, probes = build_dynamic(scene)
+    a = scene.analysis
+    problem = DynamicProblem(model, elimination, gravity, other, integrator=a.integrator,
+                             t_end=a.t_end, dt=a.dt, rho_inf=a.rho_inf, rtol=a.rtol,
+                             atol=a.atol, damping=a.damping,
+                             output_dt=a.output_dt if output_dt is None else output_dt,
+                             max_newton=a.max_iterations, newton_tolerance=a.tolerance)
+    return problem, model, probes
+
+
+def tip_position(model, probes, u):
+    names, points = probes
+    point = points[names.index("tip")]
+    return [float(v) for v in point + model.displacements(u, [point])[0]]
+
+
+class AncfPendulum:
+    """The ancf2d side of one case: the public run_scene call, then timed solves of built
+    problems (a fresh DynamicProblem per solve; its construction is not timed)."""
+
+    def __init__(self, path, n, dt, rho_inf, tolerance):
+        self.scene = pendulum_scene(path, n, dt, rho_inf, tolerance)
+        start = time.perf_counter()
+        results = run_scene(self.scene)  # the public path (also the warm-up)
+        run_scene_s = time.perf_counter() - start
+        tip = results["probes"]["tip"]
+        assert abs(tip["t"][-1] - T_END) < 1e-12
+        self.out = {"tip": tip["position"][-1], "run_scene_s": run_scene_s,
+                    "results_wall_time_s": results["stats"]["wall_time_s"],
+                    "newton_iterations": results["stats"]["newton_iterations"],
+                    "jacobians": results["stats"]["jacobian_evaluations"],
+                    "force_evaluations": results["stats"]["force_evaluations"],
+                    "steps": results["stats"]["steps"], "dofs": results["dofs"],
+                    "constraint_residual": results["stats"]["constraint_residual"],
+                    "solve_s": np.inf, "cpu_s": np.inf}
+
+    def solve(self):
+        problem, model, probes = dynamic_problem(self.scene)
+        start, cpu = time.perf_counter(), time.process_time()
+        trajectory = problem.solve()
+        seconds = time.perf_counter() - start
+        self.out["solve_s"] = min(self.out["solve_s"], seconds)
+        self.out["cpu_s"] = min(self.out["cpu_s"], time.process_time() - cpu)
+        self.out["free_dofs"] = int(problem.mass.shape[0])
+        self.out["tip_rerun"] = tip_position(model, probes, trajectory.displacement[-1])
+        return seconds
+
+
+def build_exudyn_pendulum(exu, n, dt, rho_inf, tolerance, linear_solver):
+    """The pendulum as n ANCFCable2D elements: pinned by CoordinateConstraints on x and y of the
+    first node (slope free), gravity by a LoadMassProportional on a MarkerBodyMass of every
+    element; generalized-α settings at Exudyn's defaults except the step, the spectral radius
+    and the Newton tolerance."""
+    import exudyn.itemInterface as eii
+
+    sc = exu.SystemContainer()
+    mbs = sc.AddSystem()
+    nodes = [mbs.AddNode(eii.NodePoint2DSlope1(referenceCoordinates=[P_LENGTH * i / n, 0.0,
+                                                                      1.0, 0.0]))
+             for i in range(n + 1)]
+    for i in range(n):
+        cable = mbs.AddObject(_cable(eii, nodeNumbers=[nodes[i], nodes[i + 1]],
+                                     length=P_LENGTH / n, massPerLength=P_MASS_PER_LENGTH,
+                                     bendingStiffness=P_EI, axialStiffness=P_EA))
+        marker = mbs.AddMarker(eii.MarkerBodyMass(bodyNumber=cable))
+        mbs.AddLoad(eii.LoadMassProportional(markerNumber=marker,
+                                             loadVector=[0.0, -P_GRAVITY, 0.0]))
+    ground = mbs.AddNode(eii.NodePointGround(referenceCoordinates=[0.0, 0.0, 0.0]))
+    ground_marker = mbs.AddMarker(eii.MarkerNodeCoordinate(nodeNumber=ground, coordinate=0))
+    for coordinate in (0, 1):  # x, y of node 0: a pin
+        marker = mbs.AddMarker(eii.MarkerNodeCoordinate(nodeNumber=nodes[0],
+                                                        coordinate=coordinate))
+        mbs.AddObject(eii.CoordinateConstraint(markerNumbers=[ground_marker, marker]))
+    mbs.Assemble()
+
+    settings = exu.SimulationSettings()
+    _set(settings, ["solution.file.write", "solutionSettings.writeSolutionToFile"], False)
+    _set(settings, ["show.computationTime", "displayComputationTime"], False)
+    ti = settings.timeIntegration
+    ti.endTime = T_END
+    ti.numberOfSteps = int(round(T_END / dt))
+    ti.verboseMode = 0
+    ti.generalizedAlpha.spectralRadius = rho_inf
+    ti.newton.relativeTolerance = tolerance
+    _set(settings, ["linearSolver.solverType", "linearSolverType"],
+         getattr(exu.LinearSolverType, linear_solver))
+    return sc, mbs, nodes, settings
+
+
+def exudyn_settings_used(exu):
+    """The generalized-α and Newton settings of Exudyn's defaults that the comparison relies on."""
+    s = exu.SimulationSettings().timeIntegration
+    g, newton = s.generalizedAlpha, s.newton
+    return {"useIndex2Constraints": bool(g.useIndex2Constraints), "useNewmark": bool(g.useNewmark),
+            "computeInitialAccelerations": bool(g.computeInitialAccelerations),
+            "useModifiedNewton": bool(newton.useModifiedNewton),
+            "modifiedNewtonContractivity": newton.modifiedNewtonContractivity,
+            "absoluteTolerance": newton.absoluteTolerance,
+            "adaptInitialResidual": bool(newton.adaptInitialResidual),
+            "maxIterations": newton.maxIterations, "adaptiveStep": bool(s.adaptiveStep),
+            "reuseConstantMassMatrix": bool(s.reuseConstantMassMatrix)}
+
+
+class ExudynPendulum:
+    """The Exudyn side of one case for one linear solver; ``solve`` times exu.SolveDynamic of the
+    assembled system (every call starts again from the initial state)."""
+
+    def __init__(self, exu, n, dt, rho_inf, tolerance, linear_solver):
+        self.exu = exu
+        self.sc, self.mbs, self.nodes, self.settings = build_exudyn_pendulum(
+            exu, n, dt, rho_inf, tolerance, linear_solver)
+        self.out = {"linear_solver": linear_solver, "ode2_coordinates": 4 * (n + 1),
+                    "constraints": 2, "solve_s": np.inf, "cpu_s": np.inf}
+        self.solve()  # warm-up
+        self.out["solve_s"] = self.out["cpu_s"] = np.inf
+
+    def solve(self):
+        exu = self.exu
+        start, cpu = time.perf_counter(), time.process_time()
+        ok = exu.SolveDynamic(self.mbs, self.settings,
+                              solverType=exu.DynamicSolverType.GeneralizedAlpha)
+        seconds = time.perf_counter() - start
+        cpu = time.process_time() - cpu
+        if not ok:
+            raise RuntimeError("Exudyn SolveDynamic returned False")
+        it = self.mbs.sys["dynamicSolver"].it
+        tip = self.mbs.GetNodeOutput(self.nodes[-1], exu.OutputVariableType.Position)
+        self.out.update({"tip": [float(tip[0]), float(tip[1])],
+                         "newton_iterations": int(it.newtonStepsCount),
+                         "jacobians": int(it.newtonJacobiCount),
+                         "steps": int(it.currentStepIndex) - 1,
+                         "rejected_modified_newton_steps": int(it.rejectedModifiedNewtonSteps),
+                         "time": float(it.currentTime),
+                         "solve_s": min(self.out["solve_s"], seconds),
+                         "cpu_s": min(self.out["cpu_s"], cpu)})
+        return seconds
+
+
+def run_pendulum(exu, path, n, dt, rho_inf, tolerance, repeat):
+    """One case in both codes; the timed solves are interleaved (ancf2d, Exudyn dense, Exudyn
+    sparse, again ...) so that load from other processes hits both alike."""
+    ancf = AncfPendulum(path, n, dt, rho_inf, tolerance)
+    sides = [ancf]
+    if exu is not None:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", DeprecationWarning)
+            sides += [ExudynPendulum(exu, n, dt, rho_inf, tolerance, name)
+                      for name in LINEAR_SOLVERS]
+    for _ in range(repeat):
+        for side in sides:
+            side.solve()
+    row = {"n": n, "dt": dt, "ancf2d": ancf.out}
+    if exu is not None:
+        exu_out = {name: side.out for name, side in zip(LINEAR_SOLVERS, sides[1:], strict=True)}
+        best = min(LINEAR_SOLVERS, key=lambda k: exu_out[k]["solve_s"])
+        exu_out.update({k: exu_out["EXUdense"][k] for k in
+                        ("tip", "newton_iterations", "jacobians", "steps",
+                         "rejected_modified_newton_steps", "ode2_coordinates", "constraints")})
+        exu_out["best_linear_solver"] = best
+        exu_out["solve_s"] = exu_out[best]["solve_s"]
+        exu_out["cpu_s"] = exu_out[best]["cpu_s"]
+        row["exudyn"] = exu_out
+        row["tip_difference"] = [a - e for a, e in zip(ancf.out["tip"], exu_out["tip"],
+                                                       strict=True)]
+        row["time_ratio"] = ancf.out["solve_s"] / exu_out["solve_s"]
+        row["cpu_ratio"] = ancf.out["cpu_s"] / exu_out["cpu_s"]
+    return row
+
+
+def dynamic_markdown(rows, meta):
+    have_exu = meta["exudyn"] is not None
+    lines = [f"**Flexible pendulum** (1222 beam, L = {P_LENGTH:g} m, h = {P_HEIGHT:g} m, "
+             f"b = {P_THICKNESS:g} m, E = {P_YOUNG:g} Pa, ρ = {P_DENSITY:g} kg/m³: "
+             f"EA = {P_EA:g} N, EI = {P_EI:.6g} N m², ρbh = {P_MASS_PER_LENGTH:g} kg/m), "
+             "pinned at x = 0, released "
+             f"horizontal from rest under gravity 9.81 m/s²; generalized-α, ρ∞ = "
+             f"{meta['rho_inf']:g}, Newton tolerance {meta['tolerance']:g} (relative) in both, "
+             f"t = 0 … {T_END:g} s. Tip position at t = {T_END:g} s, m; Newton = iterations over "
+             f"all steps, Jacobians = tangent factorisations; times: best of {meta['repeat']} "
+             "solves of a built system, ms.", ""]
+    if have_exu:
+        lines += ["| n | dt | x ancf2d | x Exudyn | y ancf2d | y Exudyn | Δx | Δy | "
+                  "Newton ancf2d | Newton Exudyn | Jacobians ancf2d | Jacobians Exudyn | "
+                  "t ancf2d | t run_scene | t Exudyn dense | t Exudyn sparse | "
+                  "t_ancf2d / t_Exudyn | CPU ratio |", "|---" * 18 + "|"]
+    else:
+        lines += ["| n | dt | x ancf2d | y ancf2d | Newton | Jacobians | t ancf2d | "
+                  "t run_scene |", "|---" * 8 + "|"]
+    for r in rows:
+        a = r["ancf2d"]
+        common = (f"{1e3 * a['solve_s']:.1f} | {1e3 * a['results_wall_time_s']:.1f}")
+        if not have_exu:
+            lines.append(f"| {r['n']} | {r['dt']:g} | {a['tip'][0]:.8f} | {a['tip'][1]:.8f} | "
+                         f"{a['newton_iterations']} | {a['jacobians']} | {common} |")
+            continue
+        e = r["exudyn"]
+        d = r["tip_difference"]
+        lines.append(f"| {r['n']} | {r['dt']:g} | {a['tip'][0]:.8f} | {e['tip'][0]:.8f} | "
+                     f"{a['tip'][1]:.8f} | {e['tip'][1]:.8f} | {d[0]:.2e} | {d[1]:.2e} | "
+                     f"{a['newton_iterations']} | {e['newton_iterations']} | {a['jacobians']} | "
+                     f"{e['jacobians']} | {common} | {1e3 * e['EXUdense']['solve_s']:.1f} | "
+                     f"{1e3 * e['EigenSparse']['solve_s']:.1f} | {r['time_ratio']:.2f} | "
+                     f"{r['cpu_ratio']:.2f} |")
+    lines += ["", "t ancf2d: `DynamicProblem.solve()` of a built problem (as `run_dynamic` builds "
+              "it); t run_scene: `stats.wall_time_s` of the `run_scene` call (the same solve, "
+              "run first: it includes any remaining warm-up)."]
+    if have_exu:
+        lines[-1] += (" t Exudyn: `exu.SolveDynamic` of the assembled system with its default "
+                      "dense LU (EXUdense) and with EigenSparse; the ratio is against the faster. "
+                      "Exudyn's unknowns: 4 (n + 1) nodal coordinates + 2 Lagrange multipliers "
+                      "(index-3 pin); ancf2d's: 4 (n + 1) − 2 (pin eliminated). CPU ratio: the "
+                      "same ratio of process CPU times (best of the same solves), less sensitive "
+                      "to other processes on the machine.")
+    return "\n".join(lines)
+
+
+class _TimedMatrix:
+    """A matrix whose products ``M @ x`` are timed into ``totals[name]``."""
+
+    def __init__(self, matrix, name, totals):
+        self._matrix, self._name, self._totals = matrix, name, totals
+
+    def __matmul__(self, other):
+        start = time.perf_counter()
+        try:
+            return self._matrix @ other
+        finally:
+            self._totals[self._name] = (self._totals.get(self._name, 0.0)
+                                        + time.perf_counter() - start)
+            calls = self._name + " calls"
+            self._totals[calls] = self._totals.get(calls, 0) + 1
+
+    def __getattr__(self, name):
+        return getattr(self._matrix, name)
+
+
+class _Exclusive(Timed):
+    """Timed, less the time that ``nested`` accrued during the call (no double counting)."""
+
+    def __init__(self, function, name, nested, totals):
+        super().__init__(function, name, totals)
+        self.nested = nested
+
+    def __call__(self, *args, **kwargs):
+        before = self.totals.get(self.nested, 0.0)
+        start = time.perf_counter()
+        try:
+            return self.function(*args, **kwargs)
+        finally:
+            inner = self.totals.get(self.nested, 0.0) - before
+            self.totals[self.name] = (self.totals.get(self.name, 0.0)
+                                      + time.perf_counter() - start - inner)
+            self.totals[self.name + " calls"] = self.totals.get(self.name + " calls", 0) + 1
+
+
+class _TimedFactors:
+    def __init__(self, factors, totals):
+        self.solve = Timed(factors.solve, "solve", totals)
+
+
+def lean_generalized_alpha(problem):
+    """A prototype of DynamicProblem's generalized-α loop with its per-iteration overhead cut
+    (not part of ancf2d): the same predictor, residual, convergence test and tangent reuse, so
+    the same iterates, with
+
+    * u = T z by a scatter (the pin only removes coordinates, g = 0) instead of ``T @ z + g``;
+    * M_r as a dense array (m ≤ a few hundred) instead of a scipy.sparse product;
+    * the Newmark relations folded into per-step constants: per iteration the residual is
+      c M_r (z_new − ẑ) + r̂ + Tᵀ Q(z_mid), 6 vector operations instead of ~16;
+    * no trajectory sampling or energy bookkeeping.
+
+    Returns the final displacement u and the counts."""
+    elim, kernel = problem.elimination, problem.model.kernel
+    if not elim.is_selection or np.any(elim.g):
+        raise ValueError("the prototype needs supports that only remove coordinates")
+    kept, pattern, mass_data = elim.independent, problem._pattern, problem._mass_data
+    mass = problem.mass.toarray()
+    u = np.zeros(problem.model.n)
+
+    def internal(z_mid):
+        u[kept] = z_mid
+        return kernel.force(u)[kept]
+
+    rho, damping, load = problem.rho_inf, problem.damping, problem.load
+    am, af = (2.0 * rho - 1.0) / (rho + 1.0), rho / (rho + 1.0)
+    gamma = 0.5 - am + af
+    beta = 0.25 * (1.0 - am + af) ** 2
+    m = len(kept)
+    z, v = np.zeros(m), np.zeros(m)
+    a = problem._mass_lu.solve(load - internal(z))
+    load_norm = max(np.linalg.norm(load), 1e-300)
+    t, factors, iterations, jacobians = 0.0, None, 0, 0
+    while t < problem.t_end - 1e-12:
+        h = min(problem.dt, problem.t_end - t)
+        c = 1.0 / (beta * h * h)
+        z_hat = z + h * v + (0.5 - beta) * h * h * a  # a_new = c (z_new − ẑ)
+        v_hat = v + h * (1.0 - gamma) * a  # v_new = v̂ + h γ a_new
+        scale = ((1.0 - am) + damping * (1.0 - af) * h * gamma) * c
+        r_hat = mass @ (am * a + damping * ((1.0 - af) * v_hat + af * v)) - load
+        z_fixed = af * z
+        z_new, previous, converged = z_hat.copy(), None, False
+        for _ in range(problem.max_newton):
+            z_mid = (1.0 - af) * z_new + z_fixed
+            residual = scale * (mass @ (z_new - z_hat)) + r_hat + internal(z_mid)
+            norm = np.linalg.norm(residual) / load_norm
+            if not np.isfinite(norm):
+                break
+            if norm <= problem.newton_tolerance and previous is not None:
+                converged = True
+                break
+            if factors is None or (previous is not None and norm > 0.1 * previous):
+                u[kept] = z_mid
+                _, data = kernel.tangent_data(u)
+                mass_factor = (1.0 - am) * c + (1.0 - af) * gamma * damping / (beta * h)
+                factors = pattern.factorize(mass_factor * mass_data
+                                            + (1.0 - af) * pattern.reduce(data))
+                jacobians += 1
+            z_new -= factors.solve(residual)
+            iterations += 1
+            previous = norm
+        if not converged:
+            raise RuntimeError(f"prototype: Newton did not converge at t = {t + h:g} s")
+        a_new = c * (z_new - z_hat)
+        z, v, a, t = z_new, v_hat + h * gamma * a_new, a_new, t + h
+    u[kept] = z
+    return u.copy(), iterations, jacobians
+
+
+def _min_time(function, number, repeat=7):
+    """Smallest mean time of ``number`` calls over ``repeat`` rounds, s."""
+    best = np.inf
+    for _ in range(repeat):
+        start = time.perf_counter()
+        for _ in range(number):
+            function()
+        best = min(best, (time.perf_counter() - start) / number)
+    return best
+
+
+def dynamic_profile(path, n, dt, rho_inf, tolerance, repeat=3):
+    """Where the ancf2d generalized-α solve of the pendulum spends its time.
+
+    1. The parts timed in place (wrappers on the kernel calls, the reduction, the band LDLᵀ
+       factorisation and solves, the expansion u = T z + g, the mass products and the output
+       samples; ~1 µs overhead per wrapped call), in the quietest of ``repeat`` solves.
+    2. Microbenchmarks of each operation at the final state, and of the former Jacobian path
+       (kernel.tangent + Elimination.reduce_matrix + splu, used by DynamicProblem before
+       fca58cf) against the current one (tangent_data + ReducedPattern.reduce + band LDLᵀ).
+    3. The prototype :func:`lean_generalized_alpha` against DynamicProblem.solve (interleaved,
+       best of ``repeat``), with the difference of their tip positions.
+    4. A cProfile top list."""
+    import scipy.sparse as sp
+    import scipy.sparse.linalg as spla
+
+    scene = pendulum_scene(path, n, dt, rho_inf, tolerance)
+    problem, model, probes = dynamic_problem(scene)
+    problem.solve()  # warm-up
+
+    # 1. in place
+    best = (np.inf, None)
+    for _ in range(repeat):
+        problem, model, probes = dynamic_problem(scene)
+        totals = {}
+        pattern, kernel = problem._pattern, model.kernel
+        kernel.force = Timed(kernel.force, "kernel.force", totals)
+        kernel.tangent_data = Timed(kernel.tangent_data, "kernel.tangent_data", totals)
+        pattern.reduce = Timed(pattern.reduce, "reduce", totals)
+        factorize = pattern.factorize
+        pattern.factorize = Timed(
+            lambda data, f=factorize, into=totals: _TimedFactors(f(data), into),
+            "factorize", totals)
+        problem.internal = Timed(problem.internal, "internal", totals)
+        problem._record = _Exclusive(problem._record, "samples", "mass product", totals)
+        problem.mass = _TimedMatrix(problem.mass, "mass product", totals)
+        try:
+            start = time.perf_counter()
+            trajectory = problem.solve()
+            elapsed = time.perf_counter() - start
+        finally:
+            for name in ("force", "tangent_data"):
+                delattr(kernel, name)
+            for name in ("reduce", "factorize"):
+                delattr(pattern, name)
+        if elapsed < best[0]:
+            best = (elapsed, dict(totals), problem.stats, trajectory)
+    wrapped, totals, stats, trajectory = best
+    reference_tip = tip_position(model, probes, trajectory.displacement[-1])
+    internal_rest = totals["internal"] - totals["kernel.force"]
+    parts = [
+        ("kernel.force (compiled element loop, residual)", totals["kernel.force"],
+         stats.force_evaluations),
+        ("internal(): u = T z + g (scipy.sparse T @ z) and Tᵀ Q (selection)", internal_rest,
+         stats.force_evaluations),
+        ("band LDLᵀ solve (numba) with the RCM permutation", totals.get("solve", 0.0),
+         stats.newton_iterations),
+        ("M_r @ x (scipy.sparse; residual, dissipation, energies)", totals["mass product"],
+         totals["mass product calls"]),
+        ("kernel.tangent_data (compiled, CSR data)", totals["kernel.tangent_data"],
+         stats.jacobian_evaluations),
+        ("ReducedPattern.reduce (sparse operator on the CSR data)", totals["reduce"],
+         stats.jacobian_evaluations),
+        ("band LDLᵀ factorisation (numba)", totals["factorize"], stats.jacobian_evaluations),
+        ("output samples (energies), less their M_r products", totals["samples"],
+         totals["samples calls"]),
+    ]
+    parts.append(("Newmark updates, residual sums, norms, Python loop",
+                  wrapped - sum(p[1] for p in parts), None))
+    iterations = stats.newton_iterations
+    out = io.StringIO()
+    out.write(f"\n\n**Profile of the ancf2d dynamic solve**, n = {n}, dt = {dt:g}, "
+              f"{stats.steps} steps, {problem.mass.shape[0]} unknowns: {stats.newton_iterations} "
+              f"Newton iterations, {stats.force_evaluations} force and "
+              f"{stats.jacobian_evaluations} tangent evaluations; {1e3 * wrapped:.0f} ms timed "
+              f"in place ({1e6 * wrapped / iterations:.0f} µs per Newton iteration, "
+              f"{1e6 * wrapped / stats.steps:.0f} µs per step)\n\n")
+    out.write("| part | calls | µs per call | µs per Newton iteration | share |\n"
+              "|---|---|---|---|---|\n")
+    for name, seconds, calls in parts:
+        per_call = f"{1e6 * seconds / calls:.1f}" if calls else "–"
+        out.write(f"| {name} | {calls if calls else '–'} | {per_call} | "
+                  f"{1e6 * seconds / iterations:.1f} | {seconds / wrapped:.0%} |\n")
+
+    # 2. microbenchmarks at the final state
+    u = trajectory.displacement[-1]
+    elim = problem.elimination
+    z = elim.restrict(u)
+    pattern = problem._pattern
+    _, data = kernel.tangent_data(u)
+    reduced = pattern.reduce(data)
+    mass_factor, rhs = 1.0 / (0.25 * dt * dt), np.ones(len(z))
+    factors = pattern.factorize(mass_factor * problem._mass_data + reduced)
+    mass = problem.mass._matrix if isinstance(problem.mass, _TimedMatrix) else problem.mass
+    dense = mass.toarray()
+
+    def old_jacobian():
+        stiffness = elim.reduce_matrix(kernel.tangent(u))
+        return spla.splu(sp.csc_matrix(mass_factor * mass + stiffness))
+
+    def new_jacobian():
+        _, d = kernel.tangent_data(u)
+        return pattern.factorize(mass_factor * problem._mass_data + pattern.reduce(d))
+
+    old_factors = old_jacobian()
+    kept = elim.independent
+    scratch = np.zeros(model.n)
+    micro = [
+        ("kernel.force", lambda: kernel.force(u), 2000),
+        ("Elimination.expand, T @ z + g", lambda: elim.expand(z), 2000),
+        ("scatter u[kept] = z (what expand needs for a pin)",
+         lambda: scratch.__setitem__(kept, z), 2000),
+        ("M_r @ x, scipy.sparse", lambda: mass @ rhs, 2000),
+        ("M_r @ x, dense numpy", lambda: dense @ rhs, 2000),
+        ("band LDLᵀ solve", lambda: factors.solve(rhs), 2000),
+        ("one numpy vector operation (a x + y)", lambda: 0.5 * rhs + rhs, 2000),
+        ("Jacobian, current: tangent_data + reduce + band LDLᵀ", new_jacobian, 1000),
+        ("Jacobian, before fca58cf: kernel.tangent + reduce_matrix + splu", old_jacobian, 200),
+        ("SuperLU solve (before fca58cf)", lambda: old_factors.solve(rhs), 2000),
+        ("Tᵀ Q by elim.T.T @ Q (before fca58cf)", lambda: elim.T.T @ u, 1000),
+        ("Tᵀ Q by Elimination.reduce_vector (now)", lambda: elim.reduce_vector(u), 2000),
+    ]
+    micro_times = {name: _min_time(f, number) for name, f, number in micro}
+    out.write(f"\nMicrobenchmarks at the final state (n = {n}; smallest mean of 7 rounds):\n\n"
+              "| operation | µs |\n|---|---|\n")
+    for name, seconds in micro_times.items():
+        out.write(f"| {name} | {1e6 * seconds:.2f} |\n")
+    jac_old = micro_times["Jacobian, before fca58cf: kernel.tangent + reduce_matrix + splu"]
+    jac_new = micro_times["Jacobian, current: tangent_data + reduce + band LDLᵀ"]
+    tt_old = micro_times["Tᵀ Q by elim.T.T @ Q (before fca58cf)"]
+    tt_new = micro_times["Tᵀ Q by Elimination.reduce_vector (now)"]
+    solve_old = micro_times["SuperLU solve (before fca58cf)"]
+    solve_new = micro_times["band LDLᵀ solve"]
+    saved = (stats.jacobian_evaluations * (jac_old - jac_new)
+             + stats.force_evaluations * (tt_old - tt_new)
+             + stats.newton_iterations * (solve_old - solve_new))
+    out.write(f"\nThe switch to the reduced band path (fca58cf) saves, on this run, "
+              f"{stats.jacobian_evaluations} × {1e6 * (jac_old - jac_new):.0f} µs (Jacobians) + "
+              f"{stats.force_evaluations} × {1e6 * (tt_old - tt_new):.0f} µs (Tᵀ Q) + "
+              f"{stats.newton_iterations} × {1e6 * (solve_old - solve_new):.1f} µs (solves) ≈ "
+              f"{1e3 * saved:.0f} ms.\n")
+    floor = (stats.force_evaluations * micro_times["kernel.force"]
+             + stats.newton_iterations * solve_new + stats.jacobian_evaluations * jac_new)
+    out.write(f"Compiled work alone (force evaluations, solves, Jacobians at the times above): "
+              f"≈ {1e3 * floor:.0f} ms, the floor for a step loop compiled as a whole.\n")
+
+    # 3. the lean prototype against DynamicProblem.solve
+    lean_s, solve_s = np.inf, np.inf
+    for _ in range(repeat):
+        problem, model, probes = dynamic_problem(scene)
+        start = time.perf_counter()
+        trajectory = problem.solve()
+        solve_s = min(solve_s, time.perf_counter() - start)
+        lean_problem, _, _ = dynamic_problem(scene)
+        start = time.perf_counter()
+        u_lean, lean_iterations, lean_jacobians = lean_generalized_alpha(lean_problem)
+        lean_s = min(lean_s, time.perf_counter() - start)
+    lean_tip = tip_position(model, probes, u_lean)
+    difference = max(abs(p - q) for p, q in zip(lean_tip, reference_tip, strict=True))
+    out.write(f"\nPrototype loop (`lean_generalized_alpha` in this script: scatter instead of "
+              f"T @ z + g, dense M_r, Newmark constants folded per step, no sampling): "
+              f"{1e3 * lean_s:.0f} ms against {1e3 * solve_s:.0f} ms for "
+              f"DynamicProblem.solve (best of {repeat}), {lean_iterations} Newton iterations and "
+              f"{lean_jacobians} Jacobians (DynamicProblem: {stats.newton_iterations}, "
+              f"{stats.jacobian_evaluations}); tip positions differ by {difference:.1e} m.\n")
+
+    # 4. cProfile
+    problem, _, _ = dynamic_problem(scene)
+    profiler = cProfile.Profile()
+    profiler.enable()
+    problem.solve()
+    profiler.disable()
+    text = io.StringIO()
+    pstats.Stats(profiler, stream=text).sort_stats("tottime").print_stats(12)
+    body = [line for line in text.getvalue().splitlines()[6:] if line.strip()]
+    out.write("\ncProfile of one solve, top functions by own time:\n\n```\n")
+    out.write("\n".join(body) + "\n```\n")
+    return out.getvalue(), {"in_place_s": wrapped, "parts_s": {p[0]: p[1] for p in parts},
+                            "micro_s": micro_times, "switch_saved_s": saved,
+                            "compiled_floor_s": floor, "lean_s": lean_s,
+                            "solve_s": solve_s, "lean_tip_difference": difference}
+
+
 # -- main --------------------------------------------------------------------------------------
+def parse_case(text):
+    """``N:DT`` → (n, dt)."""
+    try:
+        n, dt = text.split(":")
+        return int(n), float(dt)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r}: expected N:DT, e.g. 16:1e-3") from None
+
+
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--n", type=int, nargs="+", default=[4, 8, 16, 32, 64])
-    parser.add_argument("--steps", type=int, nargs="+", default=[10, 1])
-    parser.add_argument("--repeat", type=int, default=5)
+    parser.add_argument("--part", nargs="+", choices=["static", "dynamic"],
+                        default=["static", "dynamic"], help="which comparisons (default both)")
+    parser.add_argument("--n", type=int, nargs="+", default=[4, 8, 16, 32, 64],
+                        help="static: numbers of elements")
+    parser.add_argument("--steps", type=int, nargs="+", default=[10, 1],
+                        help="static: numbers of load steps")
+    parser.add_argument("--repeat", type=int, default=5, help="static: timed solves per case")
     parser.add_argument("--integration", type=int, choices=[0, 1], default=0,
                         help="Exudyn useReducedOrderIntegration (default 0, its default)")
+    parser.add_argument("--cases", type=parse_case, nargs="+", metavar="N:DT",
+                        default=list(DYNAMIC_CASES),
+                        help="dynamic: elements and time step of each row (default "
+                             + " ".join(f"{n}:{dt:g}" for n, dt in DYNAMIC_CASES) + ")")
+    parser.add_argument("--dyn-repeat", type=int, default=3,
+                        help="dynamic: timed solves per case and code (default 3)")
+    parser.add_argument("--rho-inf", type=float, default=0.9,
+                        help="dynamic: generalized-alpha spectral radius, both codes (0.9)")
+    parser.add_argument("--dyn-tolerance", type=float, default=1e-8,
+                        help="dynamic: Newton relative tolerance, both codes (1e-8)")
     parser.add_argument("--out", type=Path, default=Path(__file__).parent / "results")
     parser.add_argument("--profile", action="store_true",
-                        help="also profile the ancf2d solve, n = 16, 10 load steps")
+                        help="also profile the ancf2d solves: static n = 16, 10 load steps; "
+                             "dynamic: the first case")
     args = parser.parse_args(argv)
 
     exu = import_exudyn()
@@ -503,31 +1099,55 @@ def main(argv=None):
                 warnings.simplefilter("ignore")
                 version = exu.GetVersionString()
 
-    rows = []
-    with tempfile.TemporaryDirectory() as tmp:
-        path = Path(tmp) / "cantilever.toml"
-        path.write_text(SCENE)
-        for steps in args.steps:
-            for n in args.n:
-                row = {"n": n, "steps": steps,
-                       "ancf2d": run_ancf2d(path, n, steps, args.repeat,
-                                            EXUDYN_POINTS[args.integration] if exu else None)}
-                if exu is not None:
-                    with warnings.catch_warnings():
-                        warnings.simplefilter("ignore", DeprecationWarning)
-                        row["exudyn"] = run_exudyn(exu, n, steps, args.repeat,
-                                                   args.integration)
-                    row["time_ratio"] = row["ancf2d"]["solve_s"] / row["exudyn"]["solve_s"]
-                rows.append(row)
-        profile_text = profile(path) if args.profile else ""
-
+    rows, dynamic_rows, texts, profiles = [], [], [], {}
     meta = {"length": LENGTH, "height": HEIGHT, "thickness": THICKNESS, "E": YOUNG,
             "EA": EA, "EI": EI, "p": P_LOAD, "force": FORCE, "tolerance": TOLERANCE,
             "integration": args.integration, "repeat": args.repeat, "exudyn": version,
             "reference_tip": reference_tip()}
-    text = markdown(rows, meta) + profile_text
+    dynamic_meta = {"length": P_LENGTH, "height": P_HEIGHT, "thickness": P_THICKNESS,
+                    "E": P_YOUNG, "nu": P_POISSON, "density": P_DENSITY, "gravity": P_GRAVITY,
+                    "EA": P_EA, "EI": P_EI, "mass_per_length": P_MASS_PER_LENGTH,
+                    "t_end": T_END, "rho_inf": args.rho_inf, "tolerance": args.dyn_tolerance,
+                    "repeat": args.dyn_repeat, "exudyn": version,
+                    "exudyn_defaults_used": exudyn_settings_used(exu) if exu else None,
+                    "scene": PENDULUM}
+    with tempfile.TemporaryDirectory() as tmp:
+        if "static" in args.part:
+            path = Path(tmp) / "cantilever.toml"
+            path.write_text(SCENE)
+            for steps in args.steps:
+                for n in args.n:
+                    row = {"n": n, "steps": steps,
+                           "ancf2d": run_ancf2d(path, n, steps, args.repeat,
+                                                EXUDYN_POINTS[args.integration] if exu else None)}
+                    if exu is not None:
+                        with warnings.catch_warnings():
+                            warnings.simplefilter("ignore", DeprecationWarning)
+                            row["exudyn"] = run_exudyn(exu, n, steps, args.repeat,
+                                                       args.integration)
+                        row["time_ratio"] = row["ancf2d"]["solve_s"] / row["exudyn"]["solve_s"]
+                    rows.append(row)
+            texts.append(markdown(rows, meta))
+            if args.profile:
+                texts.append(profile(path))
+        if "dynamic" in args.part:
+            path = Path(tmp) / "pendulum.toml"
+            path.write_text(PENDULUM)
+            for n, dt in args.cases:
+                dynamic_rows.append(run_pendulum(exu, path, n, dt, args.rho_inf,
+                                                 args.dyn_tolerance, args.dyn_repeat))
+            texts.append(dynamic_markdown(dynamic_rows, dynamic_meta))
+            if args.profile:
+                text, profiles["dynamic"] = dynamic_profile(path, *args.cases[0], args.rho_inf,
+                                                            args.dyn_tolerance)
+                texts.append(text)
+
+    text = "\n\n".join(t.strip("\n") for t in texts)
     args.out.mkdir(parents=True, exist_ok=True)
-    write_json_atomic(args.out / "compare_exudyn.json", {"meta": meta, "rows": rows})
+    write_json_atomic(args.out / "compare_exudyn.json",
+                      {"meta": meta, "rows": rows,
+                       "dynamic": {"meta": dynamic_meta, "rows": dynamic_rows},
+                       "profile": profiles})
     (args.out / "compare_exudyn.md").write_text(text + "\n")
     print(text)
     return 0
