@@ -104,7 +104,7 @@ def _summary(results):
 def _run(args):
     from .progress import ProgressBar
     from .results import write_json_atomic
-    from .run import run_scene
+    from .run import solve_scene
     from .scene import load_scene
 
     scene = load_scene(args.scene, args.set)
@@ -115,10 +115,7 @@ def _run(args):
     if scene.analysis.type == "dynamic":
         bar = ProgressBar(scene.analysis.t_end, label="t", enabled=None if not args.json else False)
     try:
-        if wants_output:
-            results, model, state = _solve_with_state(scene, progress=bar)
-        else:
-            results = run_scene(scene, progress=bar)
+        results, model, state = solve_scene(scene, progress=bar)
     finally:
         if bar is not None:
             bar.close()
@@ -160,53 +157,6 @@ def _check_output_args(args, scene):
             if importlib.util.find_spec(module) is None:
                 flag = "--png" if args.png else "--gif"
                 raise InputError(f"{flag}: {purpose} need {module} (pip install {module})")
-
-
-def _solve_with_state(scene, progress=None):
-    """Like :func:`ancf2d.run.run_scene`, and also return the model and the solved state.
-
-    The state is the coordinate displacement u (static, relaxation) or the trajectory
-    (dynamic). This mirrors ``run.py`` step by step (same builders, solvers and results), until
-    ``run.py`` offers the model and the state itself.
-    """
-    import numpy as np
-
-    from .build import build_dynamic, build_static
-    from .results import dynamic_results, relaxation_results, static_results
-
-    a = scene.analysis
-    if a.type == "dynamic":
-        from .solvers.dynamic import DynamicProblem
-
-        model, constraints, elimination, gravity, other, (names, points) = build_dynamic(scene)
-        problem = DynamicProblem(model, elimination, gravity, other, integrator=a.integrator,
-                                 t_end=a.t_end, dt=a.dt, rho_inf=a.rho_inf, rtol=a.rtol,
-                                 atol=a.atol, damping=a.damping, output_dt=a.output_dt,
-                                 max_newton=a.max_iterations, newton_tolerance=a.tolerance,
-                                 progress=progress)
-        trajectory = problem.solve()
-        residual = max((float(np.abs(constraints.matrix @ u).max(initial=0.0))
-                        for u in trajectory.displacement), default=0.0)
-        results = dynamic_results(scene, model, names, points, trajectory, problem.stats,
-                                  residual)
-        return results, model, trajectory
-    model, elimination, force, (names, points) = build_static(scene)
-    if a.type == "relaxation":
-        from .solvers.relaxation import RelaxationProblem
-
-        problem = RelaxationProblem(model, elimination, force, tolerance=a.tolerance,
-                                    period=a.period, period_method=a.period_method,
-                                    max_steps=a.max_steps, steps_per_period=a.steps_per_period)
-        displacement = problem.solve()
-        results = relaxation_results(scene, model, names, points, displacement, problem.stats)
-    else:
-        from .solvers.static import StaticProblem
-
-        problem = StaticProblem(model, elimination, force, load_steps=a.load_steps,
-                                tolerance=a.tolerance, max_iterations=a.max_iterations)
-        displacement = problem.solve()
-        results = static_results(scene, model, names, points, displacement, problem.stats)
-    return results, model, displacement
 
 
 def _write_outputs(args, scene, model, state):

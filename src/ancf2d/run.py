@@ -1,4 +1,9 @@
-"""Run a scene: dispatch on ``analysis.type`` and return the results dictionary."""
+"""Run a scene: dispatch on ``analysis.type`` and return the results dictionary.
+
+:func:`solve_scene` also returns the model and the solved state (the displacement u of the
+coordinates for statics, the :class:`~ancf2d.solvers.dynamic.Trajectory` for dynamics), for
+output that needs the whole field (VTK files, pictures).
+"""
 
 import numpy as np
 
@@ -16,7 +21,8 @@ def run_static(scene, progress=None):
     problem = StaticProblem(model, elimination, force, load_steps=a.load_steps,
                             tolerance=a.tolerance, max_iterations=a.max_iterations)
     displacement = problem.solve()
-    return static_results(scene, model, names, points, displacement, problem.stats)
+    return static_results(scene, model, names, points, displacement, problem.stats), model, \
+        displacement
 
 
 def run_relaxation(scene, progress=None):
@@ -27,7 +33,8 @@ def run_relaxation(scene, progress=None):
                                 period=a.period, period_method=a.period_method,
                                 max_steps=a.max_steps, steps_per_period=a.steps_per_period)
     displacement = problem.solve()
-    return relaxation_results(scene, model, names, points, displacement, problem.stats)
+    return relaxation_results(scene, model, names, points, displacement, problem.stats), \
+        model, displacement
 
 
 def run_dynamic(scene, progress=None):
@@ -43,15 +50,21 @@ def run_dynamic(scene, progress=None):
     matrix = constraints.matrix
     residual = max((float(np.abs(matrix @ u).max(initial=0.0)) for u in trajectory.displacement),
                    default=0.0)
-    return dynamic_results(scene, model, names, points, trajectory, problem.stats, residual)
+    results = dynamic_results(scene, model, names, points, trajectory, problem.stats, residual)
+    return results, model, trajectory
 
 
 RUNNERS = {"static": run_static, "relaxation": run_relaxation, "dynamic": run_dynamic}
 
 
-def run_scene(scene, progress=None):
-    """Solve a validated scene and return its results dictionary (see :mod:`ancf2d.results`).
+def solve_scene(scene, progress=None):
+    """Solve a validated scene: (results dictionary, model, state).
 
     ``progress``, if given, is called with the simulated time during transient runs.
     """
     return RUNNERS[scene.analysis.type](scene, progress=progress)
+
+
+def run_scene(scene, progress=None):
+    """Solve a validated scene and return its results dictionary (see :mod:`ancf2d.results`)."""
+    return solve_scene(scene, progress)[0]
