@@ -167,6 +167,10 @@ class Elimination:
 
     def expand(self, z):
         """Full coordinates e = T z + g."""
+        if self.is_selection:  # T only places z: no sparse product needed
+            e = self.g.copy()
+            e[self.independent] = z
+            return e
         return self.T @ z + self.g
 
     def restrict(self, e):

@@ -176,6 +176,8 @@ class DynamicProblem:
         traj.dissipated.append(self._dissipated)
 
     def _dissipation_rate(self, v):
+        if self.damping == 0.0:
+            return 0.0
         return self.damping * float(v @ (self.mass @ v))
 
     def _check_explicit(self, t, z, v, scale):
