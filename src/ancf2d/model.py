@@ -255,8 +255,17 @@ class Model:
         """Sparse matrix (npoints, n_scalar) of the scalar functions at material points.
 
         ``derivative=None`` gives S(X); ``0`` or ``1`` gives ∂S/∂x or ∂S/∂y at X.
-        Position at the points: ``(S @ e.reshape(-1, 2))``.
+        Position at the points: ``(S @ e.reshape(-1, 2))``. Matrices are cached by the points,
+        so that sampling a series of states evaluates the basis once.
         """
+        points = np.atleast_2d(np.asarray(points, float))
+        cache_key = (points.tobytes(), derivative)
+        cache = self.__dict__.setdefault("_shape_matrices", {})
+        if cache_key not in cache:
+            cache[cache_key] = self._shape_matrix(points, derivative, key)
+        return cache[cache_key]
+
+    def _shape_matrix(self, points, derivative, key):
         cells, fields = self._local_fields(points, key)
         npoints = len(cells)
         values = np.array([(f if derivative is None else f.grad[derivative]).reshape(npoints)

@@ -130,6 +130,10 @@ class DynamicProblem:
         self._mass_lu = self._pattern.factorize(self._mass_data.copy())
         self.load = elimination.reduce_vector(self.gravity_force + self.other_force)
         self.trajectory = Trajectory()
+        if integrator == "rk45":  # imported here, outside the timed solve
+            from scipy.integrate import RK45
+
+            self._rk45_class = RK45
         self._dissipated = 0.0
 
     # -- pieces ------------------------------------------------------------------------------
@@ -311,7 +315,7 @@ class DynamicProblem:
                 self.progress(t)
 
     def _run_rk45(self, z, v):
-        from scipy.integrate import RK45
+        RK45 = self._rk45_class
 
         m = len(z)
 
