@@ -55,3 +55,12 @@ def test_table1_converged_reference_near_notes(table1):
     converged = table1[0]["converged_plane_stress"]
     # corner forces instead of a parabolic traction: the converged values agree to ~0.1 %
     assert converged["value"] == pytest.approx(0.005030, rel=2e-3)
+
+
+def test_run_all_gathers_figures(tmp_path):
+    seconds = load_study("run_all").run_all(tmp_path, quick=True,
+                                            only=["work_precision_dynamics"])
+    assert set(seconds) == {"work_precision_dynamics"}
+    figures = sorted(p.name for p in (tmp_path / "figures").glob("*.png"))
+    assert figures == sorted(p.name for p in (tmp_path / "work_precision_dynamics").glob("*.png"))
+    assert figures and all((tmp_path / "figures" / f).stat().st_size > 10_000 for f in figures)
