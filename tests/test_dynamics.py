@@ -161,3 +161,13 @@ def test_explicit_instability_exits_3(capsys):
                                 'analysis.integrator="central-difference"', "--set",
                                 "analysis.dt=5e-3", "--set", "analysis.t_end=0.5"], capsys)
     assert status == 3 and "stable step" in err and err.count("\n") == 1
+
+
+def test_min_jacobian_flags_inverted_elements():
+    problem, trajectory, _, _ = pendulum(integrator="generalized-alpha", dt=1e-3, t_end=0.3,
+                                         output_dt=0.05)
+    assert 0.0 < problem.stats.min_jacobian < 1.0  # the soft plate is compressed, not inverted
+    model = problem.model
+    mirrored = model.reference.reshape(-1, 2) * (-1.0, 1.0)  # r = (-x, y): det F = -1
+    u = (mirrored - model.reference.reshape(-1, 2)).ravel()
+    assert problem._min_jacobian(u) == pytest.approx(-1.0)

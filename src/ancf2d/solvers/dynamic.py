@@ -28,6 +28,10 @@ An explicit run that produces a non-finite state, or whose total energy grows be
 times the energy scale of the run, stops with :class:`~ancf2d.errors.SolverError`, giving the
 estimated critical step 2/ω_max.
 
+Each output sample also records the smallest det F over the quadrature points (``min_jacobian``;
+the stretch |r'| for a beam): a value <= 0 means that elements turned inside out, which the
+St. Venant-Kirchhoff law does not prevent under strong compression.
+
 Energy bookkeeping: kinetic ½ z'ᵀ M_r z', strain U(u), potential of the dead loads −Q_eᵀ u
 (gravity and other loads separately), and the dissipated work ∫ α z'ᵀ M_r z' dt (trapezoidal
 rule over the steps). Without damping, kinetic + strain + potentials is conserved by the
@@ -56,6 +60,7 @@ class DynamicStats:
     jacobian_evaluations: int = 0
     force_evaluations: int = 0
     wall_time_s: float = 0.0
+    min_jacobian: float = 1.0  # smallest det F (plane) or stretch |r'| (beam) at the samples
 
     def as_dict(self):
         return dict(self.__dict__)
@@ -178,6 +183,18 @@ class DynamicProblem:
         traj.gravity.append(gravity)
         traj.external.append(external)
         traj.dissipated.append(self._dissipated)
+        self.stats.min_jacobian = min(self.stats.min_jacobian,
+                                      self._min_jacobian(traj.displacement[-1]))
+
+    def _min_jacobian(self, u):
+        """Smallest det F (plane) or |r'| (beam) over the quadrature points: <= 0 means an
+        element turned inside out (or a beam folded onto itself), and the run has lost its
+        physical meaning."""
+        h = self.model.kernel.gradients(u)
+        if self.model.is_beam:
+            return float(np.min(np.hypot(1.0 + h[..., 0, 0], h[..., 0, 1])))
+        return float(np.min((1.0 + h[..., 0, 0]) * (1.0 + h[..., 1, 1])
+                            - h[..., 0, 1] * h[..., 1, 0]))
 
     def _dissipation_rate(self, v):
         if self.damping == 0.0:
