@@ -56,23 +56,16 @@ strained by ±κh/2 ≈ ±22 %, where plane-stress St. Venant-Kirchhoff is far f
 1222 with n = 16 is within 2e-6 (δ_V) and 4e-6 (δ_H) of the extensible elastica.
 """
 
-import importlib.util
 import math
 from pathlib import Path
 
 import pytest
+from _studies import load_study
 
 from ancf2d.references import elastica_reissner
 
 STUDIES = Path(__file__).resolve().parents[1] / "studies"
 CONVERGED_P003 = 0.005029176  # m, see the module docstring (± 3e-9 m)
-
-
-def load_study(name):
-    spec = importlib.util.spec_from_file_location(name, STUDIES / f"{name}.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
 
 
 @pytest.fixture(scope="module")

@@ -1,25 +1,18 @@
 """The dynamics studies (flying lasagna, flexible ellipsograph) in quick mode: their files,
 golden numbers and the physics they must respect."""
 
-import importlib.util
 import json
 from pathlib import Path
 
 import numpy as np
 import pytest
+from _studies import load_study
 
 from ancf2d.run import run_scene
 from ancf2d.scene import load_scene
 
 STUDIES = Path(__file__).resolve().parents[1] / "studies"
 GRAVITY = 9.81
-
-
-def load_study(name):
-    spec = importlib.util.spec_from_file_location(name, STUDIES / f"{name}.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
 
 
 @pytest.fixture(scope="module")

@@ -1,21 +1,14 @@
 """The Table 2 / Fig. 4 study and the locking study run in quick mode and keep their numbers."""
 
-import importlib.util
 import json
 from pathlib import Path
 
 import pytest
+from _studies import load_study
 
 from ancf2d.references import elastica_reissner
 
 STUDIES = Path(__file__).resolve().parents[1] / "studies"
-
-
-def load_study(name):
-    spec = importlib.util.spec_from_file_location(name, STUDIES / f"{name}.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
 
 
 @pytest.fixture(scope="module")

@@ -1,20 +1,13 @@
 """The dynamics studies run in quick mode: central-difference stability, cost against
 stiffness, work-precision of the integrators."""
 
-import importlib.util
 from pathlib import Path
 
 import pytest
+from _studies import load_study
 
 ROOT = Path(__file__).resolve().parents[1]
 STUDIES = ROOT / "studies"
-
-
-def load_study(name):
-    spec = importlib.util.spec_from_file_location(name, STUDIES / f"{name}.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
 
 
 @pytest.fixture(scope="module")

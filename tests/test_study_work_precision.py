@@ -1,19 +1,12 @@
 """The work-precision study runs in quick mode: files, solver agreement, convergence, locking."""
 
-import importlib.util
 import math
 from pathlib import Path
 
 import pytest
+from _studies import load_study
 
 STUDIES = Path(__file__).resolve().parents[1] / "studies"
-
-
-def load_study(name):
-    spec = importlib.util.spec_from_file_location(name, STUDIES / f"{name}.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
 
 
 @pytest.fixture(scope="module")
