@@ -253,33 +253,39 @@ class DynamicProblem:
             self._record(ts, z, v)
 
     def _run_generalized_alpha(self, z, v):
+        """Generalized-α in the increment Δ = z_{n+1} - z_n of each step.
+
+        With the Newmark relations, a_{n+1-α_m} + α v_{n+1-α_f} = c_M Δ + r_0 (r_0 from the
+        old state), so the residual of the step is R(Δ) = c_M M_r Δ + b + Tᵀ Q(z_n + (1-α_f) Δ)
+        with b = M_r r_0 - Tᵀ Q_e fixed for the step; Newton updates Δ alone.
+        """
         rho = self.rho_inf
         am = (2.0 * rho - 1.0) / (rho + 1.0)
         af = rho / (rho + 1.0)
         gamma = 0.5 - am + af
         beta = 0.25 * (1.0 - am + af) ** 2
-        h = self.dt
         a = self.acceleration(z, v)
         samples = self._sample_times()
         t = 0.0
-        lu = None
+        lu, lu_step = None, None
         load_norm = max(np.linalg.norm(self.load), 1e-300)
+        mass, damping = self.mass, self.damping
         while t < self.t_end - 1e-12:
             h = min(self.dt, self.t_end - t)
-            z_new = z + h * v + h * h * (0.5 - beta) * a  # predictor: a_new = 0 ...
-            a_new = np.zeros_like(a)
-            v_new = v + h * (1.0 - gamma) * a
-            # ... corrected so that the Newmark relations hold for the unknown z_new
+            mass_factor = (1.0 - am) / (beta * h * h) + damping * (1.0 - af) * gamma / (beta * h)
+            if lu is not None and lu_step != h:
+                lu = None  # the last (shorter) step changes the effective matrix
+            r0 = (-(1.0 - am) / (beta * h) * v + (am - (1.0 - am) * (0.5 / beta - 1.0)) * a)
+            if damping:
+                r0 += damping * ((1.0 - (1.0 - af) * gamma / beta) * v
+                                 + (1.0 - af) * h * (1.0 - 0.5 * gamma / beta) * a)
+            b = mass @ r0 - self.load
+            increment = h * v + h * h * (0.5 - beta) * a  # predictor: a_{n+1} = 0
             converged = False
             previous = None
             for _ in range(self.max_newton):
-                a_new = (z_new - z - h * v) / (beta * h * h) - (0.5 / beta - 1.0) * a
-                v_new = v + h * ((1.0 - gamma) * a + gamma * a_new)
-                z_mid = (1.0 - af) * z_new + af * z
-                v_mid = (1.0 - af) * v_new + af * v
-                a_mid = (1.0 - am) * a_new + am * a
-                residual = (self.mass @ (a_mid + self.damping * v_mid) + self.internal(z_mid)
-                            - self.load)
+                z_mid = z + (1.0 - af) * increment
+                residual = mass_factor * (mass @ increment) + b + self.internal(z_mid)
                 norm = np.linalg.norm(residual) / load_norm
                 if not np.isfinite(norm):
                     break
@@ -288,17 +294,19 @@ class DynamicProblem:
                     break
                 if lu is None or (previous is not None and norm > 0.1 * previous):
                     _, stiffness = self.model.kernel.tangent_data(self.expand(z_mid))
-                    mass_factor = ((1.0 - am) / (beta * h * h)
-                                   + (1.0 - af) * gamma * self.damping / (beta * h))
                     lu = self._pattern.factorize(mass_factor * self._mass_data
                                                  + (1.0 - af) * self._pattern.reduce(stiffness))
+                    lu_step = h
                     self.stats.jacobian_evaluations += 1
-                z_new = z_new - lu.solve(residual)
+                increment -= lu.solve(residual)
                 self.stats.newton_iterations += 1
                 previous = norm
             if not converged:
                 raise SolverError(f"generalized-alpha: Newton did not converge at t = {t + h:.6g}"
                                   f" s (dt = {h:g} s); last converged time {t:.6g} s")
+            z_new = z + increment
+            a_new = (increment - h * v) / (beta * h * h) - (0.5 / beta - 1.0) * a
+            v_new = v + h * ((1.0 - gamma) * a + gamma * a_new)
             self._dissipated += 0.5 * h * (self._dissipation_rate(v) + self._dissipation_rate(
                 v_new))
             self._advance_samples(t, z, v, t + h, z_new, v_new, samples)
