@@ -494,3 +494,29 @@ def test_core_scene_format_still_validates_and_runs(capfd, tmp_path):
     assert dict(scene.probes) == {"tip": (0.5, 0.025)}
     _check_small_results(_run_json(capfd, path))
 
+
+
+# -- ancf2d advise through the command line ------------------------------------------------
+def test_advise_command_end_to_end(tmp_path, capsys):
+    out = tmp_path / "chosen.toml"
+    status = main(["advise", str(SMALL), "--tol", "1e-2", "--json",
+                   "--write", str(out), "--max-time", "60"])
+    captured = capsys.readouterr()
+    assert status == 0, captured.err
+    report = json.loads(captured.out)
+    assert report["tol"] == 1e-2 and report["probe"] == "tip"
+    chosen = report["chosen"]
+    assert chosen["estimated_error"] <= 1e-2 and chosen["element"] in {"2432", "2332", "1222"}
+    assert main(["run", str(out), "--json"]) == 0  # the written scene runs
+
+
+def test_advise_bad_tolerance_exits_2(capsys):
+    status = main(["advise", str(SMALL), "--tol", "2"])
+    err = capsys.readouterr().err
+    assert status == 2 and err.startswith("error: ") and err.count("\n") == 1 and "tol" in err
+
+
+def test_advise_nothing_within_budget_exits_3(capsys):
+    status = main(["advise", str(SMALL), "--tol", "1e-9", "--max-dofs", "40",
+                   "--json"])
+    assert status == 3

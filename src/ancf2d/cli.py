@@ -3,6 +3,8 @@
 ``ancf2d run SCENE.toml [--json] [--set KEY=VALUE ...] [--output FILE]``
 ``[--vtk DIR] [--png FILE] [--gif FILE] [--subdivide K] [--field NAME] [--size WxH]``
 
+``ancf2d advise SCENE.toml --tol REL [--probe NAME] [--json] [--write OUT.toml] ...``
+
 Exit status: 0 success; 2 bad input (one line ``error: ...`` on stderr naming the key, value or
 file); 3 the solver failed (the message says what was last converged). Heavy modules are
 imported only when a command needs them, so that ``ancf2d --help`` starts at once.
@@ -65,6 +67,12 @@ def _parser():
                           "stress, Pa)")
     out.add_argument("--size", "--png-size", dest="size", metavar="WxH", default=None,
                      help="pixels of --png (default 1200x600) and --gif (default 800x400)")
+    from .advise import add_arguments as add_advise_arguments
+
+    add_advise_arguments(commands.add_parser(
+        "advise", help="find the cheapest model that meets an accuracy target",
+        description="Refine every element family that fits the scene, estimate each level's "
+                    "error from the sequence, and report the cheapest trusted model."))
     commands.add_parser("elements", help="list the element families")
     return parser
 
@@ -211,6 +219,10 @@ def main(argv=None):
     try:
         if args.command == "run":
             _run(args)
+        elif args.command == "advise":
+            from .advise import run_advise
+
+            return run_advise(args)
         elif args.command == "elements":
             _elements()
     except InputError as error:
