@@ -102,6 +102,38 @@ def _element_loop(derivatives, weights, elements, displacement, law, parameters,
 
 
 @njit(cache=True)
+def _reduced_force_loop(derivatives, weights, elements, law, parameters, z, t_indptr, t_indices,
+                        t_data, offset, displacement, force, no_magnitude, no_scatter, no_target,
+                        out):
+    """Tᵀ Q(T z + g) in one compiled call (T in CSR, n x m): expand, element loop, reduce."""
+    n = displacement.shape[0]
+    for i in range(n):
+        s = offset[i]
+        for p in range(t_indptr[i], t_indptr[i + 1]):
+            s += t_data[p] * z[t_indices[p]]
+        displacement[i] = s
+    force[:] = 0.0
+    _element_loop(derivatives, weights, elements, displacement, law, parameters, False, force,
+                  no_magnitude, no_scatter, no_target)
+    out[:] = 0.0
+    for i in range(n):
+        for p in range(t_indptr[i], t_indptr[i + 1]):
+            out[t_indices[p]] += t_data[p] * force[i]
+
+
+@njit(cache=True)
+def csr_matvec(indptr, indices, data, x):
+    """y = A x for a CSR matrix given by its arrays (no per-call overhead of scipy)."""
+    y = np.zeros(len(indptr) - 1)
+    for i in range(len(indptr) - 1):
+        s = 0.0
+        for p in range(indptr[i], indptr[i + 1]):
+            s += data[p] * x[indices[p]]
+        y[i] = s
+    return y
+
+
+@njit(cache=True)
 def _banded_ldlt_factor(band_matrix):
     """LDLᵀ without pivoting of a symmetric matrix in lower band storage, in place.
 
@@ -375,3 +407,19 @@ class ElasticKernel:
             self._patterns[key] = (elimination, ReducedPattern(self._indptr, self._indices,
                                                                elimination.T))
         return self._patterns[key][1]
+
+    def reduced_force(self, z, elimination):
+        """Tᵀ Q(T z + g): the reduced elastic force of the independent coordinates z, in one
+        compiled call (for time integration, where per-call overhead dominates)."""
+        key = ("force", id(elimination))
+        if key not in self._patterns:
+            T = sp.csr_matrix(elimination.T)
+            arrays = (T.indptr.astype(np.int64), T.indices.astype(np.int64),
+                      T.data.astype(float), np.ascontiguousarray(elimination.g, dtype=float))
+            self._patterns[key] = (elimination, arrays, np.empty(self.n), np.empty(self.n))
+        _, (indptr, indices, data, offset), displacement, force = self._patterns[key]
+        out = np.empty(elimination.T.shape[1])
+        _reduced_force_loop(self._d, self._w, self._elem, self._law_id, self._parameters,
+                            np.ascontiguousarray(z, dtype=float), indptr, indices, data, offset,
+                            displacement, force, self._none, self._no_scatter, self._none, out)
+        return out

@@ -46,6 +46,7 @@ import numpy as np
 import scipy.sparse.linalg as spla
 
 from ..errors import InputError, SolverError
+from ..kernel import csr_matvec
 
 INTEGRATORS = ("generalized-alpha", "rk45", "central-difference")
 
@@ -131,7 +132,8 @@ class DynamicProblem:
         kernel = model.kernel
         self._pattern = kernel.reduced_pattern(elimination)
         self._mass_data = self._pattern.reduce(kernel.pattern_data(model.mass_matrix))
-        self.mass = elimination.reduce_matrix(model.mass_matrix)  # for products
+        self.mass = elimination.reduce_matrix(model.mass_matrix).tocsr()  # for products
+        self._mass_csr = (self.mass.indptr, self.mass.indices, self.mass.data)
         self._mass_lu = self._pattern.factorize(self._mass_data.copy())
         self.load = elimination.reduce_vector(self.gravity_force + self.other_force)
         self.trajectory = Trajectory()
@@ -146,9 +148,9 @@ class DynamicProblem:
         return self.elimination.expand(z)
 
     def internal(self, z):
-        """Reduced elastic force Tᵀ Q(u)."""
+        """Reduced elastic force Tᵀ Q(u), u = T z + g (one compiled call)."""
         self.stats.force_evaluations += 1
-        return self.elimination.reduce_vector(self.model.kernel.force(self.expand(z)))
+        return self.model.kernel.reduced_force(z, self.elimination)
 
     def acceleration(self, z, v):
         """z'' = M_r⁻¹ (Tᵀ(Q_e − Q)) − α z'."""
@@ -269,7 +271,8 @@ class DynamicProblem:
         t = 0.0
         lu, lu_step = None, None
         load_norm = max(np.linalg.norm(self.load), 1e-300)
-        mass, damping = self.mass, self.damping
+        damping = self.damping
+        mass_indptr, mass_indices, mass_data = self._mass_csr
         while t < self.t_end - 1e-12:
             h = min(self.dt, self.t_end - t)
             mass_factor = (1.0 - am) / (beta * h * h) + damping * (1.0 - af) * gamma / (beta * h)
@@ -279,13 +282,14 @@ class DynamicProblem:
             if damping:
                 r0 += damping * ((1.0 - (1.0 - af) * gamma / beta) * v
                                  + (1.0 - af) * h * (1.0 - 0.5 * gamma / beta) * a)
-            b = mass @ r0 - self.load
+            b = csr_matvec(mass_indptr, mass_indices, mass_data, r0) - self.load
             increment = h * v + h * h * (0.5 - beta) * a  # predictor: a_{n+1} = 0
             converged = False
             previous = None
             for _ in range(self.max_newton):
                 z_mid = z + (1.0 - af) * increment
-                residual = mass_factor * (mass @ increment) + b + self.internal(z_mid)
+                residual = (mass_factor * csr_matvec(mass_indptr, mass_indices, mass_data,
+                                                     increment) + b + self.internal(z_mid))
                 norm = np.linalg.norm(residual) / load_norm
                 if not np.isfinite(norm):
                     break
