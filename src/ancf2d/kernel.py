@@ -122,6 +122,26 @@ def _reduced_force_loop(derivatives, weights, elements, law, parameters, z, t_in
 
 
 @njit(cache=True)
+def _affine_residual_loop(derivatives, weights, elements, law, parameters, z0, increment, alpha,
+                          t_indptr, t_indices, t_data, offset, m_indptr, m_indices, m_data,
+                          mass_factor, constant, displacement, force, no_magnitude, no_scatter,
+                          no_target, out):
+    """out = mass_factor M Δ + constant + Tᵀ Q(T (z0 + α Δ) + g); returns ‖out‖."""
+    z = z0 + alpha * increment
+    _reduced_force_loop(derivatives, weights, elements, law, parameters, z, t_indptr, t_indices,
+                        t_data, offset, displacement, force, no_magnitude, no_scatter, no_target,
+                        out)
+    norm = 0.0
+    for i in range(len(m_indptr) - 1):
+        s = 0.0
+        for p in range(m_indptr[i], m_indptr[i + 1]):
+            s += m_data[p] * increment[m_indices[p]]
+        out[i] += mass_factor * s + constant[i]
+        norm += out[i] * out[i]
+    return np.sqrt(norm)
+
+
+@njit(cache=True)
 def csr_matvec(indptr, indices, data, x):
     """y = A x for a CSR matrix given by its arrays (no per-call overhead of scipy)."""
     y = np.zeros(len(indptr) - 1)
@@ -178,17 +198,24 @@ def _banded_ldlt_substitute(factors, rhs):
     return x
 
 
+@njit(cache=True)
+def _banded_solve_permuted(factors, order, rhs):
+    """x with x[order] = (L D Lᵀ)⁻¹ rhs[order]: the band solve in the original numbering."""
+    x = _banded_ldlt_substitute(factors, rhs[order])
+    out = np.empty_like(x)
+    out[order] = x
+    return out
+
+
 class _BandFactorization:
     """A factorised banded reduced matrix; ``solve(rhs)`` in the reduced numbering."""
 
     def __init__(self, factors, order):
-        self._factors, self._order = factors, order
+        self._factors, self._order = factors, np.ascontiguousarray(order, dtype=np.int64)
 
     def solve(self, rhs):
-        x = _banded_ldlt_substitute(self._factors, np.ascontiguousarray(rhs[self._order]))
-        out = np.empty_like(x)
-        out[self._order] = x
-        return out
+        return _banded_solve_permuted(self._factors, self._order,
+                                      np.ascontiguousarray(rhs, dtype=float))
 
 
 @njit(cache=True)
@@ -408,16 +435,36 @@ class ElasticKernel:
                                                                elimination.T))
         return self._patterns[key][1]
 
-    def reduced_force(self, z, elimination):
-        """Tᵀ Q(T z + g): the reduced elastic force of the independent coordinates z, in one
-        compiled call (for time integration, where per-call overhead dominates)."""
+    def _reduction_arrays(self, elimination):
         key = ("force", id(elimination))
         if key not in self._patterns:
             T = sp.csr_matrix(elimination.T)
             arrays = (T.indptr.astype(np.int64), T.indices.astype(np.int64),
                       T.data.astype(float), np.ascontiguousarray(elimination.g, dtype=float))
             self._patterns[key] = (elimination, arrays, np.empty(self.n), np.empty(self.n))
-        _, (indptr, indices, data, offset), displacement, force = self._patterns[key]
+        return self._patterns[key][1:]
+
+    def affine_residual(self, z0, increment, alpha, elimination, mass, mass_factor, constant):
+        """R = c M Δ + b + Tᵀ Q(T (z0 + α Δ) + g) and ‖R‖ in one compiled call.
+
+        The residual of an implicit step (generalized-α: α = 1 - α_f, c the effective mass
+        factor, b the step's constant part); ``mass`` is the reduced mass matrix (CSR).
+        """
+        (indptr, indices, data, offset), displacement, force = self._reduction_arrays(
+            elimination)
+        out = np.empty(elimination.T.shape[1])
+        norm = _affine_residual_loop(self._d, self._w, self._elem, self._law_id,
+                                     self._parameters, z0, increment, alpha, indptr, indices,
+                                     data, offset, mass.indptr, mass.indices, mass.data,
+                                     mass_factor, constant, displacement, force, self._none,
+                                     self._no_scatter, self._none, out)
+        return out, norm
+
+    def reduced_force(self, z, elimination):
+        """Tᵀ Q(T z + g): the reduced elastic force of the independent coordinates z, in one
+        compiled call (for time integration, where per-call overhead dominates)."""
+        (indptr, indices, data, offset), displacement, force = self._reduction_arrays(
+            elimination)
         out = np.empty(elimination.T.shape[1])
         _reduced_force_loop(self._d, self._w, self._elem, self._law_id, self._parameters,
                             np.ascontiguousarray(z, dtype=float), indptr, indices, data, offset,

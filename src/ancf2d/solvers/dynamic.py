@@ -272,6 +272,7 @@ class DynamicProblem:
         lu, lu_step = None, None
         load_norm = max(np.linalg.norm(self.load), 1e-300)
         damping = self.damping
+        kernel = self.model.kernel
         mass_indptr, mass_indices, mass_data = self._mass_csr
         while t < self.t_end - 1e-12:
             h = min(self.dt, self.t_end - t)
@@ -287,17 +288,18 @@ class DynamicProblem:
             converged = False
             previous = None
             for _ in range(self.max_newton):
-                z_mid = z + (1.0 - af) * increment
-                residual = (mass_factor * csr_matvec(mass_indptr, mass_indices, mass_data,
-                                                     increment) + b + self.internal(z_mid))
-                norm = np.linalg.norm(residual) / load_norm
+                residual, norm = kernel.affine_residual(z, increment, 1.0 - af,
+                                                        self.elimination, self.mass,
+                                                        mass_factor, b)
+                self.stats.force_evaluations += 1
+                norm /= load_norm
                 if not np.isfinite(norm):
                     break
                 if norm <= self.newton_tolerance and previous is not None:
                     converged = True
                     break
                 if lu is None or (previous is not None and norm > 0.1 * previous):
-                    _, stiffness = self.model.kernel.tangent_data(self.expand(z_mid))
+                    _, stiffness = kernel.tangent_data(self.expand(z + (1.0 - af) * increment))
                     lu = self._pattern.factorize(mass_factor * self._mass_data
                                                  + (1.0 - af) * self._pattern.reduce(stiffness))
                     lu_step = h
