@@ -7,37 +7,44 @@ dynamics) and record the chosen element, mesh and step, its DOF, estimated error
 and the time the advice took; then the chosen model's **true** error against an independent
 reference of the same scene:
 
-* statics: 2432 on meshes refined by two both ways (elements about 2.5 : 1; full
-  (32, 8), (64, 16), (128, 32), quick (16, 4), (32, 8), (64, 16)), Richardson on the finest
-  triple (:func:`ancf2d.advise.analyse_sequence`); its own estimated error is reported as the
-  reference's uncertainty;
-* dynamics: a fine mesh sequence at a short step (dt = 2.5e-4 s quick, 5e-4 s full), the
-  pendulum with 2432 (2x2 ... 16x16: the plate is 5 : 1), the ellipsograph with 2332 (its 2432
-  sequences do not settle at eight cells across, see below); where the reference sequence does
-  not converge, or a run fails, the true error is not available and the reason is recorded.
+* statics: 2432 on four meshes refined by two both ways (cantilever: elements 2.5 : 1,
+  (8, 2) ... (64, 16), full (16, 4) ... (128, 32); elastica: 1.25 : 1, (8, 1) ... (64, 8),
+  full (16, 2) ... (128, 16)), estimated by :func:`ancf2d.advise.analyse_sequence` (it must be
+  trusted); the finest level's estimated error is reported as the reference's uncertainty;
+* dynamics: four meshes at a short step (dt = 2.5e-4 s quick, 5e-4 s full), the pendulum with
+  2432 (2x2 ... 16x16: the plate is 5 : 1), the ellipsograph with 2332 (8x1 ... 64x8; its 2432
+  sequences do not settle at eight cells across); where the reference sequence is not trusted,
+  or a run fails, the true error is not available and the reason is recorded.
 
 The paper's choices: two 2432 elements for the bending problems (cantilever, elastica, and
 the ellipsograph), 2412 and 2312 for the pendulum (models II and III; model I is two 2432).
 The Markdown says where our choice differs and why, with the paper's model's own estimated
 error where advise computed it.
 
-What the full run shows (see ``advise.md``)
-------------------------------------------
-* The two-element 2432 models of the paper are 3.7 % off for the small cantilever (the clamp's
-  Poisson boundary layer) and 3.7 % for the elastica: they meet none of the tolerances. At
-  1e-2 the cantilever's cheapest model is the 1222 beam (its model error against plane stress
-  is 0.59 %, below 1e-2), the elastica's a 2432 4x2 mesh (the beam is 1.5 % off there). At
-  1e-3 and 1e-4: 2432 on finer meshes; the locking families never win.
-* The pendulum pinned at a point has no mesh-converged plane-stress answer at t = 1 s: the pin
-  carries the weight, the displacement near a point force is logarithmic, and point A's
-  displacement relative to the pin grows by a few millimetres per halving of the mesh. advise
-  refuses every plane family (orders below 1) and cannot measure the beam's model error:
-  exit 3. Over a short time (quick mode, t_end = 0.1 s) the plate falls nearly freely, the
-  pin force is small, and 2412 on a few elements is the cheapest trusted choice, as in the
-  paper.
-* The ellipsograph: finer plane meshes with four or more cells across fail Newton after the
-  strip passes the vertical (t = 0.52 ... 0.62 s, whatever the step), so no plane sequence is
-  long enough to be trusted over the full second and advise exits 3; see the JSON.
+What the full run shows (``advise.md``; about 20 minutes on two cores)
+--------------------------------------------------------------------
+* The paper's two-element 2432 models are 3.7 % off for the small cantilever (the clamp's
+  Poisson boundary layer) and for the elastica: they meet none of the tolerances.
+* Small cantilever: 1e-2 -> the 1222 beam, n = 2 (estimated 6.2e-3, true 5.9e-3: the beam's
+  model error against plane stress, 0.59 %, is below the tolerance; 0.2 ms); 1e-3 -> 2432
+  16x8 (918 DOF, estimated 7.1e-4, true 6.1e-4); 1e-4 -> none within 50 000 DOF (2432 64x32 is
+  at 7.6e-5, but certifying it needs 128x64).
+* Elastica p = 10: 1e-2 -> 2432 4x2 (6.9e-3, true 6.8e-3; the beam is 1.5 % off); 1e-3 ->
+  2432 16x8 (3.9e-4, true 3.1e-4); 1e-4 -> none within 50 000 DOF.
+* Pendulum (t = 1 s): no plane family converges at point A: the pin carries the weight, the
+  plane-stress displacement near a point force is logarithmic, and A's displacement relative
+  to the pin keeps growing by millimetres per halving (observed orders 0.35 ... 0.9 for 2432,
+  2332, 2412; 2312 converges from its locked side at 1.2 and is trusted but nothing confirms
+  it); advise exits 3 at every tolerance, and the beam (which converges, order 3) cannot be
+  measured against a plane reference. Over a short time (quick mode, t_end = 0.1 s: the plate
+  falls nearly freely, the pin force is small) 2412 8x2 at dt = 4 ms is the cheapest trusted
+  model (7.0e-3, true 6.3e-3): the paper's family.
+* Ellipsograph (t = 1 s): plane meshes with four or more cells across fail Newton (at
+  t = 0.25 ... 0.62 s; with four cells after the strip passes the vertical at 0.5 s), whatever
+  the step; no plane
+  sequence gets the four levels it needs and advise exits 3 at every tolerance. Up to
+  t = 0.1 s (quick mode) the 1222 beam with n = 4 is the cheapest (estimated 1.1e-3 against
+  2432, true 7.6e-4 against 2332).
 
 Usage: ``python studies/advise.py [--quick] [--out DIR]``; writes ``advise.json`` and
 ``advise.md`` into DIR (default ``results/``).
@@ -99,7 +106,7 @@ def budget(name, quick):
         if name == "ellipsograph":
             options.update(max_dofs=4000)
         return options
-    return {"max_time": 600.0, "max_dofs": 8_000 if dynamic else 50_000}
+    return {"max_time": 300.0, "max_dofs": 8_000 if dynamic else 50_000}
 
 
 def reference(name, raw, quick):
@@ -110,14 +117,14 @@ def reference(name, raw, quick):
         if name == "pendulum":
             meshes = [(2, 2), (4, 4), (8, 8), (16, 16)]
         else:
-            meshes = [(16, 2), (32, 4), (64, 8)] if quick else [(8, 1), (16, 2), (32, 4)]
+            meshes = [(8, 1), (16, 2), (32, 4), (64, 8)]
         step = 2.5e-4 if quick else 5e-4
     else:
         element, step = "2432", None
-        if name == "elastica":
-            meshes = [(16, 2), (32, 4), (64, 8)] if quick else [(32, 4), (64, 8), (128, 16)]
-        else:
-            meshes = [(16, 4), (32, 8), (64, 16)] if quick else [(32, 8), (64, 16), (128, 32)]
+        meshes = [(8, 1), (16, 2), (32, 4), (64, 8)] if name == "elastica" else \
+            [(8, 2), (16, 4), (32, 8), (64, 16)]
+        if not quick:
+            meshes = meshes[1:] + [(2 * meshes[-1][0], 2 * meshes[-1][1])]
     probe = next(iter(raw["probes"]))
     values = []
     for nx, ny in meshes:
@@ -133,8 +140,8 @@ def reference(name, raw, quick):
     text = (f"{element} {', '.join(f'{a}x{b}' for a, b in meshes)}"
             f"{f' at dt = {step:g} s' if step else ''}: {est.method}"
             f"{f', order {est.order:.2f}' if est.order is not None else ''}")
-    if est.method == "finest" or est.errors[-1] is None:
-        return None, None, text + " (does not converge: no reference)"
+    if not est.trusted:
+        return None, None, text + f" (not trusted: {'; '.join(est.reasons)}; no reference)"
     return est.limit, est.errors[-1], text
 
 
@@ -174,16 +181,21 @@ def run(quick=False, out=Path("results")):
             level = advisor.best or advisor.best_effort()
             if level is not None and limit is not None:
                 row["true_error"] = adv.relative_distance(level[2].value, limit)
+                # below a few times the reference's own uncertainty the value is not resolved
+                row["true_error_resolved"] = row["true_error"] > 3 * uncertainty
             paper = paper_level(advisor, name)
             if paper is not None:
                 value = paper.pop("value")
                 if limit is not None:
                     paper["true_error"] = adv.relative_distance(value, limit)
             row["paper_model"] = paper
-            row["candidates"] = [{"element": c["element"], "trusted": c["trusted"],
-                                  "method": c["method"], "order": c["order"],
-                                  "status": c["status"], "flags": c["flags"]}
-                                 for c in report["candidates"]]
+            row["candidates"] = [
+                {"element": c["element"], "trusted": c["trusted"], "method": c["method"],
+                 "order": c["order"], "status": c["status"], "flags": c["flags"],
+                 "levels": [{k: lv[k] for k in ("label", "step", "dofs", "estimated_error",
+                                                "trusted", "eligible", "wall_time_s",
+                                                "failed")} for lv in c["levels"]]}
+                for c in report["candidates"]]
             row["remark"] = remark(name, row)
             rows.append(row)
     results = {"quick": quick, "tolerances": list(tols), "references": references,
@@ -262,7 +274,12 @@ def markdown(results):
         dof = m["dofs"] if m else ""
         est = f"{m['estimated_error']:.2e}" if m else ""
         wall = f"{m['wall_time_s']:.4f}" if m else ""
-        true = f"{r['true_error']:.2e}" if "true_error" in r else "n/a"
+        true = "n/a"
+        if "true_error" in r:
+            true = f"{r['true_error']:.2e}"
+            if not r["true_error_resolved"]:
+                ref = results["references"][r["scene"]]["uncertainty"]
+                true += f" (unresolved: reference ±{ref:.0e})"
         chosen = _model(r["chosen"]) if r["chosen"] else f"none (best: {_model(r['best'])})"
         lines.append(f"| {r['scene']} | {r['tol']:g} | {chosen} | {dof} | {est} | {true} | "
                      f"{wall} | {r['advise_seconds']:.1f} | {r['status']} | {r['remark']} |")

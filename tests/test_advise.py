@@ -55,8 +55,10 @@ def test_richardson_recovers_limit_and_errors():
     assert est.method == "richardson" and est.trusted
     assert est.order == pytest.approx(2.0, abs=1e-9)
     np.testing.assert_allclose(est.limit, [[0.1, -1.0]], atol=1e-12)
-    for v, e in zip(values, est.errors, strict=True):
-        assert e == pytest.approx(adv.relative_distance(v, [[0.1, -1.0]]), rel=1e-6)
+    claim = est.errors[-1]
+    assert claim == pytest.approx(adv.relative_distance(values[-1], [[0.1, -1.0]]), rel=1e-6)
+    for v, e in zip(values[:-1], est.errors, strict=False):  # plus the limit's uncertainty
+        assert e == pytest.approx(adv.relative_distance(v, [[0.1, -1.0]]) + claim, rel=1e-6)
 
 
 def test_three_levels_are_not_trusted():
@@ -284,7 +286,7 @@ def test_honest_damped_pendulum():
 def test_locking_2412_not_chosen_and_flagged():
     # 2412 on the same long cells as 2432 (aspect 5 at the base): it locks; at a tight
     # tolerance within a small budget its sequence is flagged and never chosen
-    advisor = adv.advise(load_scene(SCENES / "small_cantilever.toml"), 2e-3,
+    advisor = adv.advise(load_scene(SCENES / "small_cantilever.toml"), 3e-3,
                          elements=["2432", "2332", "2412"], max_dofs=1200,
                          base_aspect={"2412": 8.0})
     by = {c.element: c for c in advisor.candidates}

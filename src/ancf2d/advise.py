@@ -82,7 +82,9 @@ order of a triple is p = log_r(|d_{k-1}| / |d_k|), p that of the finest. In orde
   statics, 1e-6 dynamics, relative): estimate = distance to the finest level + the floor.
 * **richardson**: accepted when p lies in a sane range (0.5 ... 8, ``SANE_ORDER``) and the
   sequence is monotone (successive differences point the same way: cosine > 0.5);
-  u_inf = u_K + d_K / (r^p - 1) and the estimate of level i is |u_i - u_inf| / |u_inf|.
+  u_inf = u_K + d_K / (r^p - 1); the estimate of the finest level is |u_K - u_inf| / |u_inf|
+  and that of a coarser level i is |u_i - u_inf| / |u_inf| plus the finest level's estimate
+  (the uncertainty of u_inf itself).
   *Trusted* only with at least four levels (``MIN_LEVELS``), the order of the finest triple
   agreeing with the one before (|p - p'| <= 0.3 max(p, p'), ``ORDER_STABILITY``: one triple
   can be pre-asymptotic) and p in the family's band (``ORDER_BAND``: 1 ... 4.5 for 2432, 2332,
@@ -177,10 +179,12 @@ import tempfile
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
-
-import numpy as np
+from typing import TYPE_CHECKING
 
 from .errors import InputError, SolverError
+
+if TYPE_CHECKING:  # numpy is imported where used, so that the command line starts at once
+    import numpy as np
 
 __all__ = [
     "EXIT_NO_CANDIDATE",
@@ -236,12 +240,16 @@ DEFAULT_MAX_TIME = 600.0
 
 def _size(u) -> float:
     """Largest displacement magnitude of a (samples, 2) array."""
+    import numpy as np
+
     u = np.asarray(u, float).reshape(-1, 2)
     return float(np.max(np.hypot(u[:, 0], u[:, 1]), initial=0.0))
 
 
 def relative_distance(u, reference) -> float:
     """The error measure: max over samples of |u - ref| over max over samples of |ref|."""
+    import numpy as np
+
     scale = _size(reference)
     if scale == 0.0:
         return math.inf
@@ -249,6 +257,8 @@ def relative_distance(u, reference) -> float:
 
 
 def _cosine(a, b) -> float:
+    import numpy as np
+
     a, b = np.ravel(a), np.ravel(b)
     na, nb = float(np.linalg.norm(a)), float(np.linalg.norm(b))
     return float(a @ b) / (na * nb) if na > 0 and nb > 0 else 0.0
@@ -256,6 +266,8 @@ def _cosine(a, b) -> float:
 
 def _triple_order(u0, u1, u2, ratio):
     """Observed order of three levels (None where undefined) and the cosine of the steps."""
+    import numpy as np
+
     d1, d2 = np.asarray(u1) - np.asarray(u0), np.asarray(u2) - np.asarray(u1)
     a, b = _size(d1), _size(d2)
     if a == 0.0 or b == 0.0:
@@ -313,6 +325,8 @@ def analyse_sequence(values, ratio=2.0, band=(1.0, 4.5), noise=1e-8):
     -------
     SequenceEstimate
     """
+    import numpy as np
+
     values = [np.asarray(v, float).reshape(-1, 2) for v in values]
     count = len(values)
     if count == 0:
@@ -352,7 +366,9 @@ def analyse_sequence(values, ratio=2.0, band=(1.0, 4.5), noise=1e-8):
     if accepted:
         step = values[-1] - values[-2]
         limit = values[-1] + step / (ratio**p - 1.0)
-        errors = [relative_distance(v, limit) for v in values]
+        # below the finest level, add the finest level's estimate: the uncertainty of u_inf
+        claim = relative_distance(values[-1], limit)
+        errors = [relative_distance(v, limit) + claim for v in values[:-1]] + [claim]
         trusted = True
         if count < MIN_LEVELS:
             trusted = False
@@ -630,6 +646,8 @@ class Candidate:
 
 def _beam_offset_displacements(model, point, displacements):
     """Probe displacements over samples with one shape matrix (as Model.displacements)."""
+    import numpy as np
+
     points = np.atleast_2d(point)
     shape = model.shape_matrix(points, key="probe")
     values = np.array([(shape @ u.reshape(-1, 2))[0] for u in displacements])
@@ -651,6 +669,8 @@ def solve_probe(scene, probe):
     (``run_dynamic``'s results rebuild it for every sample, which costs more than the
     integration on small models).
     """
+    import numpy as np
+
     if scene.analysis.type != "dynamic":
         from .run import run_scene
 
@@ -1091,7 +1111,8 @@ class Advisor:
         if finer.failed:
             c.verified[index] = math.inf
         else:
-            p = c.time_est.order or 2.0
+            low, high = TIME_BAND[c.base["analysis"]["integrator"]]
+            p = min(max(c.time_est.order or high, low), high)
             r = c.time_ratio
             c.verified[index] = relative_distance(run.value, finer.value) * r**p / (r**p - 1.0)
         return True
