@@ -369,10 +369,6 @@ class ElasticKernel:
         self._none = np.zeros(1)
         self._patterns = {}
 
-    @property
-    def n_elements(self):
-        return self._shape[0]
-
     def _run(self, displacement, with_tangent, scatter, target, magnitude=None):
         force = np.zeros(self.n)
         u = np.ascontiguousarray(displacement, dtype=float)
