@@ -1,6 +1,8 @@
 """Transient dynamics: energy balance, agreement of integrators, rigid limit, constraints,
 explicit stability."""
 
+import json
+
 import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
@@ -115,8 +117,6 @@ def run_cli(argv, capsys):
 
 
 def test_dynamic_scene_end_to_end(capsys):
-    import json
-
     status, out, err = run_cli(["run", str(SCENES / "pendulum.toml"), "--json",
                                 "--set", "analysis.t_end=0.1"], capsys)
     assert status == 0, err
@@ -171,3 +171,23 @@ def test_min_jacobian_flags_inverted_elements():
     mirrored = model.reference.reshape(-1, 2) * (-1.0, 1.0)  # r = (-x, y): det F = -1
     u = (mirrored - model.reference.reshape(-1, 2)).ravel()
     assert problem._min_jacobian(u) == pytest.approx(-1.0)
+
+
+def test_newton_accepts_the_coordinates_roundoff_on_fine_meshes(capsys):
+    """The ellipsograph on 16 x 8 cells: near t = 0.29 s the step residual stalls at ~1e-8 of
+    the load (coordinate round-off over cells of 2.5 mm, amplified by the stiffness) while the
+    Newton correction is at the coordinates' round-off; such a step is converged."""
+    status, out, err = run_cli(["run", str(SCENES / "ellipsograph.toml"), "--json", "--set",
+                                "mesh.rectangle.nx=16", "--set", "mesh.rectangle.ny=8", "--set",
+                                "analysis.dt=2e-3", "--set", "analysis.t_end=0.32"], capsys)
+    assert status == 0, err
+    result = json.loads(out)
+    assert result["stats"]["steps"] == 160
+    assert result["stats"]["constraint_residual"] < 1e-10
+    # the 2 mm step is not the issue: the same run on 8 x 4 cells agrees to the mesh error
+    status, out, _ = run_cli(["run", str(SCENES / "ellipsograph.toml"), "--json", "--set",
+                              "mesh.rectangle.nx=8", "--set", "mesh.rectangle.ny=4", "--set",
+                              "analysis.dt=2e-3", "--set", "analysis.t_end=0.32"], capsys)
+    coarse = json.loads(out)["probes"]["midpoint"]["displacement"][-1]
+    fine = result["probes"]["midpoint"]["displacement"][-1]
+    assert np.allclose(fine, coarse, atol=1e-3)

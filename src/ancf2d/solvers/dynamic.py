@@ -14,7 +14,10 @@ starts at rest in the undeformed configuration.
   ρ∞ at infinite frequency; ρ∞ = 1 gives no numerical dissipation. Newton on each step with the
   effective tangent (1-α_m)/(β h²) M_r + (1-α_f) γ/(β h) D_r + (1-α_f) K_r. The factorised
   tangent is kept while Newton contracts fast (ratio of successive residuals < 0.1) and is
-  rebuilt otherwise; ``jacobian_evaluations`` counts the rebuilds.
+  rebuilt otherwise; ``jacobian_evaluations`` counts the rebuilds. A step is converged when
+  the residual is below ``newton_tolerance`` times the load, or when the last correction is at
+  the coordinates' round-off with a residual below its square root (fine meshes in large
+  rotation, see :mod:`ancf2d.solvers.convergence`).
 * ``rk45``: explicit Dormand-Prince 5(4) with adaptive steps (scipy's RK45, like MATLAB's
   ode45, which the paper used), driven step by step so that rejections are counted.
 * ``central-difference``: explicit, fixed step, second order (velocity Verlet; the damping term
@@ -47,6 +50,7 @@ import scipy.sparse.linalg as spla
 
 from ..errors import InputError, SolverError
 from ..kernel import csr_matvec
+from .convergence import is_at_roundoff
 
 INTEGRATORS = ("generalized-alpha", "rk45", "central-difference")
 
@@ -217,10 +221,14 @@ class DynamicProblem:
                           f"dt = {self.dt:g} s, estimated stable step 2/omega_max = "
                           f"{critical:.3g} s; last converged time {self.trajectory.t[-1]:.6g} s")
 
+    def _extent(self):
+        """Size of the body, m."""
+        return float(np.ptp(self.model.mesh.p)) if self.model.mesh.p.size else 1.0
+
     def _energy_scale(self):
         """A work scale for the blow-up test: |Q_e| times the body size, at least 1 µJ."""
-        extent = float(np.ptp(self.model.mesh.p)) if self.model.mesh.p.size else 1.0
-        return max(np.linalg.norm(self.gravity_force + self.other_force, 1) * extent, 1e-6)
+        return max(np.linalg.norm(self.gravity_force + self.other_force, 1) * self._extent(),
+                   1e-6)
 
     # -- driver ------------------------------------------------------------------------------
     def solve(self):
@@ -271,6 +279,8 @@ class DynamicProblem:
         t = 0.0
         lu, lu_step = None, None
         load_norm = max(np.linalg.norm(self.load), 1e-300)
+        root_tolerance = math.sqrt(self.newton_tolerance)
+        extent = self._extent()
         damping = self.damping
         kernel = self.model.kernel
         mass_indptr, mass_indices, mass_data = self._mass_csr
@@ -286,7 +296,7 @@ class DynamicProblem:
             b = csr_matvec(mass_indptr, mass_indices, mass_data, r0) - self.load
             increment = h * v + h * h * (0.5 - beta) * a  # predictor: a_{n+1} = 0
             converged = False
-            previous = None
+            previous = correction = None
             for _ in range(self.max_newton):
                 residual, norm = kernel.affine_residual(z, increment, 1.0 - af,
                                                         self.elimination, self.mass,
@@ -295,7 +305,10 @@ class DynamicProblem:
                 norm /= load_norm
                 if not np.isfinite(norm):
                     break
-                if norm <= self.newton_tolerance and previous is not None:
+                if previous is not None and (norm <= self.newton_tolerance or (
+                        norm <= root_tolerance and is_at_roundoff(
+                            np.linalg.norm(correction), norm, z + increment, extent,
+                            self.newton_tolerance))):
                     converged = True
                     break
                 if lu is None or (previous is not None and norm > 0.1 * previous):
@@ -304,7 +317,8 @@ class DynamicProblem:
                                                  + (1.0 - af) * self._pattern.reduce(stiffness))
                     lu_step = h
                     self.stats.jacobian_evaluations += 1
-                increment -= lu.solve(residual)
+                correction = lu.solve(residual)
+                increment -= correction
                 self.stats.newton_iterations += 1
                 previous = norm
             if not converged:

@@ -22,6 +22,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..errors import SolverError
+from .convergence import is_at_roundoff
 
 
 @dataclass
@@ -90,10 +91,6 @@ class StaticProblem:
         scale = elim.reduce_vector(magnitude + load_factor * np.abs(self.external_force))
         return residual, 1000.0 * np.finfo(float).eps * np.linalg.norm(scale)
 
-    def _roundoff_step(self, z):
-        """Size of an increment lost in the round-off of the coordinates, 1e3 ε (‖z‖ + L)."""
-        return 1e3 * np.finfo(float).eps * (np.linalg.norm(z) + self._extent)
-
     def _correction(self, z, residual):
         """Newton correction -K_r⁻¹ r at z, or None when the tangent is singular."""
         elim, kernel = self.elimination, self.model.kernel
@@ -133,7 +130,7 @@ class StaticProblem:
             # (nothing left to improve in double precision) with a residual below √tolerance
             step = np.linalg.norm(dz)
             if ((norm <= max(self.tolerance, floor / scale) and step <= self.increment_tolerance)
-                    or (step <= self._roundoff_step(z) and norm <= np.sqrt(self.tolerance))):
+                    or is_at_roundoff(step, norm, z, self._extent, self.tolerance)):
                 return z, iteration, norm, True
         return z, self.max_iterations, norm, False
 

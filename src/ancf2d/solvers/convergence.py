@@ -1,0 +1,40 @@
+"""Convergence tests shared by the Newton iterations of the static and dynamic solvers.
+
+A Newton residual cannot be driven below the round-off of the quantities it is formed from.
+Two floors matter here:
+
+* the sum of the magnitudes of the force contributions (``kernel.force_and_magnitude``),
+  which bounds the cancellation in the assembled force; and
+* the round-off of the coordinates themselves. Strains are differences of coordinates over
+  an element, so an error ε‖u‖ in the coordinates becomes an error ε‖u‖/h_e in the
+  displacement gradient, amplified further by the stiffness. In slender or finely meshed
+  bodies undergoing large rotations this floor lies well above the first one, and the
+  residual stalls while the state no longer changes.
+
+The second floor cannot be priced without a tangent norm; it is recognised instead by its
+effect: the Newton correction has shrunk to the round-off of the coordinates.
+"""
+
+import numpy as np
+
+COORDINATE_ROUNDOFF = 1e3 * np.finfo(float).eps
+
+
+def roundoff_increment(z, extent):
+    """Size of an increment lost in the round-off of the coordinates, 1e3 ε (‖z‖ + L).
+
+    Parameters
+    ----------
+    z : ndarray
+        Independent displacement coordinates, m (slopes dimensionless).
+    extent : float
+        Size of the body L, m, so that the scale is not zero in the undeformed state.
+    """
+    return COORDINATE_ROUNDOFF * (float(np.linalg.norm(z)) + extent)
+
+
+def is_at_roundoff(correction_norm, residual_norm, z, extent, tolerance):
+    """True when the last Newton correction is at the coordinates' round-off and the relative
+    residual is below √tolerance: nothing is left to improve in double precision."""
+    return (correction_norm <= roundoff_increment(z, extent)
+            and residual_norm <= np.sqrt(tolerance))
