@@ -17,15 +17,16 @@ displacement field is at hand for the outlines of Fig. 7.
 
 Reference and how it is established
 -----------------------------------
-* **Converged plane model.** 2432 on (8, 1), (16, 1), (32, 2) (quick mode: (4, 1), (8, 1),
-  (16, 1), over 0.3 s), same time step; the finest is the reference. Its estimated error is the
-  largest difference over time between the two finest levels (the last increment) plus the
-  time-step error of the middle level (its difference from a run with dt/2): 6.9e-5 + 5.8e-5
-  ≈ 1.3e-4 m over the second (the increments fall by a factor of about 4 per level, 2.9e-4 then
-  6.9e-5 m, so the spatial tail is a fraction of the last one). Unlike the flying lasagna this
-  strip is stiff (strains ~1e-4, min det F 0.99) and nothing inverts; the point supports are
-  singular too (Flamant), but their reactions (~mg/2 ≈ 8 N) move the solution by only
-  2F ln 2/(π E b) ≈ 3e-6 m per halving of the mesh.
+* **Converged plane model.** 2432 on (8, 2), (16, 4), (32, 8), refined along and across at
+  the cells' aspect ratio (quick mode: (4, 1), (8, 2), (16, 4), over 0.3 s), same time step;
+  the finest is the reference. Its estimated error is the largest difference over time between
+  the two finest levels (the last increment) plus the time-step error of the middle level (its
+  difference from a run with dt/2): 6.1e-5 + 5.1e-5 ≈ 1.1e-4 m over the second (the increments
+  fall by a factor of about 5 per level, 3.1e-4 then 6.1e-5 m, so the spatial tail is a
+  fraction of the last one). Unlike the flying lasagna this strip is stiff (strains ~1e-4, min
+  det F 0.99) and nothing inverts; the point supports are singular too (Flamant), but their
+  reactions (~mg/2 ≈ 8 N) move the solution by only 2F ln 2/(π E b) ≈ 3e-6 m per halving of
+  the mesh.
 * **Converged beam.** 1222 with n = 32, to show that the beam converges (at order h⁴ in space)
   to its own limit, which is not quite the plane model's.
 * **Rigid ellipsograph.** The midpoint of a rigid bar moves on the circle of radius L/2 about
@@ -35,7 +36,7 @@ Reference and how it is established
 Beam against plane
 ------------------
 The 1222 beam converges fast (max over the second from n = 32: 2.1e-2, 3.9e-3, 3.6e-4, 1.8e-5 m
-for n = 2, 4, 8, 16) but to a limit 7.3e-4 m (max over the second, in u_y; 0.15 % of the 0.5 m
+for n = 2, 4, 8, 16) but to a limit 7.5e-4 m (max over the second, in u_y; 0.15 % of the 0.5 m
 fall) from the plane model's, several times the reference's estimated error. The beam has
 neither shear deformation nor the rotary inertia of its sections. The first flexible
 eigenfrequency at the undeformed state (computed by the study: the first mode after the
@@ -45,7 +46,7 @@ first flexible mode (βL = 3.9266) has 1.6042 Hz by Euler-Bernoulli theory, what
 ½ (βL)² (h²/12L²)(1 + E/(kG)) with k = 5/6, is 0.106 %. The rigid rotary inertia alone
 (h²/12 in the bar's moment of inertia) accounts for only ~7e-5 m. So 1222 with n ≥ 8 agrees
 with the converged 2432 to within the modelling difference between a thin beam and a plane
-continuum (max deviation from the reference 4.4e-3, 1.1e-3, 7.5e-4 m for n = 4, 8, 16); two
+continuum (max deviation from the reference 4.4e-3, 1.1e-3, 7.6e-4 m for n = 4, 8, 16); two
 2432 elements are 2.5 cm off (Δu at 1 s: 4 mm and 4 mm), about like two 1222 elements (2.1 cm).
 
 Usage: ``python studies/ellipsograph.py [--quick] [--out DIR]``; writes ``ellipsograph.json``,
@@ -82,9 +83,9 @@ FLOOR = 1e-7  # m, the floor of the log-scaled deviation panels
 def settings(quick):
     """End time, reference levels and sampling of the full and quick studies."""
     if quick:
-        return {"t_end": 0.3, "levels": ((4, 1), (8, 1), (16, 1)), "beam_limit": 32,
+        return {"t_end": 0.3, "levels": ((4, 1), (8, 2), (16, 4)), "beam_limit": 32,
                 "dt": 1e-3, "output_dt": 0.01, "snapshots": [0.05 * k for k in range(7)]}
-    return {"t_end": 1.0, "levels": ((8, 1), (16, 1), (32, 2)), "beam_limit": 32, "dt": 1e-3,
+    return {"t_end": 1.0, "levels": ((8, 2), (16, 4), (32, 8)), "beam_limit": 32, "dt": 1e-3,
             "output_dt": 0.01, "snapshots": [0.1 * k for k in range(11)]}
 
 

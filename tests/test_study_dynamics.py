@@ -153,7 +153,7 @@ def test_ellipsograph_writes_json_markdown_and_figures(ellipsograph):
 def test_ellipsograph_golden_midpoint(ellipsograph):
     runs = ellipsograph_runs(ellipsograph[0])
     golden = {  # midpoint displacement at t = 0.3 s of this implementation
-        "reference": (0.02326404769410353, -0.3808617006956815),
+        "reference": (0.023254444774835816, -0.3808654986111696),
         "2432": (0.0288604355365575, -0.3726299814215121),
         "1222 n=2": (0.02771268377061281, -0.3737553493428863),
         "1222 n=4": (0.023532845370339533, -0.38043611866203647),
@@ -162,9 +162,9 @@ def test_ellipsograph_golden_midpoint(ellipsograph):
     }
     for name, value in golden.items():
         assert runs[name]["mid_end"] == pytest.approx(value, rel=1e-8), name
-    assert ellipsograph[0]["reference"]["mesh"] == [16, 1]
+    assert ellipsograph[0]["reference"]["mesh"] == [16, 4]
     assert runs["reference"]["first_flexible_frequency_hz"] == pytest.approx(
-        1.6025080437222434, rel=1e-8)
+        1.6025055834481112, rel=1e-8)
     assert runs["1222 limit"]["first_flexible_frequency_hz"] == pytest.approx(
         1.604154178114815, rel=1e-8)
 
@@ -183,13 +183,13 @@ def test_ellipsograph_midpoint_falls_energy_and_supports(ellipsograph):
 def test_ellipsograph_reference_is_converged(ellipsograph):
     ref = ellipsograph[0]["reference"]
     first, last = (i["max_norm"] for i in ref["increments"])
-    assert last < 0.1 * first  # (4,1)->(8,1) then (8,1)->(16,1): 6e-4 then 3e-5 m
+    assert last < 0.1 * first  # (4,1)->(8,2) then (8,2)->(16,4): 6.5e-4 then 3.0e-5 m
     assert ref["estimated_error"] < 1e-4
 
 
 def test_ellipsograph_1222_converges_towards_2432(ellipsograph):
     """The beam's deviation from the plane reference falls with n (8e-3, 5e-4, 9e-5, 7e-5 m)
-    down to the gap between the models (the beam limit, n = 32, is 7e-5 m off at 0.3 s): the
+    down to the gap between the models (the beam limit, n = 32, is 6.8e-5 m off by 0.3 s): the
     1222 beam has no shear deformation and no rotary inertia, and its first flexible
     frequency is 0.10 % above the plane model's, as Timoshenko's correction predicts."""
     results = ellipsograph[0]
