@@ -15,9 +15,9 @@ lost to round-off in the absolute coordinates. A law gives W(g), ∂W/∂g and �
 are Eq. (18) and its consistent tangent. One compiled loop (numba) runs over the elements and
 their points and scatters each element's entries through a map built once into the CSR data of
 the tangent; a sparse operator, also built once, takes that data to the storage of the reduced
-tangent Tᵀ K T of the supports (:class:`ReducedPattern`). Small problems are thereby not
-dominated by the per-call overhead of many small array operations, and large ones do no
-temporary work.
+tangent Tᵀ K T of the supports (:class:`ancf2d.linalg.ReducedPattern`). Small problems are
+thereby not dominated by the per-call overhead of many small array operations, and large ones
+do no temporary work.
 """
 
 import numpy as np
@@ -25,6 +25,7 @@ import scipy.sparse as sp
 from numba import njit
 
 from .laws import evaluate_point
+from .linalg import ReducedPattern
 
 
 @njit(cache=True)
@@ -139,191 +140,6 @@ def _affine_residual_loop(derivatives, weights, elements, law, parameters, z0, i
         out[i] += mass_factor * s + constant[i]
         norm += out[i] * out[i]
     return np.sqrt(norm)
-
-
-@njit(cache=True)
-def csr_matvec(indptr, indices, data, x):
-    """y = A x for a CSR matrix given by its arrays (no per-call overhead of scipy)."""
-    y = np.zeros(len(indptr) - 1)
-    for i in range(len(indptr) - 1):
-        s = 0.0
-        for p in range(indptr[i], indptr[i + 1]):
-            s += data[p] * x[indices[p]]
-        y[i] = s
-    return y
-
-
-@njit(cache=True)
-def _banded_ldlt_factor(band_matrix):
-    """LDLᵀ without pivoting of a symmetric matrix in lower band storage, in place.
-
-    ``band_matrix[k, j] = A[j + k, j]`` (k = 0 … b) becomes L below and D on row 0. Returns
-    False when a pivot vanishes (the matrix is singular to working precision).
-    """
-    b = band_matrix.shape[0] - 1
-    n = band_matrix.shape[1]
-    scale = 0.0
-    for j in range(n):
-        scale = max(scale, abs(band_matrix[0, j]))
-    for j in range(n):
-        d = band_matrix[0, j]
-        for k in range(max(0, j - b), j):
-            ljk = band_matrix[j - k, k]
-            d -= ljk * ljk * band_matrix[0, k]
-        if abs(d) <= 1e-14 * scale:
-            return False
-        band_matrix[0, j] = d
-        for i in range(j + 1, min(n, j + b + 1)):
-            s = band_matrix[i - j, j]
-            for k in range(max(0, i - b), j):
-                s -= band_matrix[i - k, k] * band_matrix[j - k, k] * band_matrix[0, k]
-            band_matrix[i - j, j] = s / d
-    return True
-
-
-@njit(cache=True)
-def _banded_ldlt_substitute(factors, rhs):
-    """Solve L D Lᵀ x = rhs with the factors of :func:`_banded_ldlt_factor`."""
-    b = factors.shape[0] - 1
-    n = factors.shape[1]
-    x = rhs.copy()
-    for i in range(n):
-        for k in range(max(0, i - b), i):
-            x[i] -= factors[i - k, k] * x[k]
-    for i in range(n):
-        x[i] /= factors[0, i]
-    for i in range(n - 1, -1, -1):
-        for k in range(i + 1, min(n, i + b + 1)):
-            x[i] -= factors[k - i, i] * x[k]
-    return x
-
-
-@njit(cache=True)
-def _banded_solve_permuted(factors, order, rhs):
-    """x with x[order] = (L D Lᵀ)⁻¹ rhs[order]: the band solve in the original numbering."""
-    x = _banded_ldlt_substitute(factors, rhs[order])
-    out = np.empty_like(x)
-    out[order] = x
-    return out
-
-
-class _BandFactorization:
-    """A factorised banded reduced matrix; ``solve(rhs)`` in the reduced numbering."""
-
-    def __init__(self, factors, order):
-        self._factors, self._order = factors, np.ascontiguousarray(order, dtype=np.int64)
-
-    def solve(self, rhs):
-        return _banded_solve_permuted(self._factors, self._order,
-                                      np.ascontiguousarray(rhs, dtype=float))
-
-
-@njit(cache=True)
-def _reduction_triplets(k_indptr, k_indices, t_indptr, t_indices, t_data):
-    """Entries of Tᵀ K T: for every stored K entry p = (a, b) and every pair of T entries
-    T[a, i], T[b, j], the triplet (i, j, p, T[a, i] T[b, j])."""
-    count = 0
-    for a in range(len(k_indptr) - 1):
-        na = t_indptr[a + 1] - t_indptr[a]
-        for p in range(k_indptr[a], k_indptr[a + 1]):
-            b = k_indices[p]
-            count += na * (t_indptr[b + 1] - t_indptr[b])
-    rows = np.empty(count, np.int64)
-    cols = np.empty(count, np.int64)
-    source = np.empty(count, np.int64)
-    weight = np.empty(count)
-    k = 0
-    for a in range(len(k_indptr) - 1):
-        for p in range(k_indptr[a], k_indptr[a + 1]):
-            b = k_indices[p]
-            for qa in range(t_indptr[a], t_indptr[a + 1]):
-                for qb in range(t_indptr[b], t_indptr[b + 1]):
-                    rows[k] = t_indices[qa]
-                    cols[k] = t_indices[qb]
-                    source[k] = p
-                    weight[k] = t_data[qa] * t_data[qb]
-                    k += 1
-    return rows, cols, source, weight
-
-
-class ReducedPattern:
-    """The reduced tangent Tᵀ K T of an elimination, with its storage chosen once.
-
-    A sparse operator built once maps the kernel's CSR data of K straight to the storage of
-    Tᵀ K T. The storage is either CSR (``kind == "csr"``, factorised by SuperLU) or the lower
-    band of the symmetric matrix with its rows and columns permuted by reverse Cuthill-McKee
-    (``kind == "banded"``, a compiled band LDLᵀ), chosen by the cost of the factorisation
-    (n b² <= 2e7 flops): strips and beams are banded.
-
-    Parameters
-    ----------
-    indptr, indices : ndarray
-        CSR pattern of K (n x n).
-    T : scipy.sparse matrix, shape (n, m)
-        The elimination's map from independent to all coordinates.
-    """
-
-    def __init__(self, indptr, indices, T):
-        from scipy.sparse.csgraph import reverse_cuthill_mckee
-
-        T = sp.csr_matrix(T)
-        m = T.shape[1]
-        self.size = m
-        rows, cols, source, weight = _reduction_triplets(
-            indptr.astype(np.int64), indices.astype(np.int64), T.indptr.astype(np.int64),
-            T.indices.astype(np.int64), T.data.astype(float))
-        graph = sp.csr_matrix((np.ones(len(rows)), (rows, cols)), shape=(m, m))
-        order = reverse_cuthill_mckee(graph, symmetric_mode=True)
-        position = np.empty(m, np.int64)
-        position[order] = np.arange(m)
-        band = int(np.max(np.abs(position[rows] - position[cols]), initial=0))
-        self.kind = "banded" if m * band * band <= 2e7 else "csr"
-        if self.kind == "banded":
-            self.order, self.band = order, band
-            self.shape = (band + 1, m)  # lower band: [i - j, j] for i >= j
-            pr, pc = position[rows], position[cols]
-            lower = pr >= pc
-            targets = ((pr - pc) * m + pc)[lower]
-            source, weight = source[lower], weight[lower]
-        else:
-            key, targets = np.unique(rows * m + cols, return_inverse=True)
-            csr_rows, csr_cols = np.divmod(key, m)
-            self.indptr = np.searchsorted(csr_rows, np.arange(m + 1))
-            self.indices = csr_cols.astype(np.int32)
-            self.shape = (len(key),)
-        self._operator = sp.csr_matrix((weight, (targets, source)),
-                                       shape=(int(np.prod(self.shape)), len(indices)))
-
-    def reduce(self, data):
-        """Storage of Tᵀ K T from the CSR data of K (in the kernel's pattern)."""
-        return self._operator @ data
-
-    def factorize(self, data):
-        """Factorise reduced storage ``data`` (consumed); returns an object with ``solve(b)``.
-
-        Raises
-        ------
-        numpy.linalg.LinAlgError, RuntimeError
-            When the matrix is singular.
-        """
-        if self.kind == "banded":
-            factors = data.reshape(self.shape)
-            if not _banded_ldlt_factor(factors):
-                raise np.linalg.LinAlgError("singular matrix (zero pivot)")
-            return _BandFactorization(factors, self.order)
-        import scipy.sparse.linalg as spla
-
-        return spla.splu(self.as_sparse(data).tocsc())
-
-    def as_sparse(self, data):
-        """The reduced matrix as a scipy sparse matrix (CSR storage only; for diagnostics)."""
-        if self.kind == "banded":
-            raise ValueError("banded storage: no sparse view")
-        return sp.csr_matrix((data, self.indices, self.indptr), shape=(self.size, self.size))
-
-    def solve(self, data, rhs):
-        """Solve (Tᵀ K T) x = rhs for reduced storage ``data`` (consumed)."""
-        return self.factorize(data).solve(rhs)
 
 
 class ElasticKernel:

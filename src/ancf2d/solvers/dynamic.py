@@ -25,7 +25,7 @@ starts at rest in the undeformed configuration.
   the highest eigenfrequency of the constrained system.
 
 Mass and tangent are reduced by the support elimination's operator built once
-(:class:`~ancf2d.kernel.ReducedPattern`): band LDLᵀ for strips and beams, SuperLU otherwise.
+(:class:`~ancf2d.linalg.ReducedPattern`): band LDLᵀ for strips and beams, SuperLU otherwise.
 
 An explicit run that produces a non-finite state, or whose total energy grows beyond a hundred
 times the energy scale of the run, stops with :class:`~ancf2d.errors.SolverError`, giving the
@@ -49,7 +49,7 @@ import numpy as np
 import scipy.sparse.linalg as spla
 
 from ..errors import InputError, SolverError
-from ..kernel import csr_matvec
+from ..linalg import csr_matvec
 from .convergence import is_at_roundoff
 
 INTEGRATORS = ("generalized-alpha", "rk45", "central-difference")

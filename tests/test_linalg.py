@@ -1,0 +1,69 @@
+"""Reduced storage and its factorisations (band LDLᵀ and SuperLU) from Python and from
+compiled code."""
+
+import numpy as np
+import pytest
+import scipy.sparse as sp
+
+from ancf2d.constraints import Constraints, boundary_rows
+from ancf2d.constraints import eliminate as eliminate_constraints
+from ancf2d.elements import get_element
+from ancf2d.linalg import BANDED, SPARSE, ReducedPattern, factorize_storage, solve_storage
+from ancf2d.mesh import create_rectangle
+from ancf2d.model import Material, Model
+
+
+@pytest.fixture(scope="module")
+def clamped_plate():
+    """A clamped 2432 plate: its tangent at a deformed state and the elimination."""
+    model = Model(create_rectangle(1.0, 0.4, 4, 2), get_element("2432"),
+                  Material(1e6, 0.3, 0.01, 1000.0))
+    constraints = Constraints(model.n)
+    constraints.add(boundary_rows(model, "left", "clamp"), "clamp")
+    elimination = eliminate_constraints(constraints.matrix, np.zeros(len(constraints)), model.n)
+    rng = np.random.default_rng(3)
+    _, data = model.kernel.tangent_data(1e-2 * rng.standard_normal(model.n))
+    reduced = elimination.reduce_matrix(sp.csr_matrix(
+        (data, model.kernel._indices, model.kernel._indptr), shape=(model.n, model.n)))
+    return model, elimination, data, reduced.toarray()
+
+
+@pytest.mark.parametrize("band_flops, kind", [(2e7, "banded"), (0.0, "csr")])
+def test_both_storages_solve_the_reduced_tangent(clamped_plate, band_flops, kind):
+    model, elimination, data, dense = clamped_plate
+    pattern = ReducedPattern(model.kernel._indptr, model.kernel._indices, elimination.T,
+                             band_flops=band_flops)
+    assert pattern.kind == kind
+    rhs = np.random.default_rng(0).standard_normal(pattern.size)
+    x = pattern.factorize(pattern.reduce(data)).solve(rhs)
+    assert np.linalg.norm(dense @ x - rhs) < 1e-10 * np.linalg.norm(rhs) * np.linalg.cond(dense)
+    # the compiled entry points give the same (what a compiled step loop calls)
+    factorization = pattern.factorize(pattern.reduce(data))
+    storage = pattern.reduce(data)
+    assert factorize_storage(pattern.kind_code, factorization.key, storage, pattern.band_rows)
+    y = solve_storage(pattern.kind_code, factorization.key, storage, pattern.band_rows,
+                      pattern.order, rhs)
+    assert pattern.kind_code == (BANDED if kind == "banded" else SPARSE)
+    assert np.allclose(x, y, rtol=1e-12, atol=0)
+
+
+@pytest.mark.parametrize("band_flops", [2e7, 0.0])
+def test_singular_matrix_is_reported(clamped_plate, band_flops):
+    model, elimination, data, _ = clamped_plate
+    pattern = ReducedPattern(model.kernel._indptr, model.kernel._indices, elimination.T,
+                             band_flops=band_flops)
+    with pytest.raises(np.linalg.LinAlgError):
+        pattern.factorize(pattern.reduce(np.zeros_like(data)))
+
+
+def test_sparse_slots_are_released(clamped_plate):
+    from ancf2d import linalg
+
+    model, elimination, data, _ = clamped_plate
+    pattern = ReducedPattern(model.kernel._indptr, model.kernel._indices, elimination.T,
+                             band_flops=0.0)
+    before = len(linalg._SPARSE_SLOTS)
+    factorization = pattern.factorize(pattern.reduce(data))
+    assert len(linalg._SPARSE_SLOTS) == before + 1
+    del factorization
+    assert len(linalg._SPARSE_SLOTS) == before
