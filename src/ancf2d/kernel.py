@@ -29,7 +29,7 @@ from .linalg import ReducedPattern
 
 
 @njit(cache=True)
-def _element_loop(derivatives, weights, elements, displacement, law, parameters, with_tangent,
+def element_loop(derivatives, weights, elements, displacement, law, parameters, with_tangent,
                   force, magnitude, scatter, target):
     """Energy; adds forces into ``force`` and, if asked, tangent entries into ``target``.
 
@@ -103,7 +103,7 @@ def _element_loop(derivatives, weights, elements, displacement, law, parameters,
 
 
 @njit(cache=True)
-def _reduced_force_loop(derivatives, weights, elements, law, parameters, z, t_indptr, t_indices,
+def reduced_force_loop(derivatives, weights, elements, law, parameters, z, t_indptr, t_indices,
                         t_data, offset, displacement, force, no_magnitude, no_scatter, no_target,
                         out):
     """Tᵀ Q(T z + g) in one compiled call (T in CSR, n x m): expand, element loop, reduce."""
@@ -114,7 +114,7 @@ def _reduced_force_loop(derivatives, weights, elements, law, parameters, z, t_in
             s += t_data[p] * z[t_indices[p]]
         displacement[i] = s
     force[:] = 0.0
-    _element_loop(derivatives, weights, elements, displacement, law, parameters, False, force,
+    element_loop(derivatives, weights, elements, displacement, law, parameters, False, force,
                   no_magnitude, no_scatter, no_target)
     out[:] = 0.0
     for i in range(n):
@@ -123,13 +123,13 @@ def _reduced_force_loop(derivatives, weights, elements, law, parameters, z, t_in
 
 
 @njit(cache=True)
-def _affine_residual_loop(derivatives, weights, elements, law, parameters, z0, increment, alpha,
+def affine_residual_loop(derivatives, weights, elements, law, parameters, z0, increment, alpha,
                           t_indptr, t_indices, t_data, offset, m_indptr, m_indices, m_data,
                           mass_factor, constant, displacement, force, no_magnitude, no_scatter,
                           no_target, out):
     """out = mass_factor M Δ + constant + Tᵀ Q(T (z0 + α Δ) + g); returns ‖out‖."""
     z = z0 + alpha * increment
-    _reduced_force_loop(derivatives, weights, elements, law, parameters, z, t_indptr, t_indices,
+    reduced_force_loop(derivatives, weights, elements, law, parameters, z, t_indptr, t_indices,
                         t_data, offset, displacement, force, no_magnitude, no_scatter, no_target,
                         out)
     norm = 0.0
@@ -188,7 +188,7 @@ class ElasticKernel:
     def _run(self, displacement, with_tangent, scatter, target, magnitude=None):
         force = np.zeros(self.n)
         u = np.ascontiguousarray(displacement, dtype=float)
-        energy = _element_loop(self._d, self._w, self._elem, u, self._law_id, self._parameters,
+        energy = element_loop(self._d, self._w, self._elem, u, self._law_id, self._parameters,
                                with_tangent, force, self._none if magnitude is None else magnitude,
                                scatter, target)
         return energy, force
@@ -247,7 +247,20 @@ class ElasticKernel:
                                                                elimination.T))
         return self._patterns[key][1]
 
-    def _reduction_arrays(self, elimination):
+    def compiled_arrays(self):
+        """The compiled element loop's arrays, for compiled callers (time-step loops):
+        (derivatives, weights, element dofs, law id, law parameters, scatter map into the CSR
+        data of the tangent, whose length is ``nnz``)."""
+        return (self._d, self._w, self._elem, self._law_id, self._parameters, self._scatter)
+
+    @property
+    def nnz(self):
+        """Number of stored entries of the tangent's CSR pattern."""
+        return self._nnz
+
+    def reduction_arrays(self, elimination):
+        """((T indptr, T indices, T data, g), displacement buffer, force buffer) of an
+        elimination u = T z + g, for compiled callers (built once, cached)."""
         key = ("force", id(elimination))
         if key not in self._patterns:
             T = sp.csr_matrix(elimination.T)
@@ -256,29 +269,13 @@ class ElasticKernel:
             self._patterns[key] = (elimination, arrays, np.empty(self.n), np.empty(self.n))
         return self._patterns[key][1:]
 
-    def affine_residual(self, z0, increment, alpha, elimination, mass, mass_factor, constant):
-        """R = c M Δ + b + Tᵀ Q(T (z0 + α Δ) + g) and ‖R‖ in one compiled call.
-
-        The residual of an implicit step (generalized-α: α = 1 - α_f, c the effective mass
-        factor, b the step's constant part); ``mass`` is the reduced mass matrix (CSR).
-        """
-        (indptr, indices, data, offset), displacement, force = self._reduction_arrays(
-            elimination)
-        out = np.empty(elimination.T.shape[1])
-        norm = _affine_residual_loop(self._d, self._w, self._elem, self._law_id,
-                                     self._parameters, z0, increment, alpha, indptr, indices,
-                                     data, offset, mass.indptr, mass.indices, mass.data,
-                                     mass_factor, constant, displacement, force, self._none,
-                                     self._no_scatter, self._none, out)
-        return out, norm
-
     def reduced_force(self, z, elimination):
         """Tᵀ Q(T z + g): the reduced elastic force of the independent coordinates z, in one
         compiled call (for time integration, where per-call overhead dominates)."""
-        (indptr, indices, data, offset), displacement, force = self._reduction_arrays(
+        (indptr, indices, data, offset), displacement, force = self.reduction_arrays(
             elimination)
         out = np.empty(elimination.T.shape[1])
-        _reduced_force_loop(self._d, self._w, self._elem, self._law_id, self._parameters,
+        reduced_force_loop(self._d, self._w, self._elem, self._law_id, self._parameters,
                             np.ascontiguousarray(z, dtype=float), indptr, indices, data, offset,
                             displacement, force, self._none, self._no_scatter, self._none, out)
         return out

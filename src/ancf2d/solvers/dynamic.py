@@ -49,8 +49,20 @@ import numpy as np
 import scipy.sparse.linalg as spla
 
 from ..errors import InputError, SolverError
-from ..linalg import csr_matvec
-from .convergence import is_at_roundoff
+from ..linalg import Factorization
+from .generalized_alpha import (
+    CONVERGED,
+    DISSIPATED,
+    FORCE_EVALUATIONS,
+    JACOBIAN_EVALUATIONS,
+    NEWTON_ITERATIONS,
+    NOT_CONVERGED,
+    PREVIOUS_TIME,
+    STEPS,
+    TIME,
+)
+from .generalized_alpha import advance as advance_alpha
+from .generalized_alpha import coefficients as alpha_coefficients
 
 INTEGRATORS = ("generalized-alpha", "rk45", "central-difference")
 
@@ -263,78 +275,51 @@ class DynamicProblem:
             self._record(ts, z, v)
 
     def _run_generalized_alpha(self, z, v):
-        """Generalized-α in the increment Δ = z_{n+1} - z_n of each step.
-
-        With the Newmark relations, a_{n+1-α_m} + α v_{n+1-α_f} = c_M Δ + r_0 (r_0 from the
-        old state), so the residual of the step is R(Δ) = c_M M_r Δ + b + Tᵀ Q(z_n + (1-α_f) Δ)
-        with b = M_r r_0 - Tᵀ Q_e fixed for the step; Newton updates Δ alone.
-        """
-        rho = self.rho_inf
-        am = (2.0 * rho - 1.0) / (rho + 1.0)
-        af = rho / (rho + 1.0)
-        gamma = 0.5 - am + af
-        beta = 0.25 * (1.0 - am + af) ** 2
+        """Generalized-α (:mod:`ancf2d.solvers.generalized_alpha`): compiled runs of steps
+        between output samples (and progress updates), sampled here."""
+        am, af, gamma, beta = alpha_coefficients(self.rho_inf)
         a = self.acceleration(z, v)
+        kernel, pattern = self.model.kernel, self._pattern
+        (t_indptr, t_indices, t_data, offset), displacement, force = kernel.reduction_arrays(
+            self.elimination)
+        storage = np.empty(int(np.prod(pattern.shape)))
+        factors = Factorization(pattern, storage)  # the effective tangent, kept across calls
+        arrays = (
+            (*kernel.compiled_arrays(), np.zeros(kernel.nnz)),
+            (t_indptr, t_indices, t_data, offset, displacement, force),
+            (*self._mass_csr, self._mass_data),
+            (pattern.kind_code, factors.key, pattern.band_rows, pattern.order,
+             *pattern.operator_arrays(), storage),
+            np.array([am, af, gamma, beta, self.damping, self.dt, self.t_end,
+                      self.newton_tolerance, math.sqrt(self.newton_tolerance), self._extent(),
+                      max(np.linalg.norm(self.load), 1e-300), self.max_newton]),
+            self.load, (z, v, a), (np.empty_like(z), np.empty_like(v)))
+        z_before, v_before = arrays[-1]
+        clock = np.array([0.0, self._dissipated, -1.0, 0.0])
+        counters = np.zeros(4, np.int64)
         samples = self._sample_times()
-        t = 0.0
-        lu, lu_step = None, None
-        load_norm = max(np.linalg.norm(self.load), 1e-300)
-        root_tolerance = math.sqrt(self.newton_tolerance)
-        extent = self._extent()
-        damping = self.damping
-        kernel = self.model.kernel
-        mass_indptr, mass_indices, mass_data = self._mass_csr
-        while t < self.t_end - 1e-12:
-            h = min(self.dt, self.t_end - t)
-            mass_factor = (1.0 - am) / (beta * h * h) + damping * (1.0 - af) * gamma / (beta * h)
-            if lu is not None and lu_step != h:
-                lu = None  # the last (shorter) step changes the effective matrix
-            r0 = (-(1.0 - am) / (beta * h) * v + (am - (1.0 - am) * (0.5 / beta - 1.0)) * a)
-            if damping:
-                r0 += damping * ((1.0 - (1.0 - af) * gamma / beta) * v
-                                 + (1.0 - af) * h * (1.0 - 0.5 * gamma / beta) * a)
-            b = csr_matvec(mass_indptr, mass_indices, mass_data, r0) - self.load
-            increment = h * v + h * h * (0.5 - beta) * a  # predictor: a_{n+1} = 0
-            converged = False
-            previous = correction = None
-            for _ in range(self.max_newton):
-                residual, norm = kernel.affine_residual(z, increment, 1.0 - af,
-                                                        self.elimination, self.mass,
-                                                        mass_factor, b)
-                self.stats.force_evaluations += 1
-                norm /= load_norm
-                if not np.isfinite(norm):
-                    break
-                if previous is not None and (norm <= self.newton_tolerance or (
-                        norm <= root_tolerance and is_at_roundoff(
-                            np.linalg.norm(correction), norm, z + increment, extent,
-                            self.newton_tolerance))):
-                    converged = True
-                    break
-                if lu is None or (previous is not None and norm > 0.1 * previous):
-                    _, stiffness = kernel.tangent_data(self.expand(z + (1.0 - af) * increment))
-                    lu = self._pattern.factorize(mass_factor * self._mass_data
-                                                 + (1.0 - af) * self._pattern.reduce(stiffness))
-                    lu_step = h
-                    self.stats.jacobian_evaluations += 1
-                correction = lu.solve(residual)
-                increment -= correction
-                self.stats.newton_iterations += 1
-                previous = norm
-            if not converged:
-                raise SolverError(f"generalized-alpha: Newton did not converge at t = {t + h:.6g}"
-                                  f" s (dt = {h:g} s); last converged time {t:.6g} s")
-            z_new = z + increment
-            a_new = (increment - h * v) / (beta * h * h) - (0.5 / beta - 1.0) * a
-            v_new = v + h * ((1.0 - gamma) * a + gamma * a_new)
-            self._dissipated += 0.5 * h * (self._dissipation_rate(v) + self._dissipation_rate(
-                v_new))
-            self._advance_samples(t, z, v, t + h, z_new, v_new, samples)
-            t += h
-            z, v, a = z_new, v_new, a_new
-            self.stats.steps += 1
+        progress_interval = self.t_end / 200 if self.progress else np.inf
+        stats = self.stats
+        while clock[TIME] < self.t_end - 1e-12:
+            t_stop = min(samples[0] if samples else self.t_end,
+                         clock[TIME] + progress_interval)
+            status = advance_alpha(*arrays, clock, counters, t_stop)
+            stats.steps = int(counters[STEPS])
+            stats.newton_iterations = int(counters[NEWTON_ITERATIONS])
+            stats.jacobian_evaluations = int(counters[JACOBIAN_EVALUATIONS])
+            stats.force_evaluations += int(counters[FORCE_EVALUATIONS])
+            counters[FORCE_EVALUATIONS] = 0
+            self._dissipated = float(clock[DISSIPATED])
+            if status != CONVERGED:
+                t, h = clock[TIME], min(self.dt, self.t_end - clock[TIME])
+                what = ("Newton did not converge" if status == NOT_CONVERGED
+                        else "the effective tangent is singular")
+                raise SolverError(f"generalized-alpha: {what} at t = {t + h:.6g} s "
+                                  f"(dt = {h:g} s); last converged time {t:.6g} s")
+            self._advance_samples(clock[PREVIOUS_TIME], z_before, v_before, clock[TIME], z, v,
+                                  samples)
             if self.progress:
-                self.progress(t)
+                self.progress(float(clock[TIME]))
 
     def _run_central_difference(self, z, v):
         h = self.dt

@@ -1,0 +1,215 @@
+"""The generalized-α step loop (Chung & Hulbert 1993), compiled.
+
+With the Newmark relations
+
+    z_{n+1} = z_n + h v_n + h² ((½ - β) a_n + β a_{n+1}),
+    v_{n+1} = v_n + h ((1 - γ) a_n + γ a_{n+1}),
+
+and the balance taken at the intermediate times, M_r a_{n+1-α_m} + D_r v_{n+1-α_f}
++ Tᵀ Q(z_{n+1-α_f}) = Tᵀ Q_e (D_r = α M_r), every step is a nonlinear equation in the increment
+Δ = z_{n+1} - z_n alone:
+
+    R(Δ) = c_M M_r Δ + b + Tᵀ Q(T (z_n + (1 - α_f) Δ) + g) = 0,
+    c_M = (1 - α_m)/(β h²) + α (1 - α_f) γ/(β h),      b = M_r r_0 - Tᵀ Q_e,
+
+r_0 a combination of v_n and a_n fixed for the step. Newton's tangent is
+c_M M_r + (1 - α_f) K_r; it is kept while Newton contracts fast (each residual below a tenth of
+the previous one) and rebuilt otherwise, or when the step length changes. A step is converged
+when ‖R‖ is below the tolerance times ‖Tᵀ Q_e‖, or when the last correction is at the
+coordinates' round-off with ‖R‖ below the tolerance's square root
+(:mod:`ancf2d.solvers.convergence`).
+
+The parameters follow from the spectral radius at infinite frequency ρ∞:
+α_m = (2ρ∞ - 1)/(ρ∞ + 1), α_f = ρ∞/(ρ∞ + 1), γ = ½ - α_m + α_f, β = ¼ (1 - α_m + α_f)².
+
+:func:`advance` runs whole steps in one compiled call, up to a stop time (the next output
+sample): residual, tangent assembly, its reduction, factorisation and solve are all compiled
+(:mod:`ancf2d.linalg`), so that small models are not dominated by the interpreter.
+"""
+
+import numpy as np
+from numba import njit
+
+from ..kernel import affine_residual_loop, element_loop
+from ..linalg import factorize_storage, solve_storage
+from .convergence import COORDINATE_ROUNDOFF
+
+CONVERGED, NOT_CONVERGED, SINGULAR = 0, 1, 2
+
+# stats counters, in this order
+STEPS, NEWTON_ITERATIONS, JACOBIAN_EVALUATIONS, FORCE_EVALUATIONS = range(4)
+# clock: t, dissipated work, step length of the current factors (<= 0: none), t before the
+# last step
+TIME, DISSIPATED, FACTORED_STEP, PREVIOUS_TIME = range(4)
+
+
+def coefficients(rho_inf):
+    """(α_m, α_f, γ, β) of generalized-α for the spectral radius ρ∞ at infinity."""
+    am = (2.0 * rho_inf - 1.0) / (rho_inf + 1.0)
+    af = rho_inf / (rho_inf + 1.0)
+    gamma = 0.5 - am + af
+    beta = 0.25 * (1.0 - am + af) ** 2
+    return am, af, gamma, beta
+
+
+@njit(cache=True)
+def _norm(x):
+    s = 0.0
+    for i in range(x.shape[0]):
+        s += x[i] * x[i]
+    return np.sqrt(s)
+
+
+@njit(cache=True)
+def _mass_product(indptr, indices, data, x, i):
+    s = 0.0
+    for p in range(indptr[i], indptr[i + 1]):
+        s += data[p] * x[indices[p]]
+    return s
+
+
+@njit(cache=True)
+def _kinetic_rate(indptr, indices, data, v):
+    """vᵀ M v."""
+    s = 0.0
+    for i in range(v.shape[0]):
+        s += v[i] * _mass_product(indptr, indices, data, v, i)
+    return s
+
+
+@njit(cache=True)
+def advance(kernel, reduction, mass, linear, settings, load, state, before, clock, stats,
+            t_stop):
+    """Run generalized-α steps from ``clock[TIME]`` until t >= ``t_stop`` (or t_end).
+
+    Parameters
+    ----------
+    kernel : tuple
+        (derivatives, weights, element dofs, law id, law parameters, scatter map, tangent
+        buffer): the compiled element loop's arrays (``ElasticKernel.compiled_arrays``) and
+        a buffer for the tangent's CSR data.
+    reduction : tuple
+        (T indptr, T indices, T data, g, displacement buffer, force buffer): the elimination.
+    mass : tuple
+        (indptr, indices, data) of the reduced mass M_r (CSR), and M_r in the reduced storage.
+    linear : tuple
+        (storage kind, SuperLU slot key, band rows, RCM order, operator indptr, indices, data,
+        storage buffer): the :class:`~ancf2d.linalg.ReducedPattern` and the effective tangent's
+        storage (which holds its factors between calls).
+    settings : ndarray
+        α_m, α_f, γ, β, damping α (1/s), dt (s), t_end (s), Newton tolerance, its square root,
+        body size (m), ‖Tᵀ Q_e‖ (N), maximum Newton iterations.
+    load : ndarray
+        Tᵀ Q_e, N.
+    state : tuple
+        (z, v, a), updated in place.
+    before : tuple
+        (z, v) before the last step taken (written).
+    clock : ndarray
+        See the ``TIME`` … constants; updated.
+    stats : ndarray of int64
+        Counters (``STEPS`` …), incremented.
+    t_stop : float
+        Return after the first step that reaches it, s.
+
+    Returns
+    -------
+    int
+        ``CONVERGED``; or ``NOT_CONVERGED``/``SINGULAR`` with the state of the last converged
+        step (at ``clock[TIME]``).
+    """
+    d, w, elements, law, parameters, scatter, tangent = kernel
+    t_indptr, t_indices, t_data, offset, displacement, force = reduction
+    m_indptr, m_indices, m_data, mass_storage = mass
+    kind, key, band_rows, order, op_indptr, op_indices, op_data, storage = linear
+    z, v, a = state
+    z_before, v_before = before
+    am, af, gamma, beta, damping, dt, t_end = settings[:7]
+    tolerance, root_tolerance, extent, load_norm = settings[7:11]
+    max_newton = int(settings[11])
+    alpha = 1.0 - af
+    m = z.shape[0]
+    none = np.zeros(1)
+    no_scatter = np.zeros((1, 1), np.int64)
+    constant = np.empty(m)
+    r0 = np.empty(m)
+    increment = np.empty(m)
+    residual = np.empty(m)
+    correction = np.zeros(m)
+    trial = np.empty(m)
+    t = clock[TIME]
+    while t < t_end - 1e-12:
+        h = min(dt, t_end - t)
+        mass_factor = (1.0 - am) / (beta * h * h) + damping * alpha * gamma / (beta * h)
+        c_v = -(1.0 - am) / (beta * h)
+        c_a = am - (1.0 - am) * (0.5 / beta - 1.0)
+        if damping != 0.0:
+            c_v += damping * (1.0 - alpha * gamma / beta)
+            c_a += damping * alpha * h * (1.0 - 0.5 * gamma / beta)
+        for i in range(m):
+            r0[i] = c_v * v[i] + c_a * a[i]
+        for i in range(m):
+            constant[i] = _mass_product(m_indptr, m_indices, m_data, r0, i) - load[i]
+            increment[i] = h * v[i] + h * h * (0.5 - beta) * a[i]  # predictor: a_{n+1} = 0
+        converged = False
+        previous = -1.0
+        for _ in range(max_newton):
+            norm = affine_residual_loop(d, w, elements, law, parameters, z, increment, alpha,
+                                         t_indptr, t_indices, t_data, offset, m_indptr,
+                                         m_indices, m_data, mass_factor, constant, displacement,
+                                         force, none, no_scatter, none, residual) / load_norm
+            stats[FORCE_EVALUATIONS] += 1
+            if not np.isfinite(norm):
+                break
+            if previous >= 0.0:
+                if norm <= tolerance:
+                    converged = True
+                    break
+                if norm <= root_tolerance:
+                    for i in range(m):
+                        trial[i] = z[i] + increment[i]
+                    if _norm(correction) <= COORDINATE_ROUNDOFF * (_norm(trial) + extent):
+                        converged = True
+                        break
+            if clock[FACTORED_STEP] != h or (previous >= 0.0 and norm > 0.1 * previous):
+                # the residual call left u = T (z + α Δ) + g in ``displacement``
+                tangent[:] = 0.0
+                element_loop(d, w, elements, displacement, law, parameters, True, force, none,
+                              scatter, tangent)
+                for i in range(storage.shape[0]):
+                    s = 0.0
+                    for p in range(op_indptr[i], op_indptr[i + 1]):
+                        s += op_data[p] * tangent[op_indices[p]]
+                    storage[i] = mass_factor * mass_storage[i] + alpha * s
+                stats[JACOBIAN_EVALUATIONS] += 1
+                if not factorize_storage(kind, key, storage, band_rows):
+                    clock[FACTORED_STEP] = -1.0
+                    return SINGULAR
+                clock[FACTORED_STEP] = h
+            correction = solve_storage(kind, key, storage, band_rows, order, residual)
+            for i in range(m):
+                increment[i] -= correction[i]
+            stats[NEWTON_ITERATIONS] += 1
+            previous = norm
+        if not converged:
+            return NOT_CONVERGED
+        rate_before = 0.0
+        if damping != 0.0:
+            rate_before = damping * _kinetic_rate(m_indptr, m_indices, m_data, v)
+        for i in range(m):
+            z_before[i] = z[i]
+            v_before[i] = v[i]
+            a_new = (increment[i] - h * v[i]) / (beta * h * h) - (0.5 / beta - 1.0) * a[i]
+            v[i] += h * ((1.0 - gamma) * a[i] + gamma * a_new)
+            a[i] = a_new
+            z[i] += increment[i]
+        if damping != 0.0:
+            rate_after = damping * _kinetic_rate(m_indptr, m_indices, m_data, v)
+            clock[DISSIPATED] += 0.5 * h * (rate_before + rate_after)
+        clock[PREVIOUS_TIME] = t
+        t += h
+        clock[TIME] = t
+        stats[STEPS] += 1
+        if t >= t_stop - 1e-12:
+            break
+    return CONVERGED
