@@ -745,118 +745,6 @@ def dynamic_markdown(rows, meta):
     return "\n".join(lines)
 
 
-class _TimedMatrix:
-    """A matrix whose products ``M @ x`` are timed into ``totals[name]``."""
-
-    def __init__(self, matrix, name, totals):
-        self._matrix, self._name, self._totals = matrix, name, totals
-
-    def __matmul__(self, other):
-        start = time.perf_counter()
-        try:
-            return self._matrix @ other
-        finally:
-            self._totals[self._name] = (self._totals.get(self._name, 0.0)
-                                        + time.perf_counter() - start)
-            calls = self._name + " calls"
-            self._totals[calls] = self._totals.get(calls, 0) + 1
-
-    def __getattr__(self, name):
-        return getattr(self._matrix, name)
-
-
-class _Exclusive(Timed):
-    """Timed, less the time that ``nested`` accrued during the call (no double counting)."""
-
-    def __init__(self, function, name, nested, totals):
-        super().__init__(function, name, totals)
-        self.nested = nested
-
-    def __call__(self, *args, **kwargs):
-        before = self.totals.get(self.nested, 0.0)
-        start = time.perf_counter()
-        try:
-            return self.function(*args, **kwargs)
-        finally:
-            inner = self.totals.get(self.nested, 0.0) - before
-            self.totals[self.name] = (self.totals.get(self.name, 0.0)
-                                      + time.perf_counter() - start - inner)
-            self.totals[self.name + " calls"] = self.totals.get(self.name + " calls", 0) + 1
-
-
-class _TimedFactors:
-    def __init__(self, factors, totals):
-        self.solve = Timed(factors.solve, "solve", totals)
-
-
-def lean_generalized_alpha(problem):
-    """A prototype of DynamicProblem's generalized-α loop with its per-iteration overhead cut
-    (not part of ancf2d): the same predictor, residual, convergence test and tangent reuse, so
-    the same iterates, with
-
-    * u = T z by a scatter (the pin only removes coordinates, g = 0) instead of ``T @ z + g``;
-    * M_r as a dense array (m ≤ a few hundred) instead of a scipy.sparse product;
-    * the Newmark relations folded into per-step constants: per iteration the residual is
-      c M_r (z_new − ẑ) + r̂ + Tᵀ Q(z_mid), 6 vector operations instead of ~16;
-    * no trajectory sampling or energy bookkeeping.
-
-    Returns the final displacement u and the counts."""
-    elim, kernel = problem.elimination, problem.model.kernel
-    if not elim.is_selection or np.any(elim.g):
-        raise ValueError("the prototype needs supports that only remove coordinates")
-    kept, pattern, mass_data = elim.independent, problem._pattern, problem._mass_data
-    mass = problem.mass.toarray()
-    u = np.zeros(problem.model.n)
-
-    def internal(z_mid):
-        u[kept] = z_mid
-        return kernel.force(u)[kept]
-
-    rho, damping, load = problem.rho_inf, problem.damping, problem.load
-    am, af = (2.0 * rho - 1.0) / (rho + 1.0), rho / (rho + 1.0)
-    gamma = 0.5 - am + af
-    beta = 0.25 * (1.0 - am + af) ** 2
-    m = len(kept)
-    z, v = np.zeros(m), np.zeros(m)
-    a = problem._mass_lu.solve(load - internal(z))
-    load_norm = max(np.linalg.norm(load), 1e-300)
-    t, factors, iterations, jacobians = 0.0, None, 0, 0
-    while t < problem.t_end - 1e-12:
-        h = min(problem.dt, problem.t_end - t)
-        c = 1.0 / (beta * h * h)
-        z_hat = z + h * v + (0.5 - beta) * h * h * a  # a_new = c (z_new − ẑ)
-        v_hat = v + h * (1.0 - gamma) * a  # v_new = v̂ + h γ a_new
-        scale = ((1.0 - am) + damping * (1.0 - af) * h * gamma) * c
-        r_hat = mass @ (am * a + damping * ((1.0 - af) * v_hat + af * v)) - load
-        z_fixed = af * z
-        z_new, previous, converged = z_hat.copy(), None, False
-        for _ in range(problem.max_newton):
-            z_mid = (1.0 - af) * z_new + z_fixed
-            residual = scale * (mass @ (z_new - z_hat)) + r_hat + internal(z_mid)
-            norm = np.linalg.norm(residual) / load_norm
-            if not np.isfinite(norm):
-                break
-            if norm <= problem.newton_tolerance and previous is not None:
-                converged = True
-                break
-            if factors is None or (previous is not None and norm > 0.1 * previous):
-                u[kept] = z_mid
-                _, data = kernel.tangent_data(u)
-                mass_factor = (1.0 - am) * c + (1.0 - af) * gamma * damping / (beta * h)
-                factors = pattern.factorize(mass_factor * mass_data
-                                            + (1.0 - af) * pattern.reduce(data))
-                jacobians += 1
-            z_new -= factors.solve(residual)
-            iterations += 1
-            previous = norm
-        if not converged:
-            raise RuntimeError(f"prototype: Newton did not converge at t = {t + h:g} s")
-        a_new = c * (z_new - z_hat)
-        z, v, a, t = z_new, v_hat + h * gamma * a_new, a_new, t + h
-    u[kept] = z
-    return u.copy(), iterations, jacobians
-
-
 def _min_time(function, number, repeat=7):
     """Smallest mean time of ``number`` calls over ``repeat`` rounds, s."""
     best = np.inf
@@ -871,183 +759,113 @@ def _min_time(function, number, repeat=7):
 def dynamic_profile(path, n, dt, rho_inf, tolerance, repeat=3):
     """Where the ancf2d generalized-α solve of the pendulum spends its time.
 
-    1. The parts timed in place (wrappers on the kernel calls, the reduction, the band LDLᵀ
-       factorisation and solves, the expansion u = T z + g, the mass products and the output
-       samples; ~1 µs overhead per wrapped call), in the quietest of ``repeat`` solves.
-    2. Microbenchmarks of each operation at the final state, and of the former Jacobian path
-       (kernel.tangent + Elimination.reduce_matrix + splu, used by DynamicProblem before
-       fca58cf) against the current one (tangent_data + ReducedPattern.reduce + band LDLᵀ).
-    3. The prototype :func:`lean_generalized_alpha` against DynamicProblem.solve (interleaved,
-       best of ``repeat``), with the difference of their tip positions.
-    4. A cProfile top list."""
-    import scipy.sparse as sp
-    import scipy.sparse.linalg as spla
+    1. The solve split into the compiled step loop (``generalized_alpha.advance``, one call per
+       output interval) and the rest (samples with energies and det F, set-up), in the
+       quickest of ``repeat`` solves.
+    2. Microbenchmarks of the compiled pieces at the final state, called from Python: the
+       step residual, the tangent assembly, its reduction and band factorisation, the band
+       solve; times the counts of the run (an upper bound: each call from Python also pays
+       numba's dispatch).
+    3. A cProfile top list."""
+    from ancf2d.kernel import affine_residual_loop, element_loop
+    from ancf2d.solvers import dynamic
 
     scene = pendulum_scene(path, n, dt, rho_inf, tolerance)
     problem, model, probes = dynamic_problem(scene)
     problem.solve()  # warm-up
 
-    # 1. in place
+    # 1. compiled loop against the rest
     best = (np.inf, None)
+    advance = dynamic.advance_alpha
     for _ in range(repeat):
         problem, model, probes = dynamic_problem(scene)
         totals = {}
-        pattern, kernel = problem._pattern, model.kernel
-        kernel.force = Timed(kernel.force, "kernel.force", totals)
-        kernel.tangent_data = Timed(kernel.tangent_data, "kernel.tangent_data", totals)
-        pattern.reduce = Timed(pattern.reduce, "reduce", totals)
-        factorize = pattern.factorize
-        pattern.factorize = Timed(
-            lambda data, f=factorize, into=totals: _TimedFactors(f(data), into),
-            "factorize", totals)
-        problem.internal = Timed(problem.internal, "internal", totals)
-        problem._record = _Exclusive(problem._record, "samples", "mass product", totals)
-        problem.mass = _TimedMatrix(problem.mass, "mass product", totals)
+        dynamic.advance_alpha = Timed(advance, "advance", totals)
         try:
             start = time.perf_counter()
             trajectory = problem.solve()
             elapsed = time.perf_counter() - start
         finally:
-            for name in ("force", "tangent_data"):
-                delattr(kernel, name)
-            for name in ("reduce", "factorize"):
-                delattr(pattern, name)
+            dynamic.advance_alpha = advance
         if elapsed < best[0]:
-            best = (elapsed, dict(totals), problem.stats, trajectory)
-    wrapped, totals, stats, trajectory = best
-    reference_tip = tip_position(model, probes, trajectory.displacement[-1])
-    internal_rest = totals["internal"] - totals["kernel.force"]
-    parts = [
-        ("kernel.force (compiled element loop, residual)", totals["kernel.force"],
-         stats.force_evaluations),
-        ("internal(): u = T z + g (scipy.sparse T @ z) and Tᵀ Q (selection)", internal_rest,
-         stats.force_evaluations),
-        ("band LDLᵀ solve (numba) with the RCM permutation", totals.get("solve", 0.0),
-         stats.newton_iterations),
-        ("M_r @ x (scipy.sparse; residual, dissipation, energies)", totals["mass product"],
-         totals["mass product calls"]),
-        ("kernel.tangent_data (compiled, CSR data)", totals["kernel.tangent_data"],
-         stats.jacobian_evaluations),
-        ("ReducedPattern.reduce (sparse operator on the CSR data)", totals["reduce"],
-         stats.jacobian_evaluations),
-        ("band LDLᵀ factorisation (numba)", totals["factorize"], stats.jacobian_evaluations),
-        ("output samples (energies), less their M_r products", totals["samples"],
-         totals["samples calls"]),
-    ]
-    parts.append(("Newmark updates, residual sums, norms, Python loop",
-                  wrapped - sum(p[1] for p in parts), None))
-    iterations = stats.newton_iterations
-    out = io.StringIO()
-    out.write(f"\n\n**Profile of the ancf2d dynamic solve**, n = {n}, dt = {dt:g}, "
-              f"{stats.steps} steps, {problem.mass.shape[0]} unknowns: {stats.newton_iterations} "
-              f"Newton iterations, {stats.force_evaluations} force and "
-              f"{stats.jacobian_evaluations} tangent evaluations; {1e3 * wrapped:.0f} ms timed "
-              f"in place ({1e6 * wrapped / iterations:.0f} µs per Newton iteration, "
-              f"{1e6 * wrapped / stats.steps:.0f} µs per step)\n\n")
-    out.write("| part | calls | µs per call | µs per Newton iteration | share |\n"
-              "|---|---|---|---|---|\n")
-    for name, seconds, calls in parts:
-        per_call = f"{1e6 * seconds / calls:.1f}" if calls else "–"
-        out.write(f"| {name} | {calls if calls else '–'} | {per_call} | "
-                  f"{1e6 * seconds / iterations:.1f} | {seconds / wrapped:.0%} |\n")
+            best = (elapsed, dict(totals), problem, trajectory)
+    wrapped, totals, problem, trajectory = best
+    stats = problem.stats
 
-    # 2. microbenchmarks at the final state
+    # 2. the compiled pieces at the final state
+    kernel, elim, pattern = model.kernel, problem.elimination, problem._pattern
     u = trajectory.displacement[-1]
-    elim = problem.elimination
     z = elim.restrict(u)
-    pattern = problem._pattern
-    _, data = kernel.tangent_data(u)
-    reduced = pattern.reduce(data)
-    mass_factor, rhs = 1.0 / (0.25 * dt * dt), np.ones(len(z))
-    factors = pattern.factorize(mass_factor * problem._mass_data + reduced)
-    mass = problem.mass._matrix if isinstance(problem.mass, _TimedMatrix) else problem.mass
-    dense = mass.toarray()
+    (t_indptr, t_indices, t_data, offset), displacement, force = kernel.reduction_arrays(elim)
+    d, w, elements, law, parameters, scatter = kernel.compiled_arrays()
+    mass = problem.mass
+    increment, constant, out = np.full(len(z), 1e-4), np.zeros(len(z)), np.empty(len(z))
+    none, no_scatter, tangent = np.zeros(1), np.zeros((1, 1), np.int64), np.zeros(kernel.nnz)
+    mass_factor = 1.0 / (0.25 * dt * dt)
 
-    def old_jacobian():
-        stiffness = elim.reduce_matrix(kernel.tangent(u))
-        return spla.splu(sp.csc_matrix(mass_factor * mass + stiffness))
+    def residual():
+        affine_residual_loop(d, w, elements, law, parameters, z, increment, 0.5, t_indptr,
+                             t_indices, t_data, offset, mass.indptr, mass.indices, mass.data,
+                             mass_factor, constant, displacement, force, none, no_scatter, none,
+                             out)
 
-    def new_jacobian():
-        _, d = kernel.tangent_data(u)
-        return pattern.factorize(mass_factor * problem._mass_data + pattern.reduce(d))
+    def assemble():
+        tangent[:] = 0.0
+        element_loop(d, w, elements, u, law, parameters, True, force, none, scatter, tangent)
 
-    old_factors = old_jacobian()
-    kept = elim.independent
-    scratch = np.zeros(model.n)
-    micro = [
-        ("kernel.force", lambda: kernel.force(u), 2000),
-        ("Elimination.expand, T @ z + g", lambda: elim.expand(z), 2000),
-        ("scatter u[kept] = z (what expand needs for a pin)",
-         lambda: scratch.__setitem__(kept, z), 2000),
-        ("M_r @ x, scipy.sparse", lambda: mass @ rhs, 2000),
-        ("M_r @ x, dense numpy", lambda: dense @ rhs, 2000),
-        ("band LDLᵀ solve", lambda: factors.solve(rhs), 2000),
-        ("one numpy vector operation (a x + y)", lambda: 0.5 * rhs + rhs, 2000),
-        ("Jacobian, current: tangent_data + reduce + band LDLᵀ", new_jacobian, 1000),
-        ("Jacobian, before fca58cf: kernel.tangent + reduce_matrix + splu", old_jacobian, 200),
-        ("SuperLU solve (before fca58cf)", lambda: old_factors.solve(rhs), 2000),
-        ("Tᵀ Q by elim.T.T @ Q (before fca58cf)", lambda: elim.T.T @ u, 1000),
-        ("Tᵀ Q by Elimination.reduce_vector (now)", lambda: elim.reduce_vector(u), 2000),
-    ]
-    micro_times = {name: _min_time(f, number) for name, f, number in micro}
-    out.write(f"\nMicrobenchmarks at the final state (n = {n}; smallest mean of 7 rounds):\n\n"
-              "| operation | µs |\n|---|---|\n")
-    for name, seconds in micro_times.items():
-        out.write(f"| {name} | {1e6 * seconds:.2f} |\n")
-    jac_old = micro_times["Jacobian, before fca58cf: kernel.tangent + reduce_matrix + splu"]
-    jac_new = micro_times["Jacobian, current: tangent_data + reduce + band LDLᵀ"]
-    tt_old = micro_times["Tᵀ Q by elim.T.T @ Q (before fca58cf)"]
-    tt_new = micro_times["Tᵀ Q by Elimination.reduce_vector (now)"]
-    solve_old = micro_times["SuperLU solve (before fca58cf)"]
-    solve_new = micro_times["band LDLᵀ solve"]
-    saved = (stats.jacobian_evaluations * (jac_old - jac_new)
-             + stats.force_evaluations * (tt_old - tt_new)
-             + stats.newton_iterations * (solve_old - solve_new))
-    out.write(f"\nThe switch to the reduced band path (fca58cf) saves, on this run, "
-              f"{stats.jacobian_evaluations} × {1e6 * (jac_old - jac_new):.0f} µs (Jacobians) + "
-              f"{stats.force_evaluations} × {1e6 * (tt_old - tt_new):.0f} µs (Tᵀ Q) + "
-              f"{stats.newton_iterations} × {1e6 * (solve_old - solve_new):.1f} µs (solves) ≈ "
-              f"{1e3 * saved:.0f} ms.\n")
-    floor = (stats.force_evaluations * micro_times["kernel.force"]
-             + stats.newton_iterations * solve_new + stats.jacobian_evaluations * jac_new)
-    out.write(f"Compiled work alone (force evaluations, solves, Jacobians at the times above): "
-              f"≈ {1e3 * floor:.0f} ms, the floor for a step loop compiled as a whole.\n")
+    def factorize():
+        return pattern.factorize(mass_factor * problem._mass_data + pattern.reduce(tangent))
 
-    # 3. the lean prototype against DynamicProblem.solve
-    lean_s, solve_s = np.inf, np.inf
-    for _ in range(repeat):
-        problem, model, probes = dynamic_problem(scene)
-        start = time.perf_counter()
-        trajectory = problem.solve()
-        solve_s = min(solve_s, time.perf_counter() - start)
-        lean_problem, _, _ = dynamic_problem(scene)
-        start = time.perf_counter()
-        u_lean, lean_iterations, lean_jacobians = lean_generalized_alpha(lean_problem)
-        lean_s = min(lean_s, time.perf_counter() - start)
-    lean_tip = tip_position(model, probes, u_lean)
-    difference = max(abs(p - q) for p, q in zip(lean_tip, reference_tip, strict=True))
-    out.write(f"\nPrototype loop (`lean_generalized_alpha` in this script: scatter instead of "
-              f"T @ z + g, dense M_r, Newmark constants folded per step, no sampling): "
-              f"{1e3 * lean_s:.0f} ms against {1e3 * solve_s:.0f} ms for "
-              f"DynamicProblem.solve (best of {repeat}), {lean_iterations} Newton iterations and "
-              f"{lean_jacobians} Jacobians (DynamicProblem: {stats.newton_iterations}, "
-              f"{stats.jacobian_evaluations}); tip positions differ by {difference:.1e} m.\n")
+    assemble()
+    factors = factorize()
+    micro = {
+        "step residual (expand, element loop, reduce, mass product, norm)": (
+            _min_time(residual, 2000), stats.force_evaluations),
+        "tangent assembly (element loop with tangent)": (
+            _min_time(assemble, 1000), stats.jacobian_evaluations),
+        f"reduction + {pattern.kind} factorisation": (
+            _min_time(factorize, 1000), stats.jacobian_evaluations),
+        f"{pattern.kind} solve": (
+            _min_time(lambda: factors.solve(out), 2000), stats.newton_iterations),
+    }
+    compiled = totals.get("advance", 0.0)
+    work = sum(seconds * count for seconds, count in micro.values())
+    iterations = stats.newton_iterations
+    text = io.StringIO()
+    text.write(f"\n\n**Profile of the ancf2d dynamic solve**, n = {n}, dt = {dt:g}, "
+               f"{stats.steps} steps, {mass.shape[0]} unknowns: {iterations} Newton "
+               f"iterations, {stats.force_evaluations} residuals and "
+               f"{stats.jacobian_evaluations} tangents; {1e3 * wrapped:.1f} ms "
+               f"({1e6 * wrapped / iterations:.1f} µs per Newton iteration, "
+               f"{1e6 * wrapped / stats.steps:.1f} µs per step)\n\n")
+    text.write("| part | calls | ms | µs per Newton iteration | share |\n|---|---|---|---|---|\n")
+    for name, calls, seconds in (
+            ("compiled step loop (generalized_alpha.advance)", totals.get("advance calls", 0),
+             compiled),
+            ("Python: samples (energies, det F), set-up", None, wrapped - compiled)):
+        text.write(f"| {name} | {calls if calls is not None else '–'} | {1e3 * seconds:.1f} | "
+                   f"{1e6 * seconds / iterations:.2f} | {seconds / wrapped:.0%} |\n")
+    text.write("\nThe compiled pieces called one by one from Python at the final state (each "
+               "call also pays numba's dispatch of its arguments, a few µs, which the compiled "
+               "loop does not), times the counts of the run:\n\n"
+               "| piece | calls in the run | µs per call | ms in the run |\n|---|---|---|---|\n")
+    for name, (seconds, count) in micro.items():
+        text.write(f"| {name} | {count} | {1e6 * seconds:.2f} | {1e3 * seconds * count:.1f} |\n")
+    text.write(f"| sum | | | {1e3 * work:.1f} |\n")
 
-    # 4. cProfile
+    # 3. cProfile
     problem, _, _ = dynamic_problem(scene)
     profiler = cProfile.Profile()
     profiler.enable()
     problem.solve()
     profiler.disable()
-    text = io.StringIO()
-    pstats.Stats(profiler, stream=text).sort_stats("tottime").print_stats(12)
-    body = [line for line in text.getvalue().splitlines()[6:] if line.strip()]
-    out.write("\ncProfile of one solve, top functions by own time:\n\n```\n")
-    out.write("\n".join(body) + "\n```\n")
-    return out.getvalue(), {"in_place_s": wrapped, "parts_s": {p[0]: p[1] for p in parts},
-                            "micro_s": micro_times, "switch_saved_s": saved,
-                            "compiled_floor_s": floor, "lean_s": lean_s,
-                            "solve_s": solve_s, "lean_tip_difference": difference}
+    listing = io.StringIO()
+    pstats.Stats(profiler, stream=listing).sort_stats("tottime").print_stats(8)
+    body = [line for line in listing.getvalue().splitlines()[6:] if line.strip()]
+    text.write("\ncProfile of one solve, top functions by own time:\n\n```\n")
+    text.write("\n".join(body) + "\n```\n")
+    return text.getvalue(), {"solve_s": wrapped, "compiled_s": compiled,
+                             "micro_s": {name: seconds for name, (seconds, _) in micro.items()}}
 
 
 # -- main --------------------------------------------------------------------------------------

@@ -67,12 +67,13 @@ def element_loop(derivatives, weights, elements, displacement, law, parameters, 
                         s += d[i, a] * local_u[a, c]
                     h[i, c] = s
             w = weights[e, q]
-            energy += w * evaluate_point(law, h, parameters, first, second)
+            energy += w * evaluate_point(law, h, parameters, first, second, with_tangent)
             for a in range(nb):
                 for c in range(2):
                     contribution = w * (d[0, a] * first[0, c] + d[1, a] * first[1, c])
                     local_f[a, c] += contribution
-                    local_m[a, c] += abs(contribution)
+                    if with_magnitude:
+                        local_m[a, c] += abs(contribution)
             if with_tangent:
                 for i in range(2):
                     for c in range(2):

@@ -26,8 +26,9 @@ PLANE_STRESS, THIN_BEAM = 0, 1
 
 
 @njit(cache=True)
-def plane_stress_point(h, parameters, first, second):
-    """Plane-stress St. Venant-Kirchhoff at one point; fills ∂W/∂g, ∂²W/∂g∂g, returns W."""
+def plane_stress_point(h, parameters, first, second, with_second):
+    """Plane-stress St. Venant-Kirchhoff at one point; fills ∂W/∂g (and ∂²W/∂g∂g if
+    ``with_second``), returns W."""
     young, nu = parameters[0], parameters[1]
     c = young / (1.0 - nu * nu)
     shear = 0.5 * c * (1.0 - nu)
@@ -43,6 +44,9 @@ def plane_stress_point(h, parameters, first, second):
     first[0, 1] = s11 * g11 + s12 * g21
     first[1, 0] = s12 * g10 + s22 * g20
     first[1, 1] = s12 * g11 + s22 * g21
+    energy = 0.5 * (s11 * e11 + s22 * e22 + 2.0 * s12 * e12)
+    if not with_second:
+        return energy
     g1 = (g10, g11)
     g2 = (g20, g21)
     for a in range(2):
@@ -55,12 +59,13 @@ def plane_stress_point(h, parameters, first, second):
             m12 = c * nu * g1[a] * g2[b] + shear * g2[a] * g1[b]
             second[0, a, 1, b] = m12 + s12 * eye
             second[1, b, 0, a] = m12 + s12 * eye
-    return 0.5 * (s11 * e11 + s22 * e22 + 2.0 * s12 * e12)
+    return energy
 
 
 @njit(cache=True)
-def thin_beam_point(h, parameters, first, second):
-    """Thin-beam axial + bending energy at one point; fills ∂W/∂g, ∂²W/∂g∂g, returns W."""
+def thin_beam_point(h, parameters, first, second, with_second):
+    """Thin-beam axial + bending energy at one point; fills ∂W/∂g (and ∂²W/∂g∂g if
+    ``with_second``), returns W."""
     ea, ei = parameters[0], parameters[1]
     a0, a1 = 1.0 + h[0, 0], h[0, 1]  # r'
     b0, b1 = h[1, 0], h[1, 1]  # r''
@@ -79,6 +84,10 @@ def thin_beam_point(h, parameters, first, second):
     for c in range(2):
         first[0, c] = ea * eps * t[c] + ei * kappa * kappa_a[c]
         first[1, c] = ei * kappa * kappa_b[c]
+    energy = 0.5 * (ea * eps * eps + ei * kappa * kappa)
+    if not with_second:
+        return energy
+    for c in range(2):
         for d in range(2):
             eye = 1.0 if c == d else 0.0
             eps_aa = (eye - t[c] * t[d]) / norm
@@ -91,21 +100,21 @@ def thin_beam_point(h, parameters, first, second):
             second[0, c, 1, d] = mixed
             second[1, d, 0, c] = mixed
             second[1, c, 1, d] = ei * kappa_b[c] * kappa_b[d]
-    return 0.5 * (ea * eps * eps + ei * kappa * kappa)
+    return energy
 
 
 @njit(cache=True)
-def evaluate_point(law, h, parameters, first, second):
+def evaluate_point(law, h, parameters, first, second, with_second):
     """Dispatch on the law's id (one compiled kernel serves every law)."""
     if law == PLANE_STRESS:
-        return plane_stress_point(h, parameters, first, second)
-    return thin_beam_point(h, parameters, first, second)
+        return plane_stress_point(h, parameters, first, second, with_second)
+    return thin_beam_point(h, parameters, first, second, with_second)
 
 
 @njit(cache=True)
 def _evaluate_many(law, hs, parameters, energy, first, second):
     for k in range(hs.shape[0]):
-        energy[k] = evaluate_point(law, hs[k], parameters, first[k], second[k])
+        energy[k] = evaluate_point(law, hs[k], parameters, first[k], second[k], True)
 
 
 class _Law:
