@@ -135,17 +135,6 @@ class SumKernel:
     def tangent(self, u):
         return self.force_and_tangent(u)[1]
 
-    def force_and_magnitude(self, u):
-        parts = [k.force_and_magnitude(u) for k in self.kernels]
-        return sum(p[0] for p in parts), sum(p[1] for p in parts)
-
-    def reduced_pattern(self, elimination):
-        return self.kernels[0].reduced_pattern(elimination)  # same mesh and DOF: same pattern
-
-    def tangent_data(self, u):
-        parts = [k.tangent_data(u) for k in self.kernels]
-        return sum(p[0] for p in parts), sum(p[1] for p in parts)
-
 
 def split_quadrature_model(model, axial_points, bending_points):
     """A stand-in for ``model`` whose kernel integrates ½EAε² and ½EIκ² with their own
@@ -192,11 +181,39 @@ def run_ancf2d(path, n, steps, repeat, matched_points=None):
            "solve_s": seconds}
     if matched_points is not None:
         split = split_quadrature_model(model, *matched_points)
-        u_m, stats_m = solve(split)
+        u_m, iterations = solve_split(split, elimination, force, a.load_steps, a.tolerance)
         out["matched"] = {"points": list(matched_points),
                           "tip": [float(v) for v in tip_displacement(model, names, points, u_m)],
-                          "newton_iterations": stats_m.newton_iterations}
+                          "newton_iterations": iterations}
     return out
+
+
+def solve_split(split, elimination, force, load_steps, tolerance, max_iterations=25):
+    """Newton with equal load steps on the split-quadrature stand-in (its kernel is a sum of
+    two, which the compiled solver does not take): the check that the codes then agree."""
+    import scipy.sparse.linalg as spla
+
+    z = np.zeros(elimination.T.shape[1])
+    reduced_load = elimination.reduce_vector(force)
+    scale = np.linalg.norm(reduced_load)
+    iterations = 0
+    for step in range(1, load_steps + 1):
+        load_factor = step / load_steps
+        step_norm = np.inf
+        for _ in range(max_iterations):
+            q, k = split.kernel.force_and_tangent(elimination.expand(z))
+            residual = elimination.reduce_vector(q - load_factor * force)
+            # the residual's tolerance, or an increment at the coordinates' round-off
+            if (np.linalg.norm(residual) <= tolerance * scale
+                    or step_norm <= 1e3 * np.finfo(float).eps * (np.linalg.norm(z) + 1.0)):
+                break
+            step = spla.spsolve(elimination.reduce_matrix(k.tocsc()), residual)
+            step_norm = np.linalg.norm(step)
+            z = z - step
+            iterations += 1
+        else:
+            raise RuntimeError(f"split-quadrature Newton failed at load factor {load_factor}")
+    return elimination.expand(z), iterations
 
 
 # -- Exudyn ------------------------------------------------------------------------------------
@@ -409,67 +426,92 @@ class Timed:
 
 
 def profile(path, n=16, steps=10, repeat=20):
-    """Where a Newton iteration of the ancf2d static solve spends its time (n = 16, 10 load
-    steps).
+    """Where the ancf2d static solve spends its time (n = 16, 10 load steps).
 
-    The parts are timed in place during ``repeat`` solves (the quickest of 5 passes) by
-    wrapping the compiled kernel calls (residual with its round-off magnitude, tangent data),
-    the reduction to Tᵀ K T storage and the band LDLᵀ factorisation with its solve (about 1 µs
-    of overhead per wrapped call); the rest of the solve time is the Newton loop itself
-    (expansion, reduction of the residual, norms, Python). Then a cProfile of the same solves
-    lists the top functions by own time."""
+    The solve is split into the compiled Newton iterations (``static.newton``, one call per
+    load step) and the rest (load stepping, set-up) over ``repeat`` solves (the quickest of 5
+    passes); the compiled pieces are then timed one by one from Python at the solution (an
+    upper bound: each call also pays numba's dispatch of its arguments). Then a cProfile of
+    the same solves lists the top functions by own time."""
+    from ancf2d.kernel import element_loop
+    from ancf2d.solvers import static
+
     scene = ancf2d_scene(path, n, steps)
     model, elimination, force, _ = build_static(scene)
     a = scene.analysis
     kernel = model.kernel
     pattern = kernel.reduced_pattern(elimination)
+    problems = []
 
     def solve():
         problem = StaticProblem(model, elimination, force, load_steps=a.load_steps,
                                 tolerance=a.tolerance, max_iterations=a.max_iterations)
-        problem.solve()
-        return problem.stats
+        u = problem.solve()
+        problems.append(problem)
+        return problem.stats, u
 
     solve()
-    plain, stats = best_of(solve, repeat)
+    plain, (stats, u) = best_of(solve, repeat)
     totals = {}
-    kernel.force_and_magnitude = Timed(kernel.force_and_magnitude, "residual", totals)
-    kernel.tangent_data = Timed(kernel.tangent_data, "tangent", totals)
-    pattern.reduce = Timed(pattern.reduce, "reduce", totals)
-    pattern.solve = Timed(pattern.solve, "solve", totals)
+    newton = static.newton
+    static.newton = Timed(newton, "newton", totals)
     try:
         best = (np.inf, None, 0)
         for _ in range(5):  # the quietest of 5 passes (other processes share the cores)
             totals.clear()
             start = time.perf_counter()
-            iterations = sum(solve().newton_iterations for _ in range(repeat))
+            iterations = sum(solve()[0].newton_iterations for _ in range(repeat))
             elapsed = time.perf_counter() - start
             if elapsed < best[0]:
                 best = (elapsed, dict(totals), iterations)
         wrapped, totals, iterations = best
     finally:
-        for name in ("force_and_magnitude", "tangent_data"):
-            delattr(kernel, name)
-        for name in ("reduce", "solve"):
-            delattr(pattern, name)
-    parts = [("kernel.force_and_magnitude (compiled; residual and its round-off scale)",
-              totals["residual"]),
-             ("kernel.tangent_data (compiled; force and CSR data of K)", totals["tangent"]),
-             ("ReducedPattern.reduce (operator built once: CSR data → band of Tᵀ K T)",
-              totals["reduce"]),
-             (f"ReducedPattern.solve ({pattern.kind} storage; band LDLᵀ, numba)",
-              totals["solve"])]
-    parts.append(("Newton loop rest: expand, Tᵀ(Q − λQₑ), norms, Python",
-                  wrapped - sum(v for _, v in parts)))
+        static.newton = newton
+
+    # the compiled pieces at the solution, called from Python
+    arrays = problems[-1]._arrays
+    kernel_arrays, reduction, _ = arrays
+    d, w, elements, law, parameters, scatter, tangent, _ = kernel_arrays
+    z = elimination.restrict(u)
+    residual = np.empty(len(z))
+    none = np.zeros(1)
+
+    def residual_call():
+        static._residual_and_floor(kernel_arrays, reduction, force, 1.0, z, residual)
+
+    def assemble():
+        tangent[:] = 0.0
+        element_loop(d, w, elements, u, law, parameters, True, np.zeros(model.n), none, scatter,
+                     tangent)
+
+    assemble()
+    factors = pattern.factorize(pattern.reduce(tangent))
+    micro = {"residual and its round-off floor (expand, element loop, Tᵀ)":
+             (_min_time(residual_call, 2000), stats.newton_iterations + stats.load_steps),
+             "tangent assembly (element loop with tangent)":
+             (_min_time(assemble, 1000), stats.newton_iterations),
+             f"reduction + {pattern.kind} factorisation":
+             (_min_time(lambda: pattern.factorize(pattern.reduce(tangent)), 1000),
+              stats.newton_iterations),
+             f"{pattern.kind} solve": (_min_time(lambda: factors.solve(residual), 2000),
+                                       stats.newton_iterations)}
+    compiled = totals.get("newton", 0.0) / repeat
+    per_solve = wrapped / repeat
     out = io.StringIO()
     out.write(f"\n\n**Profile of the ancf2d static solve**, n = {n}, {steps} load steps "
               f"({elimination.T.shape[1]} unknowns, {model.mesh.t.shape[1] * 5} quadrature "
-              f"points): {1e3 * plain:.2f} ms per solve, {stats.newton_iterations} Newton "
-              f"iterations, {1e6 * plain / stats.newton_iterations:.0f} µs per iteration "
-              f"(timed in place: {1e6 * wrapped / iterations:.0f} µs)\n\n")
-    out.write("| part of a Newton iteration | µs | share |\n|---|---|---|\n")
-    for name, value in parts:
-        out.write(f"| {name} | {1e6 * value / iterations:.1f} | {value / wrapped:.0%} |\n")
+              f"points): {1e3 * plain:.3f} ms per solve, {stats.newton_iterations} Newton "
+              f"iterations, {1e6 * plain / stats.newton_iterations:.1f} µs per iteration\n\n")
+    out.write("| part of a solve | ms | share |\n|---|---|---|\n")
+    out.write(f"| compiled Newton iterations (static.newton, one call per load step) | "
+              f"{1e3 * compiled:.3f} | {compiled / per_solve:.0%} |\n")
+    out.write(f"| Python: load stepping, set-up | {1e3 * (per_solve - compiled):.3f} | "
+              f"{(per_solve - compiled) / per_solve:.0%} |\n")
+    out.write("\nThe compiled pieces called one by one from Python (each call also pays "
+              "numba's dispatch), times their counts in a solve:\n\n"
+              "| piece | calls per solve | µs per call | ms per solve |\n|---|---|---|---|\n")
+    for name, (seconds, count) in micro.items():
+        out.write(f"| {name} | {count} | {1e6 * seconds:.2f} | {1e3 * seconds * count:.3f} |\n")
 
     profiler = cProfile.Profile()
     profiler.enable()
@@ -477,7 +519,7 @@ def profile(path, n=16, steps=10, repeat=20):
         solve()
     profiler.disable()
     text = io.StringIO()
-    pstats.Stats(profiler, stream=text).sort_stats("tottime").print_stats(12)
+    pstats.Stats(profiler, stream=text).sort_stats("tottime").print_stats(8)
     body = [line for line in text.getvalue().splitlines()[6:] if line.strip()]
     out.write(f"\ncProfile, {repeat} solves, top functions by own time:\n\n```\n")
     out.write("\n".join(body) + "\n```\n")

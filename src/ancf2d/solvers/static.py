@@ -20,9 +20,105 @@ import time
 from dataclasses import dataclass, field
 
 import numpy as np
+from numba import njit
 
 from ..errors import SolverError
-from .convergence import is_at_roundoff
+from ..kernel import element_loop
+from ..linalg import Factorization, factorize_storage, solve_storage
+from .convergence import COORDINATE_ROUNDOFF
+
+EPSILON = float(np.finfo(float).eps)
+CONVERGED, FAILED = 0, 1
+
+
+@njit(cache=True)
+def _norm(x):
+    s = 0.0
+    for i in range(x.shape[0]):
+        s += x[i] * x[i]
+    return np.sqrt(s)
+
+
+@njit(cache=True)
+def _residual_and_floor(kernel, reduction, external, load_factor, z, residual):
+    """Tᵀ(Q(u) - λ Q_e) into ``residual`` at u = T z + g; returns (‖residual‖, its round-off
+    floor 1000 ε ‖Tᵀ(|Q| + λ|Q_e|)‖, the magnitudes summed by parts)."""
+    d, w, elements, law, parameters, scatter, tangent, magnitude = kernel
+    t_indptr, t_indices, t_data, offset, displacement, force = reduction
+    none, no_scatter = np.zeros(1), np.zeros((1, 1), np.int64)
+    for i in range(displacement.shape[0]):
+        s = offset[i]
+        for p in range(t_indptr[i], t_indptr[i + 1]):
+            s += t_data[p] * z[t_indices[p]]
+        displacement[i] = s
+    force[:] = 0.0
+    magnitude[:] = 0.0
+    element_loop(d, w, elements, displacement, law, parameters, False, force, magnitude,
+                 no_scatter, none)
+    residual[:] = 0.0
+    scale = np.zeros(residual.shape[0])
+    for i in range(displacement.shape[0]):
+        for p in range(t_indptr[i], t_indptr[i + 1]):
+            j = t_indices[p]
+            residual[j] += t_data[p] * (force[i] - load_factor * external[i])
+            scale[j] += t_data[p] * (magnitude[i] + load_factor * abs(external[i]))
+    return _norm(residual), 1000.0 * EPSILON * _norm(scale)
+
+
+@njit(cache=True)
+def newton(kernel, reduction, linear, external, load_factor, z, settings):
+    """Newton iterations at a fixed load factor, in one compiled call; ``z`` is updated.
+
+    ``settings``: ‖Tᵀ Q_e‖ (N), tolerance, increment tolerance (m), body size (m), maximum
+    iterations. Returns (status, iterations, relative residual).
+    """
+    d, w, elements, law, parameters, scatter, tangent, magnitude = kernel
+    displacement, force = reduction[4], reduction[5]
+    kind, key, band_rows, order, op_indptr, op_indices, op_data, storage = linear
+    scale, tolerance, increment_tolerance, extent = settings[:4]
+    max_iterations = int(settings[4])
+    none = np.zeros(1)
+    residual = np.empty(z.shape[0])
+    norm, floor = _residual_and_floor(kernel, reduction, external, load_factor, z, residual)
+    norm /= scale
+    growth = 0
+    for iteration in range(1, max_iterations + 1):
+        # tangent at the current u (left in ``displacement`` by the residual)
+        tangent[:] = 0.0
+        force[:] = 0.0
+        element_loop(d, w, elements, displacement, law, parameters, True, force, none, scatter,
+                     tangent)
+        for i in range(storage.shape[0]):
+            s = 0.0
+            for p in range(op_indptr[i], op_indptr[i + 1]):
+                s += op_data[p] * tangent[op_indices[p]]
+            storage[i] = s
+        if not factorize_storage(kind, key, storage, band_rows):
+            return FAILED, iteration - 1, norm  # a singular tangent
+        correction = solve_storage(kind, key, storage, band_rows, order, residual)
+        step = _norm(correction)
+        if not np.isfinite(step):
+            return FAILED, iteration - 1, norm
+        for i in range(z.shape[0]):
+            z[i] -= correction[i]
+        previous = norm
+        norm, floor = _residual_and_floor(kernel, reduction, external, load_factor, z,
+                                          residual)
+        norm /= scale
+        if not np.isfinite(norm):
+            return FAILED, iteration, norm
+        growth = growth + 1 if norm > previous else 0
+        if growth >= 3 or norm > 1e6 * max(previous, 1.0):
+            return FAILED, iteration, norm
+        # converged: residual below the tolerance, or at its round-off floor, with a small
+        # last increment; or an increment at the round-off of the coordinates themselves
+        # (nothing left to improve in double precision) with a residual below √tolerance
+        if norm <= max(tolerance, floor / scale) and step <= increment_tolerance:
+            return CONVERGED, iteration, norm
+        if (step <= COORDINATE_ROUNDOFF * (_norm(z) + extent)
+                and norm <= np.sqrt(tolerance)):
+            return CONVERGED, iteration, norm
+    return FAILED, max_iterations, norm
 
 
 @dataclass
@@ -76,6 +172,7 @@ class StaticProblem:
                                     else max(np.sqrt(self.tolerance), 1e-12) * extent)
         self.stats = StaticStats()
         self._pattern = model.kernel.reduced_pattern(elimination)
+        self._arrays = None
 
     def residual(self, z, load_factor):
         """Reduced residual Tᵀ(Q(u) - λ Q_e)."""
@@ -83,56 +180,31 @@ class StaticProblem:
         return self.elimination.reduce_vector(self.model.kernel.force(u) - load_factor
                                               * self.external_force)
 
-    def _residual_and_floor(self, z, load_factor):
-        """Reduced residual and its round-off floor, 1000 ε ‖Tᵀ(|Q| + λ|Q_e|)‖ summed by parts."""
-        elim = self.elimination
-        force, magnitude = self.model.kernel.force_and_magnitude(elim.expand(z))
-        residual = elim.reduce_vector(force - load_factor * self.external_force)
-        scale = elim.reduce_vector(magnitude + load_factor * np.abs(self.external_force))
-        return residual, 1000.0 * np.finfo(float).eps * np.linalg.norm(scale)
-
-    def _correction(self, z, residual):
-        """Newton correction -K_r⁻¹ r at z, or None when the tangent is singular."""
-        elim, kernel = self.elimination, self.model.kernel
-        u = elim.expand(z)
-        try:
-            _, data = kernel.tangent_data(u)
-            return self._pattern.solve(self._pattern.reduce(data), -residual)
-        except (RuntimeError, np.linalg.LinAlgError):
-            return None
-
     def _newton(self, z, load_factor, reduced_load):
-        """Newton iterations at a fixed load factor. Returns (z, iterations, residual, ok).
+        """Newton iterations at a fixed load factor (:func:`newton`, compiled). Returns (z,
+        iterations, relative residual, converged).
 
         The residual is evaluated after every update (a force-only pass), so a converged
         iterate costs no extra tangent.
         """
-        scale = np.linalg.norm(reduced_load)
-        residual, floor = self._residual_and_floor(z, load_factor)
-        norm = np.linalg.norm(residual) / scale
-        growth = 0
-        for iteration in range(1, self.max_iterations + 1):
-            dz = self._correction(z, residual)
-            if dz is None or not np.all(np.isfinite(dz)):
-                return z, iteration, norm, False
-            z = z + dz
-            self.stats.newton_iterations += 1
-            previous = norm
-            residual, floor = self._residual_and_floor(z, load_factor)
-            norm = np.linalg.norm(residual) / scale
-            if not np.isfinite(norm):
-                return z, iteration, norm, False
-            growth = growth + 1 if norm > previous else 0
-            if growth >= 3 or norm > 1e6 * max(previous, 1.0):
-                return z, iteration, norm, False
-            # converged: residual below the tolerance, or at its round-off floor, with a small
-            # last increment; or an increment at the round-off of the coordinates themselves
-            # (nothing left to improve in double precision) with a residual below √tolerance
-            step = np.linalg.norm(dz)
-            if ((norm <= max(self.tolerance, floor / scale) and step <= self.increment_tolerance)
-                    or is_at_roundoff(step, norm, z, self._extent, self.tolerance)):
-                return z, iteration, norm, True
-        return z, self.max_iterations, norm, False
+        kernel, pattern = self.model.kernel, self._pattern
+        if self._arrays is None:
+            (t_indptr, t_indices, t_data, offset), displacement, force = \
+                kernel.reduction_arrays(self.elimination)
+            storage = np.empty(int(np.prod(pattern.shape)))
+            self._factors = Factorization(pattern, storage)  # its SuperLU slot, if any
+            self._arrays = (
+                (*kernel.compiled_arrays(), np.zeros(kernel.nnz), np.zeros(kernel.n)),
+                (t_indptr, t_indices, t_data, offset, displacement, force),
+                (pattern.kind_code, self._factors.key, pattern.band_rows, pattern.order,
+                 *pattern.operator_arrays(), storage))
+        settings = np.array([np.linalg.norm(reduced_load), self.tolerance,
+                             self.increment_tolerance, self._extent, self.max_iterations])
+        z = np.array(z, dtype=float)
+        status, iterations, norm = newton(*self._arrays, self.external_force, load_factor, z,
+                                          settings)
+        self.stats.newton_iterations += iterations
+        return z, iterations, norm, status == CONVERGED
 
     def solve(self, initial=None):
         """Run the load stepping from ``initial`` (default: undeformed).
