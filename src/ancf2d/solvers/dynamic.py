@@ -10,25 +10,31 @@ M the constant consistent mass matrix (Eq. 21), α the damping coefficient (1/s)
 force and Q_e the constant dead load (gravity and others). M_r is factorised once. The system
 starts at rest in the undeformed configuration.
 
-* ``generalized-alpha`` (Chung & Hulbert 1993): implicit, second order, with spectral radius
-  ρ∞ at infinite frequency; ρ∞ = 1 gives no numerical dissipation. Newton on each step with the
-  effective tangent (1-α_m)/(β h²) M_r + (1-α_f) γ/(β h) D_r + (1-α_f) K_r. The factorised
-  tangent is kept while Newton contracts fast (ratio of successive residuals < 0.1) and is
-  rebuilt otherwise; ``jacobian_evaluations`` counts the rebuilds. A step is converged when
-  the residual is below ``newton_tolerance`` times the load, or when the last correction is at
-  the coordinates' round-off with a residual below its square root (fine meshes in large
+* ``generalized-alpha`` (Chung & Hulbert 1993; :mod:`ancf2d.solvers.generalized_alpha`):
+  implicit, second order, with spectral radius ρ∞ at infinite frequency; ρ∞ = 1 gives no
+  numerical dissipation. Newton on each step with the effective tangent
+  (1-α_m)/(β h²) M_r + (1-α_f) γ/(β h) D_r + (1-α_f) K_r. The factorised tangent is kept while
+  Newton contracts fast (ratio of successive residuals < 0.1) and is rebuilt otherwise;
+  ``jacobian_evaluations`` counts the rebuilds. A step is converged when the residual is
+  below ``newton_tolerance`` times the load, or when the last correction is at the
+  coordinates' round-off with a residual below its square root (fine meshes in large
   rotation, see :mod:`ancf2d.solvers.convergence`).
 * ``rk45``: explicit Dormand-Prince 5(4) with adaptive steps (scipy's RK45, like MATLAB's
   ode45, which the paper used), driven step by step so that rejections are counted.
-* ``central-difference``: explicit, fixed step, second order (velocity Verlet; the damping term
-  is treated implicitly in closed form since D = α M). Stable for h < 2/ω_max (undamped), ω_max
-  the highest eigenfrequency of the constrained system.
+* ``central-difference`` (:mod:`ancf2d.solvers.central_difference`): explicit, fixed step,
+  second order (velocity Verlet; the damping term is treated implicitly in closed form since
+  D = α M). Stable for h < 2/ω_max (undamped), ω_max the highest eigenfrequency of the
+  constrained system.
+
+The step loops of generalized-α and the central difference are compiled and run from one
+output sample to the next in one call; this class samples, keeps the energy account and
+checks explicit runs for a blow-up at every sample.
 
 Mass and tangent are reduced by the support elimination's operator built once
 (:class:`~ancf2d.linalg.ReducedPattern`): band LDLᵀ for strips and beams, SuperLU otherwise.
 
-An explicit run that produces a non-finite state, or whose total energy grows beyond a hundred
-times the energy scale of the run, stops with :class:`~ancf2d.errors.SolverError`, giving the
+An explicit run that produces a non-finite state (tested every step), or whose total energy
+grows beyond a hundred times the energy scale of the run (tested at every sample), stops with :class:`~ancf2d.errors.SolverError`, giving the
 estimated critical step 2/ω_max.
 
 Each output sample also records the smallest det F over the quadrature points (``min_jacobian``;
@@ -50,6 +56,7 @@ import scipy.sparse.linalg as spla
 
 from ..errors import InputError, SolverError
 from ..linalg import Factorization
+from .central_difference import advance as advance_central_difference
 from .generalized_alpha import (
     CONVERGED,
     DISSIPATED,
@@ -274,27 +281,14 @@ class DynamicProblem:
             v = (1 - s) * v0 + s * v1
             self._record(ts, z, v)
 
-    def _run_generalized_alpha(self, z, v):
-        """Generalized-α (:mod:`ancf2d.solvers.generalized_alpha`): compiled runs of steps
-        between output samples (and progress updates), sampled here."""
-        am, af, gamma, beta = alpha_coefficients(self.rho_inf)
-        a = self.acceleration(z, v)
-        kernel, pattern = self.model.kernel, self._pattern
-        (t_indptr, t_indices, t_data, offset), displacement, force = kernel.reduction_arrays(
-            self.elimination)
-        storage = np.empty(int(np.prod(pattern.shape)))
-        factors = Factorization(pattern, storage)  # the effective tangent, kept across calls
-        arrays = (
-            (*kernel.compiled_arrays(), np.zeros(kernel.nnz)),
-            (t_indptr, t_indices, t_data, offset, displacement, force),
-            (*self._mass_csr, self._mass_data),
-            (pattern.kind_code, factors.key, pattern.band_rows, pattern.order,
-             *pattern.operator_arrays(), storage),
-            np.array([am, af, gamma, beta, self.damping, self.dt, self.t_end,
-                      self.newton_tolerance, math.sqrt(self.newton_tolerance), self._extent(),
-                      max(np.linalg.norm(self.load), 1e-300), self.max_newton]),
-            self.load, (z, v, a), (np.empty_like(z), np.empty_like(v)))
-        z_before, v_before = arrays[-1]
+    def _drive(self, advance, arrays, z, v, on_failure, on_chunk=None):
+        """Run a compiled step loop ``advance(*arrays, before, clock, counters, t_stop)`` in
+        chunks that end at the output samples (and progress updates); sample between them.
+
+        ``on_failure(status, t)`` raises for a status other than ``CONVERGED``; ``on_chunk(t,
+        z, v)`` runs after each chunk.
+        """
+        before = (np.empty_like(z), np.empty_like(v))
         clock = np.array([0.0, self._dissipated, -1.0, 0.0])
         counters = np.zeros(4, np.int64)
         samples = self._sample_times()
@@ -303,7 +297,7 @@ class DynamicProblem:
         while clock[TIME] < self.t_end - 1e-12:
             t_stop = min(samples[0] if samples else self.t_end,
                          clock[TIME] + progress_interval)
-            status = advance_alpha(*arrays, clock, counters, t_stop)
+            status = advance(*arrays, before, clock, counters, t_stop)
             stats.steps = int(counters[STEPS])
             stats.newton_iterations = int(counters[NEWTON_ITERATIONS])
             stats.jacobian_evaluations = int(counters[JACOBIAN_EVALUATIONS])
@@ -311,38 +305,68 @@ class DynamicProblem:
             counters[FORCE_EVALUATIONS] = 0
             self._dissipated = float(clock[DISSIPATED])
             if status != CONVERGED:
-                t, h = clock[TIME], min(self.dt, self.t_end - clock[TIME])
-                what = ("Newton did not converge" if status == NOT_CONVERGED
-                        else "the effective tangent is singular")
-                raise SolverError(f"generalized-alpha: {what} at t = {t + h:.6g} s "
-                                  f"(dt = {h:g} s); last converged time {t:.6g} s")
-            self._advance_samples(clock[PREVIOUS_TIME], z_before, v_before, clock[TIME], z, v,
-                                  samples)
+                on_failure(status, float(clock[TIME]))
+            if on_chunk is not None:
+                on_chunk(float(clock[TIME]), z, v)
+            self._advance_samples(clock[PREVIOUS_TIME], *before, clock[TIME], z, v, samples)
             if self.progress:
                 self.progress(float(clock[TIME]))
 
-    def _run_central_difference(self, z, v):
-        h = self.dt
+    def _compiled_reduction(self):
+        (t_indptr, t_indices, t_data, offset), displacement, force = \
+            self.model.kernel.reduction_arrays(self.elimination)
+        return (t_indptr, t_indices, t_data, offset, displacement, force)
+
+    def _run_generalized_alpha(self, z, v):
+        """Generalized-α (:mod:`ancf2d.solvers.generalized_alpha`): compiled runs of steps
+        between output samples (and progress updates), sampled here."""
+        am, af, gamma, beta = alpha_coefficients(self.rho_inf)
         a = self.acceleration(z, v)
-        samples = self._sample_times()
+        kernel, pattern = self.model.kernel, self._pattern
+        storage = np.empty(int(np.prod(pattern.shape)))
+        factors = Factorization(pattern, storage)  # the effective tangent, kept across calls
+        arrays = (
+            (*kernel.compiled_arrays(), np.zeros(kernel.nnz)),
+            self._compiled_reduction(),
+            (*self._mass_csr, self._mass_data),
+            (pattern.kind_code, factors.key, pattern.band_rows, pattern.order,
+             *pattern.operator_arrays(), storage),
+            np.array([am, af, gamma, beta, self.damping, self.dt, self.t_end,
+                      self.newton_tolerance, math.sqrt(self.newton_tolerance), self._extent(),
+                      max(np.linalg.norm(self.load), 1e-300), self.max_newton]),
+            self.load, (z, v, a))
+
+        def failure(status, t):
+            h = min(self.dt, self.t_end - t)
+            what = ("Newton did not converge" if status == NOT_CONVERGED
+                    else "the effective tangent is singular")
+            raise SolverError(f"generalized-alpha: {what} at t = {t + h:.6g} s (dt = {h:g} s);"
+                              f" last converged time {t:.6g} s")
+
+        self._drive(advance_alpha, arrays, z, v, failure)
+
+    def _run_central_difference(self, z, v):
+        """Central difference (:mod:`ancf2d.solvers.central_difference`), compiled between
+        the samples; the energy test of a blow-up at each sample."""
+        a = self.acceleration(z, v)
+        kernel, mass_lu = self.model.kernel, self._mass_lu
+        pattern = mass_lu.pattern
+        arrays = (
+            kernel.compiled_arrays()[:5],
+            self._compiled_reduction(),
+            (*self._mass_csr, pattern.kind_code, mass_lu.key, pattern.band_rows, pattern.order,
+             mass_lu.storage),
+            np.array([self.damping, self.dt, self.t_end]),
+            self.load, (z, v, a))
         scale = self._energy_scale()
-        t = 0.0
-        shrink = 1.0 / (1.0 + 0.5 * self.damping * h)
-        while t < self.t_end - 1e-12:
-            v_half = v + 0.5 * h * a
-            z_new = z + h * v_half
-            force = self._mass_lu.solve(self.load - self.internal(z_new))
-            v_new = (v_half + 0.5 * h * force) * shrink
-            a_new = force - self.damping * v_new
-            self._dissipated += 0.5 * h * (self._dissipation_rate(v) + self._dissipation_rate(
-                v_new))
-            self._check_explicit(t + h, z_new, v_new, scale)
-            self._advance_samples(t, z, v, t + h, z_new, v_new, samples)
-            t += h
-            z, v, a = z_new, v_new, a_new
-            self.stats.steps += 1
-            if self.progress:
-                self.progress(t)
+
+        def failure(status, t):
+            self._unstable(t, "the state became non-finite")
+
+        def check(t, z, v):
+            self._check_explicit(t, z, v, scale)
+
+        self._drive(advance_central_difference, arrays, z, v, failure, check)
 
     def _run_rk45(self, z, v):
         RK45 = self._rk45_class

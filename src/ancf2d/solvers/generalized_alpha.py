@@ -69,7 +69,7 @@ def _mass_product(indptr, indices, data, x, i):
 
 
 @njit(cache=True)
-def _kinetic_rate(indptr, indices, data, v):
+def kinetic_rate(indptr, indices, data, v):
     """vᵀ M v."""
     s = 0.0
     for i in range(v.shape[0]):
@@ -195,7 +195,7 @@ def advance(kernel, reduction, mass, linear, settings, load, state, before, cloc
             return NOT_CONVERGED
         rate_before = 0.0
         if damping != 0.0:
-            rate_before = damping * _kinetic_rate(m_indptr, m_indices, m_data, v)
+            rate_before = damping * kinetic_rate(m_indptr, m_indices, m_data, v)
         for i in range(m):
             z_before[i] = z[i]
             v_before[i] = v[i]
@@ -204,7 +204,7 @@ def advance(kernel, reduction, mass, linear, settings, load, state, before, cloc
             a[i] = a_new
             z[i] += increment[i]
         if damping != 0.0:
-            rate_after = damping * _kinetic_rate(m_indptr, m_indices, m_data, v)
+            rate_after = damping * kinetic_rate(m_indptr, m_indices, m_data, v)
             clock[DISSIPATED] += 0.5 * h * (rate_before + rate_after)
         clock[PREVIOUS_TIME] = t
         t += h
