@@ -34,8 +34,8 @@ Mass and tangent are reduced by the support elimination's operator built once
 (:class:`~ancf2d.linalg.ReducedPattern`): band LDLᵀ for strips and beams, SuperLU otherwise.
 
 An explicit run that produces a non-finite state (tested every step), or whose total energy
-grows beyond a hundred times the energy scale of the run (tested at every sample), stops with :class:`~ancf2d.errors.SolverError`, giving the
-estimated critical step 2/ω_max.
+grows beyond a hundred times the energy scale of the run (tested at every sample), stops with
+:class:`~ancf2d.errors.SolverError`, giving the estimated critical step 2/ω_max.
 
 Each output sample also records the smallest det F over the quadrature points (``min_jacobian``;
 the stretch |r'| for a beam): a value <= 0 means that elements turned inside out, which the
