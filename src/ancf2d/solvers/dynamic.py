@@ -34,8 +34,9 @@ Mass and tangent are reduced by the support elimination's operator built once
 (:class:`~ancf2d.linalg.ReducedPattern`): band LDLᵀ for strips and beams, SuperLU otherwise.
 
 An explicit run that produces a non-finite state (tested every step), or whose total energy
-grows beyond a hundred times the energy scale of the run (tested at every sample), stops with
-:class:`~ancf2d.errors.SolverError`, giving the estimated critical step 2/ω_max.
+grows beyond a hundred times the energy scale of the run (tested at every sample and at least
+every 100 steps), stops with :class:`~ancf2d.errors.SolverError`, giving the estimated
+critical step 2/ω_max.
 
 Each output sample also records the smallest det F over the quadrature points (``min_jacobian``;
 the stretch |r'| for a beam): a value <= 0 means that elements turned inside out, which the
@@ -281,9 +282,10 @@ class DynamicProblem:
             v = (1 - s) * v0 + s * v1
             self._record(ts, z, v)
 
-    def _drive(self, advance, arrays, z, v, on_failure, on_chunk=None):
+    def _drive(self, advance, arrays, z, v, on_failure, on_chunk=None, longest=np.inf):
         """Run a compiled step loop ``advance(*arrays, before, clock, counters, t_stop)`` in
-        chunks that end at the output samples (and progress updates); sample between them.
+        chunks that end at the output samples and progress updates, and last at most
+        ``longest`` seconds of simulated time; sample between them.
 
         ``on_failure(status, t)`` raises for a status other than ``CONVERGED``; ``on_chunk(t,
         z, v)`` runs after each chunk.
@@ -292,11 +294,11 @@ class DynamicProblem:
         clock = np.array([0.0, self._dissipated, -1.0, 0.0])
         counters = np.zeros(4, np.int64)
         samples = self._sample_times()
-        progress_interval = self.t_end / 200 if self.progress else np.inf
+        chunk = min(self.t_end / 200 if self.progress else np.inf, longest)
         stats = self.stats
         while clock[TIME] < self.t_end - 1e-12:
             t_stop = min(samples[0] if samples else self.t_end,
-                         clock[TIME] + progress_interval)
+                         clock[TIME] + chunk)
             status = advance(*arrays, before, clock, counters, t_stop)
             stats.steps = int(counters[STEPS])
             stats.newton_iterations = int(counters[NEWTON_ITERATIONS])
@@ -366,7 +368,8 @@ class DynamicProblem:
         def check(t, z, v):
             self._check_explicit(t, z, v, scale)
 
-        self._drive(advance_central_difference, arrays, z, v, failure, check)
+        # the energy test at every sample, and at least every 100 steps
+        self._drive(advance_central_difference, arrays, z, v, failure, check, 100 * self.dt)
 
     def _run_rk45(self, z, v):
         RK45 = self._rk45_class
