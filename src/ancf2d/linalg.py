@@ -28,18 +28,6 @@ BANDED, SPARSE = 0, 1
 
 
 @njit(cache=True)
-def csr_matvec(indptr, indices, data, x):
-    """y = A x for a CSR matrix given by its arrays (no per-call overhead of scipy)."""
-    y = np.zeros(len(indptr) - 1)
-    for i in range(len(indptr) - 1):
-        s = 0.0
-        for p in range(indptr[i], indptr[i + 1]):
-            s += data[p] * x[indices[p]]
-        y[i] = s
-    return y
-
-
-@njit(cache=True)
 def _banded_ldlt_factor(band_matrix):
     """LDLᵀ without pivoting of a symmetric matrix in lower band storage, in place.
 
