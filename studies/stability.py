@@ -297,7 +297,8 @@ def growth(rows, method):
 def run(quick=False, out=Path("results")):
     """Compute the study. Returns the results dictionary and writes JSON, Markdown and PNGs."""
     p = plan(quick)
-    simulate(E_PENDULUM, integrator="rk45", t_end=0.01, output_dt=0.01)  # imports, compilation
+    for integrator in ("rk45", "generalized-alpha", "central-difference"):  # imports, compilation
+        simulate(E_PENDULUM, integrator=integrator, t_end=0.01, dt=1e-3, output_dt=0.01)
     reference = rk45(E_PENDULUM, p["cd_t_end"], p["reference_rtol"])
     central = study_central_difference(p, reference)
     central["reference"] = {"rtol": p["reference_rtol"], "steps": reference["stats"]["steps"]}

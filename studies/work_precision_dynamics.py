@@ -121,7 +121,8 @@ def run(quick=False, out=Path("results")):
     """Compute the chart data. Returns the results dictionary and writes JSON, Markdown, PNG."""
     p = plan(quick)
     t_end = p["t_end"]
-    STABILITY.simulate(E, integrator="rk45", t_end=0.01, output_dt=0.01)  # imports, compilation
+    for integrator in ("rk45", "generalized-alpha", "central-difference"):  # imports, compilation
+        STABILITY.simulate(E, integrator=integrator, t_end=0.01, dt=1e-3, output_dt=0.01)
     reference = STABILITY.rk45(E, t_end, p["reference_rtol"])
     check = STABILITY.rk45(E, t_end, p["check_rtol"])
     reference_info = {"rtol": p["reference_rtol"], "atol": 1e-3 * p["reference_rtol"],
