@@ -32,13 +32,16 @@ Methods
   non-monotonicity) and that the whole sweep gains at least the square root of its rtol range.
   Measured: the error follows rtol^1.05 from 1e-4 down; at rtol 1e-3 the step is already
   limited by the stability of the stiff modes (h ω_max ≈ 1.5, see ``studies/stability.py``),
-  so 1e-3 costs nearly what 1e-4 does. At this soft E = 2e5 Pa rk45 is the cheapest way to
-  any error below about 1e-5 m (its loosest run, 0.12 s, is already at 3e-7 m).
+  so 1e-3 costs nearly what 1e-4 does. At this soft E = 2e5 Pa its loosest run (0.13 s) is
+  already at 3e-7 m: rk45 is the cheapest way to errors below about 5e-7 m, the finest the
+  central difference reaches on this chart.
 * ``central-difference`` at dt/dt_crit in {0.9, 0.5, 0.25, 0.1, 0.05}, dt_crit = 2/ω_max =
-  2.886 ms: one force evaluation per step, second order; the cheapest at errors of 2e-4 ...
-  4e-5 m (0.05-0.08 s) and at equal error 3-5 times cheaper than generalized-α, whose Newton
-  iterations cost several force evaluations per step, but it cannot take a step above
-  dt_crit ∝ 1/√E (see ``studies/stability.py``).
+  2.886 ms: one force evaluation per step, second order; the cheapest from 2e-4 down to
+  5e-7 m (0.015-0.05 s). At equal error it costs about what generalized-α costs near 2e-4 m
+  and 3-4 times less below 1e-5 m (generalized-α's Newton iterations cost several force
+  evaluations per step), but it cannot take a step above dt_crit ∝ 1/√E (see
+  ``studies/stability.py``). Both step loops are compiled; rk45 is scipy's, driven from
+  Python (its six force evaluations per step are compiled calls).
 
 Wall time is the solver's (``stats.wall_time_s``: assembly, factorisations and solves, not the
 set-up); the best of three repeats (fewer once a run has spent three seconds in all). On a
