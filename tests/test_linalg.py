@@ -28,7 +28,7 @@ def clamped_plate():
     return model, elimination, data, reduced.toarray()
 
 
-@pytest.mark.parametrize("band_flops, kind", [(2e7, "banded"), (0.0, "csr")])
+@pytest.mark.parametrize("band_flops, kind", [(1e12, "banded"), (0.0, "csr")])
 def test_both_storages_solve_the_reduced_tangent(clamped_plate, band_flops, kind):
     model, elimination, data, dense = clamped_plate
     pattern = ReducedPattern(model.kernel._indptr, model.kernel._indices, elimination.T,
@@ -47,7 +47,7 @@ def test_both_storages_solve_the_reduced_tangent(clamped_plate, band_flops, kind
     assert np.allclose(x, y, rtol=1e-12, atol=0)
 
 
-@pytest.mark.parametrize("band_flops", [2e7, 0.0])
+@pytest.mark.parametrize("band_flops", [1e12, 0.0])
 def test_singular_matrix_is_reported(clamped_plate, band_flops):
     model, elimination, data, _ = clamped_plate
     pattern = ReducedPattern(model.kernel._indptr, model.kernel._indices, elimination.T,

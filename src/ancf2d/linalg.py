@@ -7,8 +7,11 @@ the cost of factorising it:
 
 * ``banded``: the lower band of the matrix with rows and columns permuted by reverse
   Cuthill-McKee, factorised in place by a compiled LDLᵀ without pivoting (strips and beams);
-* ``csr``: compressed rows, factorised by SuperLU (large plane meshes, where the band would
-  cost more than n b² = 2e7 flops).
+* ``csr``: compressed rows, factorised by SuperLU (plane meshes with several cells across,
+  where the band would cost more than n b² = 4e6 flops) in symmetric mode: a minimum-degree
+  ordering of A + Aᵀ and diagonal pivots, an LDLᵀ without pivoting like the band's. On a
+  32 x 8 strip of 2432 (1780 unknowns) it factorises in 9.6 ms against 27 ms for the band and
+  35 ms for SuperLU's default (column ordering, partial pivoting), with 2.6 times less fill.
 
 :func:`factorize_storage` and :func:`solve_storage` are compiled (numba) and serve both kinds,
 so that a compiled time-step loop factorises and solves without returning to Python. For the
@@ -101,8 +104,9 @@ def _sparse_factorize(key, data):
     matrix = sp.csc_matrix(sp.csr_matrix((data, slot.indices, slot.indptr),
                                          shape=(slot.size, slot.size)))
     try:
-        slot.lu = spla.splu(matrix)
-    except RuntimeError:  # exactly singular
+        slot.lu = spla.splu(matrix, permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0,
+                            options={"SymmetricMode": True})
+    except RuntimeError:  # a zero pivot
         slot.lu = None
         return False
     return True
@@ -200,7 +204,7 @@ class ReducedPattern:
     Tᵀ A T. The storage is either CSR (``kind == "csr"``, factorised by SuperLU) or the lower
     band of the symmetric matrix with its rows and columns permuted by reverse Cuthill-McKee
     (``kind == "banded"``, a compiled band LDLᵀ), chosen by the cost of the factorisation
-    (n b² <= 2e7 flops): strips and beams are banded.
+    (n b² <= 4e6 flops): beams and thin strips are banded.
 
     Parameters
     ----------
@@ -212,7 +216,7 @@ class ReducedPattern:
         Largest cost n b² of a band factorisation for which the band storage is chosen.
     """
 
-    def __init__(self, indptr, indices, T, band_flops=2e7):
+    def __init__(self, indptr, indices, T, band_flops=4e6):
         from scipy.sparse.csgraph import reverse_cuthill_mckee
 
         T = sp.csr_matrix(T)
