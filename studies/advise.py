@@ -12,16 +12,17 @@ reference of the same scene:
   full (16, 2) ... (128, 16)), estimated by :func:`ancf2d.advise.analyse_sequence` (it must be
   trusted); the finest level's estimated error is reported as the reference's uncertainty;
 * dynamics: four meshes at a short step (dt = 2.5e-4 s quick, 5e-4 s full), the pendulum with
-  2432 (2x2 ... 16x16: the plate is 5 : 1), the ellipsograph with 2332 (8x1 ... 64x8; its 2432
-  sequences do not settle at eight cells across); where the reference sequence is not trusted,
-  or a run fails, the true error is not available and the reason is recorded.
+  2432 (2x2 ... 16x16: the plate is 5 : 1), the ellipsograph with 2332 (8x1 ... 64x8,
+  independent of advise's 2432 candidates, whose sequence at the fixed step settles only to a
+  few 1e-5, see below); where the reference sequence is not trusted, or a run fails, the true
+  error is not available and the reason is recorded.
 
 The paper's choices: two 2432 elements for the bending problems (cantilever, elastica, and
 the ellipsograph), 2412 and 2312 for the pendulum (models II and III; model I is two 2432).
 The Markdown says where our choice differs and why, with the paper's model's own estimated
 error where advise computed it.
 
-What the full run shows (``advise.md``; about 20 minutes on two cores)
+What the full run shows (``advise.md``; about 15 minutes on two cores)
 --------------------------------------------------------------------
 * The paper's two-element 2432 models are 3.7 % off for the small cantilever (the clamp's
   Poisson boundary layer) and for the elastica: they meet none of the tolerances.
@@ -39,10 +40,13 @@ What the full run shows (``advise.md``; about 20 minutes on two cores)
   measured against a plane reference. Over a short time (quick mode, t_end = 0.1 s: the plate
   falls nearly freely, the pin force is small) 2412 8x2 at dt = 4 ms is the cheapest trusted
   model (7.0e-3, true 6.3e-3): the paper's family.
-* Ellipsograph (t = 1 s): plane meshes with four or more cells across fail Newton (at
-  t = 0.25 ... 0.62 s; with four cells after the strip passes the vertical at 0.5 s), whatever
-  the step; no plane
-  sequence gets the four levels it needs and advise exits 3 at every tolerance. Up to
+* Ellipsograph (t = 1 s): 1e-2 -> the 1222 beam with n = 4 at dt = 2 ms (estimated 5.2e-3,
+  true 4.0e-3 against the 2332 reference; 20 DOF, 12 ms). 1e-3 and 1e-4 -> none: 2332 on
+  64x8 is estimated at 9.5e-5 (true 5.3e-5; at dt = 0.25 ms 1.6e-5) but no second family
+  confirms it within the budget of 8000 DOF: 2412 and 2312 lock (their limits carry 1.7e-3
+  and more), and 2432's sequence (8x1 ... 64x8 at dt = 1 ms) does not settle below a few 1e-5
+  (increments at the end time 1.2e-4, 2.0e-5, 2.6e-5; at this level, below the run's
+  time-step error of ~5e-5, the cause is not isolated), so it is not trusted. Up to
   t = 0.1 s (quick mode) the 1222 beam with n = 4 is the cheapest (estimated 1.1e-3 against
   2432, true 7.6e-4 against 2332).
 
