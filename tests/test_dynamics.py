@@ -55,6 +55,22 @@ def test_damped_energy_decreases_and_balance_holds():
     assert np.abs(total + dissipated - total[0]).max() < 1e-4 * scale
 
 
+def test_damped_explicit_runs_keep_the_energy_account():
+    """total + dissipated stays at its start value, to second order in the central
+    difference's step (7.7e-5 of m g L/2 at dt = 0.5 dt_crit) and to rk45's tolerance; the
+    samples fall inside steps, so the dissipated work is interpolated to them too."""
+    problem, _, _, _ = pendulum(integrator="central-difference", dt=1e-5, t_end=1e-5)
+    critical = problem.critical_step()
+    scale = problem.model.total_mass * G * L / 2
+    for settings, bound in (({"integrator": "central-difference", "dt": 0.5 * critical}, 2e-4),
+                            ({"integrator": "rk45", "rtol": 1e-6, "atol": 1e-9}, 1e-8)):
+        _, trajectory, _, _ = pendulum(t_end=0.6, output_dt=0.01, damping=0.5, **settings)
+        total = np.array(trajectory.total)
+        dissipated = np.array(trajectory.dissipated)
+        assert np.all(np.diff(dissipated) >= 0.0) and dissipated[-1] > 0.2 * scale
+        assert np.abs(total + dissipated - total[0]).max() < bound * scale, settings
+
+
 def test_rk45_and_generalized_alpha_agree_at_the_free_end():
     _, _, a_implicit, _ = pendulum(integrator="generalized-alpha", rho_inf=1.0, dt=2.5e-4,
                                    t_end=0.4, output_dt=0.05)

@@ -22,6 +22,7 @@ from .generalized_alpha import (
     CONVERGED,
     DISSIPATED,
     FORCE_EVALUATIONS,
+    PREVIOUS_DISSIPATED,
     PREVIOUS_TIME,
     STEPS,
     TIME,
@@ -97,6 +98,7 @@ def advance(kernel, reduction, mass, settings, load, state, before, clock, stats
             v[i] = (v_half[i] + 0.5 * h * acceleration[i]) * shrink
             a[i] = acceleration[i] - damping * v[i]
             z[i] = z_new[i]
+        clock[PREVIOUS_DISSIPATED] = clock[DISSIPATED]
         if damping != 0.0:
             rate_after = damping * kinetic_rate(m_indptr, m_indices, m_data, v)
             clock[DISSIPATED] += 0.5 * h * (rate_before + rate_after)

@@ -65,6 +65,7 @@ from .generalized_alpha import (
     JACOBIAN_EVALUATIONS,
     NEWTON_ITERATIONS,
     NOT_CONVERGED,
+    PREVIOUS_DISSIPATED,
     PREVIOUS_TIME,
     STEPS,
     TIME,
@@ -199,7 +200,7 @@ class DynamicProblem:
                                 return_eigenvectors=False)[0]
         return 2.0 / math.sqrt(max(omega2, 1e-300))
 
-    def _record(self, t, z, v):
+    def _record(self, t, z, v, dissipated=None):
         kinetic, strain, gravity, external = self.energies(z, v)
         traj = self.trajectory
         traj.t.append(t)
@@ -208,7 +209,7 @@ class DynamicProblem:
         traj.strain.append(strain)
         traj.gravity.append(gravity)
         traj.external.append(external)
-        traj.dissipated.append(self._dissipated)
+        traj.dissipated.append(self._dissipated if dissipated is None else dissipated)
         self.stats.min_jacobian = min(self.stats.min_jacobian,
                                       self._min_jacobian(traj.displacement[-1]))
 
@@ -221,6 +222,14 @@ class DynamicProblem:
             return float(np.min(np.hypot(1.0 + h[..., 0, 0], h[..., 0, 1])))
         return float(np.min((1.0 + h[..., 0, 0]) * (1.0 + h[..., 1, 1])
                             - h[..., 0, 1] * h[..., 1, 0]))
+
+    def _dissipated_over(self, dense, t0, t1):
+        """∫ α vᵀ M_r v dt over [t0, t1] of a dense output y(t) = (z, v), by Simpson's rule."""
+        if self.damping == 0.0 or t1 <= t0:
+            return 0.0
+        m = self.mass.shape[0]
+        rates = [self._dissipation_rate(dense(t)[m:]) for t in (t0, 0.5 * (t0 + t1), t1)]
+        return (t1 - t0) / 6.0 * (rates[0] + 4.0 * rates[1] + rates[2])
 
     def _dissipation_rate(self, v):
         if self.damping == 0.0:
@@ -270,9 +279,12 @@ class DynamicProblem:
             times.append(self.t_end)
         return times
 
-    def _advance_samples(self, t0, z0, v0, t1, z1, v1, samples):
-        """Record samples in (t0, t1] by cubic Hermite interpolation of z (linear in v)."""
+    def _advance_samples(self, t0, z0, v0, t1, z1, v1, samples, dissipated0=None):
+        """Record samples in (t0, t1] by cubic Hermite interpolation of z (linear in v and in
+        the dissipated work, which is ``dissipated0`` at t0 and the current value at t1)."""
         h = t1 - t0
+        if dissipated0 is None:
+            dissipated0 = self._dissipated
         while samples and samples[0] <= t1 + 1e-12:
             ts = samples.pop(0)
             s = (ts - t0) / h if h > 0 else 1.0
@@ -280,7 +292,7 @@ class DynamicProblem:
             h01, h11 = -2 * s**3 + 3 * s**2, s**3 - s**2
             z = h00 * z0 + h10 * h * v0 + h01 * z1 + h11 * h * v1
             v = (1 - s) * v0 + s * v1
-            self._record(ts, z, v)
+            self._record(ts, z, v, (1 - s) * dissipated0 + s * self._dissipated)
 
     def _drive(self, advance, arrays, z, v, on_failure, on_chunk=None, longest=np.inf):
         """Run a compiled step loop ``advance(*arrays, before, clock, counters, t_stop)`` in
@@ -291,7 +303,7 @@ class DynamicProblem:
         z, v)`` runs after each chunk.
         """
         before = (np.empty_like(z), np.empty_like(v))
-        clock = np.array([0.0, self._dissipated, -1.0, 0.0])
+        clock = np.array([0.0, self._dissipated, -1.0, 0.0, self._dissipated])
         counters = np.zeros(4, np.int64)
         samples = self._sample_times()
         chunk = min(self.t_end / 200 if self.progress else np.inf, longest)
@@ -310,7 +322,8 @@ class DynamicProblem:
                 on_failure(status, float(clock[TIME]))
             if on_chunk is not None:
                 on_chunk(float(clock[TIME]), z, v)
-            self._advance_samples(clock[PREVIOUS_TIME], *before, clock[TIME], z, v, samples)
+            self._advance_samples(clock[PREVIOUS_TIME], *before, clock[TIME], z, v, samples,
+                                  float(clock[PREVIOUS_DISSIPATED]))
             if self.progress:
                 self.progress(float(clock[TIME]))
 
@@ -384,7 +397,7 @@ class DynamicProblem:
         samples = self._sample_times()
         scale = self._energy_scale()
         while solver.status == "running":
-            t0, y0 = solver.t, solver.y.copy()
+            t0 = solver.t
             before = solver.nfev
             message = solver.step()
             if solver.status == "failed":
@@ -394,13 +407,14 @@ class DynamicProblem:
             self.stats.steps += 1
             y1 = solver.y
             z1, v1 = y1[:m], y1[m:]
-            self._dissipated += 0.5 * (solver.t - t0) * (
-                self._dissipation_rate(y0[m:]) + self._dissipation_rate(v1))
-            self._check_explicit(solver.t, z1, v1, scale)
             dense = solver.dense_output()
+            dissipated0 = self._dissipated
+            self._dissipated += self._dissipated_over(dense, t0, solver.t)
+            self._check_explicit(solver.t, z1, v1, scale)
             while samples and samples[0] <= solver.t + 1e-12:
                 ts = samples.pop(0)
                 y = dense(min(ts, solver.t))
-                self._record(ts, y[:m], y[m:])
+                self._record(ts, y[:m], y[m:],
+                             dissipated0 + self._dissipated_over(dense, t0, min(ts, solver.t)))
             if self.progress:
                 self.progress(solver.t)

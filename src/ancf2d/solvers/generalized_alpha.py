@@ -38,9 +38,9 @@ CONVERGED, NOT_CONVERGED, SINGULAR = 0, 1, 2
 
 # stats counters, in this order
 STEPS, NEWTON_ITERATIONS, JACOBIAN_EVALUATIONS, FORCE_EVALUATIONS = range(4)
-# clock: t, dissipated work, step length of the current factors (<= 0: none), t before the
-# last step
-TIME, DISSIPATED, FACTORED_STEP, PREVIOUS_TIME = range(4)
+# clock: t, dissipated work, step length of the current factors (<= 0: none), t and the
+# dissipated work before the last step
+TIME, DISSIPATED, FACTORED_STEP, PREVIOUS_TIME, PREVIOUS_DISSIPATED = range(5)
 
 
 def coefficients(rho_inf):
@@ -203,6 +203,7 @@ def advance(kernel, reduction, mass, linear, settings, load, state, before, cloc
             v[i] += h * ((1.0 - gamma) * a[i] + gamma * a_new)
             a[i] = a_new
             z[i] += increment[i]
+        clock[PREVIOUS_DISSIPATED] = clock[DISSIPATED]
         if damping != 0.0:
             rate_after = damping * kinetic_rate(m_indptr, m_indices, m_data, v)
             clock[DISSIPATED] += 0.5 * h * (rate_before + rate_after)
