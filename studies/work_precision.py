@@ -27,8 +27,9 @@ Errors
 
 What the chart shows: 2432 converges fast in nx (cubic fields in bending); 2332 on the split
 quads is close behind; 2412 and 2312 lock in shear, so at equal time they are orders of
-magnitude less accurate; 1222 reaches its own limit at tiny cost. Relaxation costs several
-times Newton for the same answer (tens of pseudo-time steps with a Newton solve each).
+magnitude less accurate; 1222 reaches its own limit at tiny cost. Relaxation costs about ten
+times Newton for the same answer (tens of pseudo-time steps with a Newton solve each; Newton's
+iterations run compiled, relaxation's step loop in Python).
 
 Where a run does not meet the 1e-10 residual (round-off floor, e.g. 1222 with many short
 elements, whose axial stiffness EA/ℓ is huge next to the bending), it is retried with
