@@ -18,16 +18,7 @@ from numba import njit
 
 from ..kernel import reduced_force_loop
 from ..linalg import solve_storage
-from .generalized_alpha import (
-    CONVERGED,
-    DISSIPATED,
-    FORCE_EVALUATIONS,
-    PREVIOUS_DISSIPATED,
-    PREVIOUS_TIME,
-    STEPS,
-    TIME,
-    kinetic_rate,
-)
+from .generalized_alpha import CONVERGED, FORCE_EVALUATIONS, TIME, close_step, kinetic_rate
 
 NON_FINITE = 3
 
@@ -98,14 +89,7 @@ def advance(kernel, reduction, mass, settings, load, state, before, clock, stats
             v[i] = (v_half[i] + 0.5 * h * acceleration[i]) * shrink
             a[i] = acceleration[i] - damping * v[i]
             z[i] = z_new[i]
-        clock[PREVIOUS_DISSIPATED] = clock[DISSIPATED]
-        if damping != 0.0:
-            rate_after = damping * kinetic_rate(m_indptr, m_indices, m_data, v)
-            clock[DISSIPATED] += 0.5 * h * (rate_before + rate_after)
-        clock[PREVIOUS_TIME] = t
-        t += h
-        clock[TIME] = t
-        stats[STEPS] += 1
+        t = close_step(clock, stats, t, h, damping, rate_before, m_indptr, m_indices, m_data, v)
         if t >= t_stop - 1e-12:
             break
     return CONVERGED

@@ -78,6 +78,21 @@ def kinetic_rate(indptr, indices, data, v):
 
 
 @njit(cache=True)
+def close_step(clock, stats, t, h, damping, rate_before, m_indptr, m_indices, m_data, v):
+    """The bookkeeping after a step from t to t + h (shared by the compiled step loops): the
+    dissipated work by the trapezoidal rule on α vᵀ M_r v (``rate_before`` at t, ``v`` the new
+    velocity), the clock and the step count. Returns t + h."""
+    clock[PREVIOUS_DISSIPATED] = clock[DISSIPATED]
+    if damping != 0.0:
+        rate_after = damping * kinetic_rate(m_indptr, m_indices, m_data, v)
+        clock[DISSIPATED] += 0.5 * h * (rate_before + rate_after)
+    clock[PREVIOUS_TIME] = t
+    clock[TIME] = t + h
+    stats[STEPS] += 1
+    return t + h
+
+
+@njit(cache=True)
 def advance(kernel, reduction, mass, linear, settings, load, state, before, clock, stats,
             t_stop):
     """Run generalized-α steps from ``clock[TIME]`` until t >= ``t_stop`` (or t_end).
@@ -203,14 +218,7 @@ def advance(kernel, reduction, mass, linear, settings, load, state, before, cloc
             v[i] += h * ((1.0 - gamma) * a[i] + gamma * a_new)
             a[i] = a_new
             z[i] += increment[i]
-        clock[PREVIOUS_DISSIPATED] = clock[DISSIPATED]
-        if damping != 0.0:
-            rate_after = damping * kinetic_rate(m_indptr, m_indices, m_data, v)
-            clock[DISSIPATED] += 0.5 * h * (rate_before + rate_after)
-        clock[PREVIOUS_TIME] = t
-        t += h
-        clock[TIME] = t
-        stats[STEPS] += 1
+        t = close_step(clock, stats, t, h, damping, rate_before, m_indptr, m_indices, m_data, v)
         if t >= t_stop - 1e-12:
             break
     return CONVERGED
