@@ -16,25 +16,24 @@ effect: the Newton correction has shrunk to the round-off of the coordinates.
 """
 
 import numpy as np
+from numba import njit
 
 COORDINATE_ROUNDOFF = 1e3 * np.finfo(float).eps
 
 
-def roundoff_increment(z, extent):
-    """Size of an increment lost in the round-off of the coordinates, 1e3 ε (‖z‖ + L).
-
-    Parameters
-    ----------
-    z : ndarray
-        Independent displacement coordinates, m (slopes dimensionless).
-    extent : float
-        Size of the body L, m, so that the scale is not zero in the undeformed state.
-    """
-    return COORDINATE_ROUNDOFF * (float(np.linalg.norm(z)) + extent)
+@njit(cache=True)
+def vector_norm(x):
+    """Euclidean norm (compiled, for the compiled Newton loops)."""
+    s = 0.0
+    for i in range(x.shape[0]):
+        s += x[i] * x[i]
+    return np.sqrt(s)
 
 
+@njit(cache=True)
 def is_at_roundoff(correction_norm, residual_norm, z, extent, tolerance):
-    """True when the last Newton correction is at the coordinates' round-off and the relative
-    residual is below √tolerance: nothing is left to improve in double precision."""
-    return (correction_norm <= roundoff_increment(z, extent)
-            and residual_norm <= np.sqrt(tolerance))
+    """True when the last Newton correction is at the coordinates' round-off,
+    1e3 ε (‖z‖ + L) with z the updated coordinates (m) and L the body's size (m), and the
+    relative residual is below √tolerance: nothing is left to improve in double precision."""
+    return (residual_norm <= np.sqrt(tolerance)
+            and correction_norm <= COORDINATE_ROUNDOFF * (vector_norm(z) + extent))

@@ -32,7 +32,7 @@ from numba import njit
 
 from ..kernel import affine_residual_loop, element_loop
 from ..linalg import factorize_storage, solve_storage
-from .convergence import COORDINATE_ROUNDOFF
+from .convergence import is_at_roundoff, vector_norm
 
 CONVERGED, NOT_CONVERGED, SINGULAR = 0, 1, 2
 
@@ -50,14 +50,6 @@ def coefficients(rho_inf):
     gamma = 0.5 - am + af
     beta = 0.25 * (1.0 - am + af) ** 2
     return am, af, gamma, beta
-
-
-@njit(cache=True)
-def _norm(x):
-    s = 0.0
-    for i in range(x.shape[0]):
-        s += x[i] * x[i]
-    return np.sqrt(s)
 
 
 @njit(cache=True)
@@ -180,10 +172,10 @@ def advance(kernel, reduction, mass, linear, settings, load, state, before, cloc
                 if norm <= tolerance:
                     converged = True
                     break
-                if norm <= root_tolerance:
+                if norm <= root_tolerance:  # rarely: then test the correction's size
                     for i in range(m):
                         trial[i] = z[i] + increment[i]
-                    if _norm(correction) <= COORDINATE_ROUNDOFF * (_norm(trial) + extent):
+                    if is_at_roundoff(vector_norm(correction), norm, trial, extent, tolerance):
                         converged = True
                         break
             if clock[FACTORED_STEP] != h or (previous >= 0.0 and norm > 0.1 * previous):

@@ -25,18 +25,10 @@ from numba import njit
 from ..errors import SolverError
 from ..kernel import element_loop
 from ..linalg import Factorization, factorize_storage, solve_storage
-from .convergence import COORDINATE_ROUNDOFF
+from .convergence import is_at_roundoff, vector_norm
 
 EPSILON = float(np.finfo(float).eps)
 CONVERGED, FAILED = 0, 1
-
-
-@njit(cache=True)
-def _norm(x):
-    s = 0.0
-    for i in range(x.shape[0]):
-        s += x[i] * x[i]
-    return np.sqrt(s)
 
 
 @njit(cache=True)
@@ -62,7 +54,7 @@ def _residual_and_floor(kernel, reduction, external, load_factor, z, residual):
             j = t_indices[p]
             residual[j] += t_data[p] * (force[i] - load_factor * external[i])
             scale[j] += t_data[p] * (magnitude[i] + load_factor * abs(external[i]))
-    return _norm(residual), 1000.0 * EPSILON * _norm(scale)
+    return vector_norm(residual), 1000.0 * EPSILON * vector_norm(scale)
 
 
 @njit(cache=True)
@@ -96,7 +88,7 @@ def newton(kernel, reduction, linear, external, load_factor, z, settings):
         if not factorize_storage(kind, key, storage, band_rows):
             return FAILED, iteration - 1, norm  # a singular tangent
         correction = solve_storage(kind, key, storage, band_rows, order, residual)
-        step = _norm(correction)
+        step = vector_norm(correction)
         if not np.isfinite(step):
             return FAILED, iteration - 1, norm
         for i in range(z.shape[0]):
@@ -115,8 +107,7 @@ def newton(kernel, reduction, linear, external, load_factor, z, settings):
         # (nothing left to improve in double precision) with a residual below √tolerance
         if norm <= max(tolerance, floor / scale) and step <= increment_tolerance:
             return CONVERGED, iteration, norm
-        if (step <= COORDINATE_ROUNDOFF * (_norm(z) + extent)
-                and norm <= np.sqrt(tolerance)):
+        if is_at_roundoff(step, norm, z, extent, tolerance):
             return CONVERGED, iteration, norm
     return FAILED, max_iterations, norm
 
