@@ -22,8 +22,8 @@ do no temporary work.
 
 import numpy as np
 import scipy.sparse as sp
-from numba import njit
 
+from ._jit import njit
 from .laws import evaluate_point
 from .linalg import ReducedPattern
 
@@ -36,7 +36,9 @@ def element_loop(derivatives, weights, elements, displacement, law, parameters, 
     ``scatter[e, k]`` is the index in ``target`` of entry k of element e's (2nb x 2nb) matrix
     (row-major over (a, c), (b, d)), or -1 for an entry that is not kept. If ``magnitude`` has
     the length of ``force`` it receives the sums of the absolute values of the point
-    contributions to each force entry (the scale of its round-off).
+    contributions to each force entry (the scale of its round-off). Compiled callers pass
+    ``with_tangent`` as ``bool(True)`` or ``bool(False)``: a bare literal is typed as its own
+    constant and compiles another copy of the loop (seconds on the first run).
     """
     nel, nq, m, nb = derivatives.shape
     h = np.empty((2, 2))
@@ -115,8 +117,8 @@ def reduced_force_loop(derivatives, weights, elements, law, parameters, z, t_ind
             s += t_data[p] * z[t_indices[p]]
         displacement[i] = s
     force[:] = 0.0
-    element_loop(derivatives, weights, elements, displacement, law, parameters, False, force,
-                  no_magnitude, no_scatter, no_target)
+    element_loop(derivatives, weights, elements, displacement, law, parameters,
+                  bool(False), force, no_magnitude, no_scatter, no_target)  # noqa: UP018
     out[:] = 0.0
     for i in range(n):
         for p in range(t_indptr[i], t_indptr[i + 1]):

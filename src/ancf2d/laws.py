@@ -20,7 +20,8 @@ used by the kernel's element loop; the classes wrap it for arrays of points.
 from dataclasses import dataclass
 
 import numpy as np
-from numba import njit
+
+from ._jit import njit
 
 PLANE_STRESS, THIN_BEAM = 0, 1
 

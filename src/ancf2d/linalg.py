@@ -25,7 +25,9 @@ import weakref
 
 import numpy as np
 import scipy.sparse as sp
-from numba import njit, objmode
+from numba import objmode
+
+from ._jit import njit
 
 BANDED, SPARSE = 0, 1
 
@@ -77,10 +79,18 @@ def _banded_ldlt_substitute(factors, rhs):
 
 @njit(cache=True)
 def _banded_solve_permuted(factors, order, rhs):
-    """x with x[order] = (L D Lᵀ)⁻¹ rhs[order]: the band solve in the original numbering."""
-    x = _banded_ldlt_substitute(factors, rhs[order])
-    out = np.empty_like(x)
-    out[order] = x
+    """x with x[order] = (L D Lᵀ)⁻¹ rhs[order]: the band solve in the original numbering.
+
+    Explicit loops, not fancy indexing: numba's fancy indexing compiles its shape-error
+    formatting (string code, ~5 s on the first run)."""
+    n = order.shape[0]
+    permuted = np.empty(n)
+    for i in range(n):
+        permuted[i] = rhs[order[i]]
+    x = _banded_ldlt_substitute(factors, permuted)
+    out = np.empty(n)
+    for i in range(n):
+        out[order[i]] = x[i]
     return out
 
 

@@ -14,8 +14,8 @@ kept); the energy test of a blow-up is made by the caller at the samples.
 """
 
 import numpy as np
-from numba import njit
 
+from .._jit import njit
 from ..kernel import reduced_force_loop
 from ..linalg import solve_storage
 from .generalized_alpha import CONVERGED, FORCE_EVALUATIONS, TIME, close_step, kinetic_rate

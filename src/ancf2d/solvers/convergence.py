@@ -16,7 +16,8 @@ effect: the Newton correction has shrunk to the round-off of the coordinates.
 """
 
 import numpy as np
-from numba import njit
+
+from .._jit import njit
 
 COORDINATE_ROUNDOFF = 1e3 * np.finfo(float).eps
 

@@ -28,8 +28,8 @@ sample): residual, tangent assembly, its reduction, factorisation and solve are 
 """
 
 import numpy as np
-from numba import njit
 
+from .._jit import njit
 from ..kernel import affine_residual_loop, element_loop
 from ..linalg import factorize_storage, solve_storage
 from .convergence import is_at_roundoff, vector_norm
@@ -181,8 +181,8 @@ def advance(kernel, reduction, mass, linear, settings, load, state, before, cloc
             if clock[FACTORED_STEP] != h or (previous >= 0.0 and norm > 0.1 * previous):
                 # the residual call left u = T (z + α Δ) + g in ``displacement``
                 tangent[:] = 0.0
-                element_loop(d, w, elements, displacement, law, parameters, True, force, none,
-                              scatter, tangent)
+                element_loop(d, w, elements, displacement, law, parameters, bool(True),  # noqa: UP018
+                              force, none, scatter, tangent)
                 for i in range(storage.shape[0]):
                     s = 0.0
                     for p in range(op_indptr[i], op_indptr[i + 1]):

@@ -20,8 +20,8 @@ import time
 from dataclasses import dataclass, field
 
 import numpy as np
-from numba import njit
 
+from .._jit import njit
 from ..errors import SolverError
 from ..kernel import element_loop
 from ..linalg import Factorization, factorize_storage, solve_storage
@@ -45,7 +45,7 @@ def _residual_and_floor(kernel, reduction, external, load_factor, z, residual):
         displacement[i] = s
     force[:] = 0.0
     magnitude[:] = 0.0
-    element_loop(d, w, elements, displacement, law, parameters, False, force, magnitude,
+    element_loop(d, w, elements, displacement, law, parameters, bool(False), force, magnitude,  # noqa: UP018
                  no_scatter, none)
     residual[:] = 0.0
     scale = np.zeros(residual.shape[0])
@@ -78,8 +78,8 @@ def newton(kernel, reduction, linear, external, load_factor, z, settings):
         # tangent at the current u (left in ``displacement`` by the residual)
         tangent[:] = 0.0
         force[:] = 0.0
-        element_loop(d, w, elements, displacement, law, parameters, True, force, none, scatter,
-                     tangent)
+        element_loop(d, w, elements, displacement, law, parameters, bool(True),  # noqa: UP018
+                     force, none, scatter, tangent)
         for i in range(storage.shape[0]):
             s = 0.0
             for p in range(op_indptr[i], op_indptr[i + 1]):

@@ -1,0 +1,138 @@
+"""numba for ancf2d's compiled loops: where the compiled code is cached, how it is loaded, and
+the first-run notice.
+
+Every compiled function of the package is decorated with :func:`njit` from here, which is
+numba's ``njit`` with three differences:
+
+* **A cache that always works.** numba caches next to the source (``__pycache__``) or, when
+  that is read-only, in the user's cache folder under HOME. Where neither is writable (a
+  read-only install run by a user without a writable HOME) numba refuses to cache and raises
+  "cannot cache function ...: no locator available", so nothing would run. Then the cache goes
+  to a private folder in the temporary directory (``numba.config.CACHE_DIR``), or, where that
+  is not writable either, the functions run uncached (compiled in every process); either way
+  one line on stderr says so. A ``NUMBA_CACHE_DIR`` set by the user is left alone.
+* **Cheaper loading from the cache.** numba's loader first initialises its whole compiler
+  (every typing and lowering registry, ~0.1-0.2 s per process) although loading compiled code
+  needs only the runtime; ancf2d's functions skip that (the compiler is still initialised as
+  usual before anything is compiled).
+* **A notice while compiling** (:func:`announce_compilation`, used by the command line): one
+  line on stderr when a process has to compile, i.e. on the first run after installing or
+  changing the package; nothing when everything comes from the cache.
+"""
+
+import getpass
+import os
+import sys
+import tempfile
+
+import numba
+from numba.core import event
+
+_NOTICE = ("ancf2d: compiling the solver, first run only (about a minute; "
+           "'ancf2d warmup' does it ahead) ...")
+
+
+def _note(message):
+    print(f"ancf2d: {message}", file=sys.stderr)
+
+
+def _probe():  # a function of this package's folder, to ask numba where it would cache
+    return 0
+
+
+def _cache_locatable():
+    """Whether numba finds a writable cache folder for this package's functions."""
+    from numba.core.caching import FunctionCache
+
+    try:
+        FunctionCache(_probe)
+    except RuntimeError:  # "no locator available"
+        return False
+    return True
+
+
+def _private_cache_dir():
+    """A writable folder of this user's own in the temporary directory, or None."""
+    uid = os.getuid() if hasattr(os, "getuid") else getpass.getuser()
+    path = os.path.join(tempfile.gettempdir(), f"ancf2d-numba-cache-{uid}")
+    try:
+        os.makedirs(path, mode=0o700, exist_ok=True)
+        tempfile.TemporaryFile(dir=path).close()
+    except OSError:
+        return None
+    return path
+
+
+def _configure_cache():
+    """True when compiled code can be cached (possibly in a fallback folder)."""
+    if numba.config.CACHE_DIR:  # the user's choice
+        return True
+    try:
+        if _cache_locatable():
+            return True
+    except Exception:  # noqa: BLE001 - numba internals changed: leave numba's own behaviour
+        return True
+    path = _private_cache_dir()
+    if path is not None:
+        numba.config.CACHE_DIR = path
+        if _cache_locatable():
+            _note(f"the package folder and HOME are read-only: compiled code is cached in "
+                  f"{path}")
+            return True
+        numba.config.CACHE_DIR = ""
+    _note("no writable folder for numba's cache (package folder, HOME, temporary directory): "
+          "running uncached, compiling in every process")
+    return False
+
+
+CACHE = _configure_cache()
+
+
+def _load_without_compiler(dispatcher):
+    """Let ``dispatcher`` load its cached code without initialising numba's compiler."""
+    cache = getattr(dispatcher, "_cache", None)
+    try:
+        from numba.core.runtime import rtsys
+
+        load, guard = cache._load_overload, cache._guard_against_spurious_io_errors
+    except (AttributeError, ImportError):  # another numba: its own loader
+        return
+
+    def load_overload(sig, target_context):
+        rtsys.initialize(target_context)  # the runtime (array allocation) the code calls
+        with guard():
+            return load(sig, target_context)
+
+    cache.load_overload = load_overload
+
+
+def njit(function=None, **options):
+    """numba's ``njit`` (keyword options only) with the cache handling of this module."""
+    if not CACHE:
+        options["cache"] = False
+
+    def decorate(py_function):
+        dispatcher = numba.njit(**options)(py_function)
+        if options.get("cache") and os.environ.get("ANCF2D_NUMBA_FULL_LOAD") != "1":
+            _load_without_compiler(dispatcher)
+        return dispatcher
+
+    return decorate if function is None else decorate(function)
+
+
+class _Notice(event.Listener):
+    def __init__(self, stream):
+        self.stream, self.shown = stream, False
+
+    def on_start(self, event):
+        if not self.shown:
+            self.shown = True
+            print(_NOTICE, file=self.stream, flush=True)
+
+    def on_end(self, event):
+        pass
+
+
+def announce_compilation(stream=None):
+    """Print one line on ``stream`` (default stderr) when this process starts compiling."""
+    event.register("numba:compile", _Notice(stream or sys.stderr))
