@@ -23,7 +23,7 @@ generalized-α with the same ρ∞ (``--rho-inf``, 0.9) and Newton tolerance (``
 1e-8 relative) in both codes, t = 0 … 1 s, for the ``--cases`` N:DT (default 16:1e-3, then
 16:5e-4, 16:2e-3, 8:1e-3, 32:1e-3). ancf2d: the scene TOML through ``run_scene`` (its
 ``stats.wall_time_s``), then ``DynamicProblem.solve()`` of problems built beforehand as
-``ancf2d.run.run_dynamic`` builds them. Exudyn: ``ObjectANCFCable2D`` elements on
+``ancf2d.problem_from_scene`` builds them. Exudyn: ``ObjectANCFCable2D`` elements on
 ``NodePoint2DSlope1`` nodes, ``CoordinateConstraint`` s on x and y of the first node,
 ``LoadMassProportional`` on a ``MarkerBodyMass`` per element, ``exu.SolveDynamic`` with
 ``DynamicSolverType.GeneralizedAlpha`` (otherwise its default settings: index-3 constraints,
@@ -57,14 +57,13 @@ from pathlib import Path
 
 import numpy as np
 
-from ancf2d.build import build_dynamic, build_static
+from ancf2d import problem_from_scene
 from ancf2d.kernel import ElasticKernel
 from ancf2d.laws import ThinBeam
 from ancf2d.references import elastica_reissner
 from ancf2d.results import write_json_atomic
 from ancf2d.run import run_scene
 from ancf2d.scene import load_scene
-from ancf2d.solvers.dynamic import DynamicProblem
 from ancf2d.solvers.static import StaticProblem
 
 LENGTH, HEIGHT, THICKNESS, YOUNG, POISSON = 0.5, 0.05, 0.01, 2.0e6, 0.3
@@ -156,6 +155,14 @@ def split_quadrature_model(model, axial_points, bending_points):
     return types.SimpleNamespace(kernel=split, n=model.n, mesh=model.mesh)
 
 
+def built_static(scene):
+    """Model, elimination, load, probes and solver settings of a static scene, from the
+    front door (:func:`ancf2d.problem_from_scene`), for timing solves of fresh solvers."""
+    problem = problem_from_scene(scene)
+    return (problem.model, problem.elimination, problem.external_force,
+            (problem.probe_names, problem.probe_points), problem.solver)
+
+
 def tip_displacement(model, names, points, u):
     return model.displacements(u, points)[names.index("tip")]
 
@@ -164,8 +171,7 @@ def run_ancf2d(path, n, steps, repeat, matched_points=None):
     """Solve with ancf2d: the results of ``run_scene`` and the best time of the solve alone."""
     scene = ancf2d_scene(path, n, steps)
     results = run_scene(scene)  # the public path (also the warm-up)
-    model, elimination, force, (names, points) = build_static(scene)
-    a = scene.analysis
+    model, elimination, force, (names, points), a = built_static(scene)
 
     def solve(on=model):
         problem = StaticProblem(on, elimination, force, load_steps=a.load_steps,
@@ -437,8 +443,7 @@ def profile(path, n=16, steps=10, repeat=20):
     from ancf2d.solvers import static
 
     scene = ancf2d_scene(path, n, steps)
-    model, elimination, force, _ = build_static(scene)
-    a = scene.analysis
+    model, elimination, force, _, a = built_static(scene)
     kernel = model.kernel
     pattern = kernel.reduced_pattern(elimination)
     problems = []
@@ -569,16 +574,12 @@ def pendulum_scene(path, n, dt, rho_inf, tolerance):
 
 
 def dynamic_problem(scene, output_dt=None):
-    """A built DynamicProblem of a scene, as ancf2d.run.run_dynamic makes it; and the model,
+    """A built DynamicProblem of a scene (from ancf2d.problem_from_scene); and the model,
     the probes."""
-    model, _, elimination, gravity, other, probes = build_dynamic(scene)
-    a = scene.analysis
-    problem = DynamicProblem(model, elimination, gravity, other, integrator=a.integrator,
-                             t_end=a.t_end, dt=a.dt, rho_inf=a.rho_inf, rtol=a.rtol,
-                             atol=a.atol, damping=a.damping,
-                             output_dt=a.output_dt if output_dt is None else output_dt,
-                             max_newton=a.max_iterations, newton_tolerance=a.tolerance)
-    return problem, model, probes
+    if output_dt is not None:
+        scene = scene.replace("analysis.output_dt", output_dt)
+    problem = problem_from_scene(scene)
+    return problem.solver, problem.model, (problem.probe_names, problem.probe_points)
 
 
 def tip_position(model, probes, u):
@@ -774,9 +775,10 @@ def dynamic_markdown(rows, meta):
                      f"{e['jacobians']} | {common} | {1e3 * e['EXUdense']['solve_s']:.1f} | "
                      f"{1e3 * e['EigenSparse']['solve_s']:.1f} | {r['time_ratio']:.2f} | "
                      f"{r['cpu_ratio']:.2f} |")
-    lines += ["", "t ancf2d: `DynamicProblem.solve()` of a built problem (as `run_dynamic` builds "
-              "it); t run_scene: `stats.wall_time_s` of the `run_scene` call (the same solve, "
-              "run first: it includes any remaining warm-up)."]
+    lines += ["", "t ancf2d: `DynamicProblem.solve()` of a built problem (as "
+              "`problem_from_scene` builds it); t run_scene: `stats.wall_time_s` of the "
+              "`run_scene` call (the same solve, run first: it includes any remaining "
+              "warm-up)."]
     if have_exu:
         lines[-1] += (" t Exudyn: `exu.SolveDynamic` of the assembled system with its default "
                       "dense LU (EXUdense) and with EigenSparse; the ratio is against the faster. "

@@ -12,8 +12,8 @@ planar ANCF thin beam 1222 with n = 2, 4, 8, 16 elements, the paper's check.
 Scenes: ``studies/scenes/ellipsograph.toml`` (2432; supports at (0, h/2) "y" and (1, h/2) "x",
 probe (0.5, h/2)) and ``studies/scenes/ellipsograph_1222.toml`` (the beam on the axis; supports
 at its ends, probe (0.5, 0)); generalized-α, ρ∞ = 0.9, h = 1 ms, no damping. The runs go through
-``build_dynamic`` and ``DynamicProblem`` (as ``ancf2d.run.run_dynamic`` does) so that the whole
-displacement field is at hand for the outlines of Fig. 7.
+``ancf2d.problem_from_scene`` and keep the trajectory, so that the whole displacement field is at
+hand for the outlines of Fig. 7.
 
 Reference and how it is established
 -----------------------------------
@@ -66,10 +66,8 @@ import scipy.linalg as la
 from scipy.integrate import solve_ivp
 from scipy.optimize import brentq
 
-from ancf2d.build import build_dynamic
+from ancf2d import load_scene, problem_from_scene
 from ancf2d.results import write_json_atomic
-from ancf2d.scene import load_scene
-from ancf2d.solvers.dynamic import DynamicProblem
 
 HERE = Path(__file__).resolve().parent
 SCENE_2432 = HERE / "scenes" / "ellipsograph.toml"
@@ -101,15 +99,11 @@ def make_scene(element, mesh, t_end, dt, output_dt):
 
 def simulate(element, mesh, t_end, dt, output_dt):
     """One run. Returns a dict with model, trajectory, the midpoint's series and stats."""
-    scene = make_scene(element, mesh, t_end, dt, output_dt)
-    model, constraints, elimination, gravity, other, (_, points) = build_dynamic(scene)
-    a = scene.analysis
-    problem = DynamicProblem(model, elimination, gravity, other, integrator=a.integrator,
-                             t_end=a.t_end, dt=a.dt, rho_inf=a.rho_inf, rtol=a.rtol,
-                             atol=a.atol, damping=a.damping, output_dt=a.output_dt,
-                             max_newton=a.max_iterations, newton_tolerance=a.tolerance)
+    problem = problem_from_scene(make_scene(element, mesh, t_end, dt, output_dt))
+    model, constraints, elimination = problem.model, problem.constraints, problem.elimination
+    points = problem.probe_points
     start = time.perf_counter()
-    trajectory = problem.solve()
+    trajectory = problem.solve().trajectory
     wall = time.perf_counter() - start
     probe = model.shape_matrix(points)  # the probe lies on the axis (beam) or in the plane
     midpoint = np.array([(probe @ u.reshape(-1, 2))[0] for u in trajectory.displacement])

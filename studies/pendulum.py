@@ -15,7 +15,7 @@ three models:
 
 Every run integrates Eq. (22) with generalized-α (ρ∞ = 0.9, h = 1 ms, Newton to 1e-8), the
 scene ``studies/scenes/pendulum.toml`` with overrides; the integration goes through
-``build_dynamic`` and ``DynamicProblem`` (as ``ancf2d.run.run_dynamic`` does) so that the whole
+``ancf2d.problem_from_scene`` and keeps the trajectory (also of a failed run) so that the whole
 displacement field is at hand for the outlines of Fig. 5 and for the monitor of det F below.
 
 Reference and what limits it
@@ -74,11 +74,8 @@ from pathlib import Path
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from ancf2d.build import build_dynamic
-from ancf2d.errors import SolverError
+from ancf2d import SolverError, load_scene, problem_from_scene
 from ancf2d.results import write_json_atomic
-from ancf2d.scene import load_scene
-from ancf2d.solvers.dynamic import DynamicProblem
 
 HERE = Path(__file__).resolve().parent
 SCENE = HERE / "scenes" / "pendulum.toml"
@@ -119,19 +116,14 @@ def simulate(element, nx, ny, damping, t_end, dt, output_dt):
                  f"mesh.rectangle.ny={ny}", f"analysis.damping={damping}",
                  f"analysis.t_end={t_end}", f"analysis.dt={dt}",
                  f"analysis.output_dt={output_dt}"]
-    scene = load_scene(SCENE, overrides)
-    model, constraints, elimination, gravity, other, _ = build_dynamic(scene)
-    a = scene.analysis
-    problem = DynamicProblem(model, elimination, gravity, other, integrator=a.integrator,
-                             t_end=a.t_end, dt=a.dt, rho_inf=a.rho_inf, rtol=a.rtol,
-                             atol=a.atol, damping=a.damping, output_dt=a.output_dt,
-                             max_newton=a.max_iterations, newton_tolerance=a.tolerance)
+    problem = problem_from_scene(load_scene(SCENE, overrides))
+    model, constraints = problem.model, problem.constraints
     start = time.perf_counter()
     failed_at = None
     try:
-        trajectory = problem.solve()
-    except SolverError:
-        trajectory = problem.trajectory
+        trajectory = problem.solve().trajectory
+    except SolverError as error:
+        trajectory = error.result.trajectory
         failed_at = trajectory.t[-1] + dt
     wall = time.perf_counter() - start
     min_det, worst = [], []

@@ -79,17 +79,13 @@ Usage: ``python studies/stability.py [--quick] [--out DIR]``; writes ``stability
 
 import argparse
 import math
-import re
 import sys
 from pathlib import Path
 
 import numpy as np
 
-from ancf2d.build import build_dynamic
-from ancf2d.errors import SolverError
+from ancf2d import SolverError, load_scene, problem_from_scene
 from ancf2d.results import write_json_atomic
-from ancf2d.scene import load_scene
-from ancf2d.solvers.dynamic import DynamicProblem
 
 HERE = Path(__file__).resolve().parent
 SCENE = HERE / "scenes" / "pendulum.toml"
@@ -117,31 +113,24 @@ def plan(quick):
 
 
 def simulate(young, **analysis):
-    """One undamped run of the pendulum; mirrors :func:`ancf2d.run.run_dynamic`.
-
-    Goes through the scene contract (``load_scene`` with overrides, ``build_dynamic``) but keeps
-    the :class:`DynamicProblem`, so that a failed run still reports its counters and point A is
-    evaluated with one shape matrix for all samples. Returns a dictionary: ``ok``, ``stats``,
+    """One undamped run of the pendulum through the front door (``load_scene`` with overrides,
+    ``problem_from_scene``); a failed run still reports its counters and the time the blow-up
+    was detected (``SolverError.time``), and point A is evaluated with one shape matrix for all
+    samples. Returns a dictionary: ``ok``, ``stats``,
     and either ``t``, ``A`` (samples, m), ``energy_drift`` (max |ΔE_total| / (m g L/2)) or
     ``message`` and ``detected_t`` (the time at which the blow-up was detected, s).
     """
     overrides = [f"material.E={young!r}", "analysis.damping=0.0"]
     overrides += [f"analysis.{key}={value!r}" if not isinstance(value, str)
                   else f'analysis.{key}="{value}"' for key, value in analysis.items()]
-    scene = load_scene(SCENE, overrides)
-    model, _, elimination, gravity, other, _ = build_dynamic(scene)
-    a = scene.analysis
-    problem = DynamicProblem(model, elimination, gravity, other, integrator=a.integrator,
-                             t_end=a.t_end, dt=a.dt, rho_inf=a.rho_inf, rtol=a.rtol,
-                             atol=a.atol, damping=a.damping, output_dt=a.output_dt,
-                             max_newton=a.max_iterations, newton_tolerance=a.tolerance)
-    run = {"problem": problem}
+    problem = problem_from_scene(load_scene(SCENE, overrides))
+    model = problem.model
+    run = {"problem": problem.solver}
     try:
-        trajectory = problem.solve()
+        trajectory = problem.solve().trajectory
     except SolverError as error:
-        match = re.search(r"unstable at t = ([-+0-9.eE]+) s", str(error))
         run.update(ok=False, message=str(error), stats=problem.stats.as_dict(),
-                   detected_t=float(match.group(1)) if match else None)
+                   detected_t=error.time)
         return run
     shape = model.shape_matrix([POINT_A])
     total = np.array(trajectory.total) + np.array(trajectory.dissipated)

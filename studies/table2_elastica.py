@@ -56,7 +56,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ancf2d.build import build_static
+from ancf2d import problem_from_scene
 from ancf2d.mesh import generate_strip
 from ancf2d.references import (
     beam_parameters,
@@ -66,7 +66,6 @@ from ancf2d.references import (
 )
 from ancf2d.results import write_json_atomic
 from ancf2d.scene import validate_scene
-from ancf2d.solvers.static import StaticProblem
 
 try:
     import tomllib
@@ -120,12 +119,9 @@ def make_scene(element, p, nx=None, ny=None, n=None, file=None):
 
 
 def solve(scene):
-    """Model, displacement u of all coordinates and solver stats (as ancf2d.run.run_static)."""
-    model, elimination, force, _ = build_static(scene)
-    a = scene.analysis
-    problem = StaticProblem(model, elimination, force, load_steps=a.load_steps,
-                            tolerance=a.tolerance, max_iterations=a.max_iterations)
-    return model, problem.solve(), problem.stats
+    """Model, displacement u of all coordinates and solver stats (via problem_from_scene)."""
+    problem = problem_from_scene(scene)
+    return problem.model, problem.solve().displacement, problem.stats
 
 
 def tip(element, p, **mesh):

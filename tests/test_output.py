@@ -17,12 +17,12 @@ import meshio
 import numpy as np
 import pytest
 
-from ancf2d.build import build_model
 from ancf2d.cli import _COLOR_FIELDS, main
 from ancf2d.errors import InputError
 from ancf2d.laws import PlaneStressStVenantKirchhoff
 from ancf2d.output import FIELDS, Subdivision, write_vtk
 from ancf2d.output.render import COLOR_FIELDS, filmstrip_indices
+from ancf2d.problem import build_model
 from ancf2d.scene import load_scene
 
 ROOT = Path(__file__).resolve().parents[1]

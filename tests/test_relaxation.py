@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from ancf2d.build import build_static
+from ancf2d import problem_from_scene
 from ancf2d.cli import main
 from ancf2d.errors import SolverError
 from ancf2d.scene import ANALYSIS_TYPES, validate_scene
@@ -48,8 +48,8 @@ def beam(n, total, length=L, height=H, density=None):
 
 
 def build(data):
-    model, elimination, force, (_, points) = build_static(validate_scene(data))
-    return model, elimination, force, points
+    problem = problem_from_scene(validate_scene(data))
+    return problem.model, problem.elimination, problem.external_force, problem.probe_points
 
 
 def tip(model, displacement, points):

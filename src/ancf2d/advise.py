@@ -644,52 +644,15 @@ class Candidate:
 # ------------------------------------------------------------------------------------------
 
 
-def _beam_offset_displacements(model, point, displacements):
-    """Probe displacements over samples with one shape matrix (as Model.displacements)."""
-    import numpy as np
-
-    points = np.atleast_2d(point)
-    shape = model.shape_matrix(points, key="probe")
-    values = np.array([(shape @ u.reshape(-1, 2))[0] for u in displacements])
-    if model.is_beam and points[0, 1] != 0.0:
-        slope_matrix = model.shape_matrix(points, derivative=0, key="probe")
-        rotate = np.array([[0.0, -1.0], [1.0, 0.0]])
-        for index, u in enumerate(displacements):
-            slope = (slope_matrix @ u.reshape(-1, 2))[0] + (1.0, 0.0)
-            normal = rotate @ slope / np.linalg.norm(slope)
-            values[index] += points[0, 1] * (normal - (0.0, 1.0))
-    return values
-
-
 def solve_probe(scene, probe):
-    """Solve a validated scene; return (probe displacement (samples, 2), DOF, solver time).
-
-    Statics go through :func:`ancf2d.run.run_scene`. Dynamics build the problem as
-    :func:`ancf2d.run.run_dynamic` does but evaluate the one probe with a single shape matrix
-    (``run_dynamic``'s results rebuild it for every sample, which costs more than the
-    integration on small models).
-    """
+    """Solve a validated scene; return (probe displacement (samples, 2), DOF, solver time)."""
     import numpy as np
 
-    if scene.analysis.type != "dynamic":
-        from .run import run_scene
+    from .problem import problem_from_scene
 
-        results = run_scene(scene)
-        value = np.array([results["probes"][probe]["displacement"]], float)
-        return value, results["dofs"], results["stats"]["wall_time_s"]
-    from .build import build_dynamic
-    from .solvers.dynamic import DynamicProblem
-
-    model, _constraints, elimination, gravity, other, (names, points) = build_dynamic(scene)
-    a = scene.analysis
-    problem = DynamicProblem(model, elimination, gravity, other, integrator=a.integrator,
-                             t_end=a.t_end, dt=a.dt, rho_inf=a.rho_inf, rtol=a.rtol,
-                             atol=a.atol, damping=a.damping, output_dt=a.output_dt,
-                             max_newton=a.max_iterations, newton_tolerance=a.tolerance)
-    trajectory = problem.solve()
-    point = points[names.index(probe)]
-    value = _beam_offset_displacements(model, point, trajectory.displacement)
-    return value, int(model.n), problem.stats.wall_time_s
+    result = problem_from_scene(scene).solve()
+    value = np.atleast_2d(result.probes[probe].displacement)
+    return value, result.dofs, result.stats["wall_time_s"]
 
 
 # ------------------------------------------------------------------------------------------

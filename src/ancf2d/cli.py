@@ -43,7 +43,11 @@ def _parser():
     parser = _Parser(prog="ancf2d", description="Planar ANCF finite elements: solve scenes.")
     parser.add_argument("--version", action="version", version=f"ancf2d {__version__}")
     commands = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
-    run = commands.add_parser("run", help="solve a scene file and report the results")
+    run = commands.add_parser(
+        "run", help="solve a scene file and report the results",
+        description="Solve a TOML scene file (statics, relaxation or dynamics) and print a "
+                    "summary, or the results JSON with --json; optionally write ParaView files "
+                    "and pictures.")
     run.add_argument("scene", help="scene file (TOML)")
     run.add_argument("--json", action="store_true", help="print only the results JSON")
     run.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
@@ -73,7 +77,9 @@ def _parser():
         "advise", help="find the cheapest model that meets an accuracy target",
         description="Refine every element family that fits the scene, estimate each level's "
                     "error from the sequence, and report the cheapest trusted model."))
-    commands.add_parser("elements", help="list the element families")
+    commands.add_parser("elements", help="list the element families",
+                        description="List the element families by dncm code: cells and "
+                                    "nodal coordinates.")
     return parser
 
 
@@ -111,11 +117,13 @@ def _summary(results):
 
 def _run(args):
     from .progress import ProgressBar
+    from .result import solve
     from .results import write_json_atomic
-    from .run import solve_scene
     from .scene import load_scene
 
     scene = load_scene(args.scene, args.set)
+    for note in scene.notes:
+        print(f"note: {note}", file=sys.stderr)
     wants_output = bool(args.vtk or args.png or args.gif)
     if wants_output:
         _check_output_args(args, scene)
@@ -123,10 +131,12 @@ def _run(args):
     if scene.analysis.type == "dynamic":
         bar = ProgressBar(scene.analysis.t_end, label="t", enabled=None if not args.json else False)
     try:
-        results, model, state = solve_scene(scene, progress=bar)
+        result = solve(scene, progress=bar)
     finally:
         if bar is not None:
             bar.close()
+    results, model = result.to_json(), result.model
+    state = result.trajectory if result.is_transient else result.displacement
     if args.output:
         write_json_atomic(args.output, results)
     written = _write_outputs(args, scene, model, state) if wants_output else []

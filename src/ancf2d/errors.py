@@ -2,6 +2,8 @@
 
 ``InputError`` means the user's input is wrong (exit status 2); ``SolverError`` means a valid
 problem could not be solved (exit status 3). Both carry a one-line message meant for a person.
+A ``SolverError`` raised by :meth:`ancf2d.Problem.solve` also keeps what was computed before
+the failure, so that a study can report or plot up to it without parsing the message.
 """
 
 
@@ -10,4 +12,30 @@ class InputError(ValueError):
 
 
 class SolverError(RuntimeError):
-    """A solver failed after its recovery attempts. The message says what was last converged."""
+    """A solver failed after its recovery attempts. The message says what was last converged.
+
+    Parameters
+    ----------
+    message : str
+        One line for a person.
+    load_factor : float, optional
+        Statics: the last converged load factor λ (0 if no step converged).
+    displacement : ndarray, optional
+        Statics and relaxation: the displacement u of all coordinates at the last converged
+        state, m (slopes dimensionless).
+    time : float, optional
+        Dynamics: the time at which the failure was detected, s.
+
+    Attributes
+    ----------
+    result : ancf2d.Result or None
+        Filled in by :meth:`ancf2d.Problem.solve`: the result of the last converged state (for
+        dynamics the trajectory up to the failure), with the solver's counters in ``stats``.
+    """
+
+    def __init__(self, message, *, load_factor=None, displacement=None, time=None):
+        super().__init__(message)
+        self.load_factor = load_factor
+        self.displacement = displacement
+        self.time = time
+        self.result = None

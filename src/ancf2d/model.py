@@ -278,18 +278,29 @@ class Model:
     def displacements(self, displacement, points, key="probe"):
         """Displacements of material points (npoints, 2), m, for the coordinate displacement u.
 
+        ``displacement`` may also be a series of states (nsamples, n): the result is then
+        (nsamples, npoints, 2), with the shape functions evaluated once.
+
         The current position is X + displacement. For a beam a point (x, y) off the axis is
         carried by the cross-section director: r(x) + y n(x), n = J r'/|r'| (the Euler-Bernoulli
         kinematics of the thin beam), so its displacement is u(x) + y (n - e_y).
         """
         points = np.atleast_2d(np.asarray(points, float))
-        u = displacement.reshape(-1, 2)
-        result = self.shape_matrix(points, key=key) @ u
-        if self.is_beam:
-            slope = self.shape_matrix(points, derivative=0, key=key) @ u + (1.0, 0.0)
-            normal = slope @ _J.T / np.linalg.norm(slope, axis=1)[:, None]
-            result = result + points[:, 1:2] * (normal - (0.0, 1.0))
-        return result
+        states = np.asarray(displacement, float)
+        series = states.ndim == 2
+        states = states.reshape(-1, self.n)
+        shape = self.shape_matrix(points, key=key)
+        slope_shape = self.shape_matrix(points, derivative=0, key=key) if self.is_beam else None
+        out = np.empty((len(states), len(points), 2))
+        for index, state in enumerate(states):
+            u = state.reshape(-1, 2)
+            result = shape @ u
+            if slope_shape is not None:
+                slope = slope_shape @ u + (1.0, 0.0)
+                normal = slope @ _J.T / np.linalg.norm(slope, axis=1)[:, None]
+                result = result + points[:, 1:2] * (normal - (0.0, 1.0))
+            out[index] = result
+        return out if series else out[0]
 
     # -- rigid-body motions --------------------------------------------------------------------
     def rigid_modes(self):

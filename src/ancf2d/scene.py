@@ -70,6 +70,7 @@ Rules that involve several keys are plain functions listed in a table's ``checks
 
 from __future__ import annotations
 
+import copy
 import math
 import os
 import sys
@@ -193,6 +194,17 @@ class Scene:
         The validated scene as plain data (dicts, lists, str, int, float), defaults filled in,
         absent optional keys left out, ``mesh.file`` as an absolute path string, TOML key
         names (``support``, ``load``). JSON-serialisable, for results that echo the scene.
+    source : dict
+        The data as given (after overrides, before defaults): what :meth:`replace` edits, so
+        that a switched variant takes its own defaults.
+    notes : tuple of str
+        What the overrides did besides setting a value: the keys a variant switch dropped.
+
+    Examples
+    --------
+    >>> scene = load_scene("studies/scenes/small_cantilever.toml")   # doctest: +SKIP
+    >>> finer = scene.replace("mesh.rectangle.nx", 16)               # doctest: +SKIP
+    >>> relaxed = scene.replace("analysis.type", "relaxation")       # doctest: +SKIP
     """
 
     path: Path | None
@@ -204,6 +216,47 @@ class Scene:
     analysis: Section
     probes: Section
     raw: dict = field(repr=False, compare=False)
+    source: dict = field(default_factory=dict, repr=False, compare=False)
+    notes: tuple[str, ...] = field(default=(), repr=False, compare=False)
+
+    @classmethod
+    def from_dict(cls, data: Mapping[str, Any], path: str | os.PathLike | None = None) -> Scene:
+        """Validate scene data (the TOML document as a dict); see :func:`validate_scene`."""
+        return validate_scene(data, path)
+
+    @classmethod
+    def from_file(cls, path: str | os.PathLike, overrides=(), unset=()) -> Scene:
+        """Read and validate a scene file; see :func:`load_scene`."""
+        return load_scene(path, overrides, unset=unset)
+
+    def replace(self, key: str | Mapping[str, Any], value: Any = _OMIT) -> Scene:
+        """A new validated scene with ``key`` (dotted, e.g. ``"mesh.rectangle.nx"``) set.
+
+        ``key`` may also be a mapping of several dotted keys to values, applied in order.
+        Setting a key that selects a variant (``analysis.type``, the mesh source
+        ``mesh.rectangle`` / ``mesh.line`` / ``mesh.file``, a load's kind, a support's
+        ``on`` / ``at``) drops the keys the new variant does not take; :attr:`notes` of the
+        new scene lists them. Raises :class:`~ancf2d.errors.InputError` if the result is
+        invalid.
+        """
+        if isinstance(key, Mapping):
+            if value is not _OMIT:
+                raise TypeError("replace(mapping) takes no value")
+            pairs = list(key.items())
+        elif value is _OMIT:
+            raise TypeError("replace(key, value): value missing")
+        else:
+            pairs = [(key, value)]
+        data = copy.deepcopy(self.source)
+        notes = [note for k, v in pairs for note in set_key(data, k, v)]
+        return validate_scene(data, self.path, notes=notes)
+
+    def without(self, *keys: str) -> Scene:
+        """A new validated scene with the dotted ``keys`` removed (their defaults apply)."""
+        data = copy.deepcopy(self.source)
+        for key in keys:
+            unset_key(data, key)
+        return validate_scene(data, self.path)
 
 
 # ------------------------------------------------------------------------------------------
@@ -900,7 +953,8 @@ SCHEMA = Table(
 # ------------------------------------------------------------------------------------------
 
 
-def validate_scene(data: Mapping[str, Any], path: str | os.PathLike | None = None) -> Scene:
+def validate_scene(data: Mapping[str, Any], path: str | os.PathLike | None = None,
+                   notes: Iterable[str] = ()) -> Scene:
     """Validate scene data (as read from TOML) and return the normalised :class:`Scene`.
 
     Parameters
@@ -910,6 +964,8 @@ def validate_scene(data: Mapping[str, Any], path: str | os.PathLike | None = Non
     path : path-like, optional
         The scene file; relative mesh files are resolved against its directory (the current
         directory without it).
+    notes : iterable of str, optional
+        What the overrides did (kept as :attr:`Scene.notes`).
 
     Returns
     -------
@@ -933,6 +989,8 @@ def validate_scene(data: Mapping[str, Any], path: str | os.PathLike | None = Non
         analysis=norm["analysis"],
         probes=norm["probes"],
         raw=plain,
+        source=copy.deepcopy(dict(data)),
+        notes=tuple(notes),
     )
 
 
@@ -1040,6 +1098,7 @@ def apply_override(data: dict, dotted_key: str | Sequence[str | int], value: Any
 def load_scene(
     path: str | os.PathLike,
     overrides: Iterable[str | tuple[str | Sequence[str], Any]] = (),
+    unset: Iterable[str] = (),
 ) -> Scene:
     """Read a scene file, apply overrides, validate it and return the :class:`Scene`.
 
@@ -1049,7 +1108,11 @@ def load_scene(
         The TOML scene file.
     overrides : iterable
         ``"KEY=VALUE"`` strings as given to ``--set`` (see :func:`parse_override`), or
-        already parsed ``(key, value)`` pairs; applied in order, before validation.
+        already parsed ``(key, value)`` pairs; applied in order, before validation. An
+        override that switches a variant drops the keys the new variant does not take (see
+        :func:`set_key`); :attr:`Scene.notes` says which.
+    unset : iterable of str
+        Dotted keys removed before the overrides (``--unset``); absent keys are ignored.
 
     Returns
     -------
@@ -1075,7 +1138,122 @@ def load_scene(
         raise InputError(f"{path}: scene file is not UTF-8 text") from None
     except tomllib.TOMLDecodeError as exc:
         raise InputError(f"{path}: invalid TOML: {exc}") from None
+    for key in unset:
+        unset_key(data, key)
+    notes = []
     for override in overrides:
         key, value = parse_override(override) if isinstance(override, str) else override
-        apply_override(data, key, value)
-    return validate_scene(data, path)
+        notes += set_key(data, key, value)
+    return validate_scene(data, path, notes=notes)
+
+
+def _dotted(segments: Sequence[Any]) -> str:
+    return ".".join(str(s) for s in segments)
+
+
+def set_key(data: dict, dotted_key: str | Sequence[str | int], value: Any) -> list[str]:
+    """Set a key like :func:`apply_override`, switching variants; return what was dropped.
+
+    When the key selects a variant, the keys the new variant does not take are removed from
+    ``data``: ``analysis.type`` drops the analysis keys of other types that the new type does
+    not list; one of a group of which exactly one is allowed (``mesh.rectangle`` /
+    ``mesh.line`` / ``mesh.file``, a support's ``on`` / ``at``) drops the others of its group;
+    a load's kind marker (``force``, ``traction``, ``gravity``) drops the keys of the other
+    kinds. Keys the schema does not know are left for validation to report.
+
+    Returns
+    -------
+    list of str
+        One note per dropped key, ``"dropped KEY (not taken by SWITCH = VALUE)"``.
+    """
+    segments = dotted_key.split(".") if isinstance(dotted_key, str) else list(dotted_key)
+    apply_override(data, segments, value)
+    dropped: list[str] = []
+    switch = f"{_dotted(segments)} = {_fmt(value)}"
+
+    def drop(node: dict, path: list, name: str) -> None:
+        del node[name]
+        dropped.append(f"dropped {_dotted([*path, name])} (not taken by {switch})")
+
+    spec: Any = SCHEMA
+    node: Any = data
+    path: list = []
+    for segment in segments:
+        if isinstance(spec, TableArray):
+            if not (isinstance(node, list) and str(segment).isdigit()
+                    and int(segment) < len(node)):
+                break
+            spec, node = spec.item, node[int(segment)]
+            path.append(segment)
+            continue
+        if not isinstance(node, dict):
+            break
+        if isinstance(spec, Variants):
+            if segment in spec.variants:
+                keep = spec.variants[segment].keys
+                for name in [n for n in node if n not in keep]:
+                    if any(name in t.keys for t in spec.variants.values()):
+                        drop(node, path, name)
+            present = [marker for marker in spec.variants if marker in node]
+            if len(present) != 1:
+                break
+            spec = spec.variants[present[0]]
+        if isinstance(spec, Tagged):
+            if segment == spec.tag:
+                chosen = spec.variants.get(node.get(spec.tag))
+                if chosen is not None:
+                    for name in [n for n in node if n != spec.tag and n not in chosen.keys]:
+                        if any(name in t.keys for t in spec.variants.values()):
+                            drop(node, path, name)
+                break
+            spec = spec.variants.get(node.get(spec.tag, spec.default))
+            if spec is None:
+                break
+        if not isinstance(spec, Table):
+            break
+        for group in spec.one_of:
+            if segment in group:
+                for other in group:
+                    if other != segment and other in node:
+                        drop(node, path, other)
+        if segment not in spec.keys:
+            break
+        spec, node = spec.keys[segment], node.get(segment)
+        path.append(segment)
+    return dropped
+
+
+def unset_key(data: dict, dotted_key: str | Sequence[str | int]) -> None:
+    """Remove ``data[k1]...[kn]`` if it is there (``--unset``); a missing key is no error.
+
+    Raises
+    ------
+    InputError
+        A segment goes through a value that is not a table or an array, or an index is not
+        an integer.
+    """
+    segments = dotted_key.split(".") if isinstance(dotted_key, str) else list(dotted_key)
+    node: Any = data
+    for depth, segment in enumerate(segments):
+        last = depth == len(segments) - 1
+        if isinstance(node, list):
+            if not str(segment).isdigit():
+                raise InputError(f"--unset {_dotted(segments)}: {_dotted(segments[:depth])} is "
+                                 f"an array of tables; address an entry by its index")
+            index = int(segment)
+            if index >= len(node):
+                return
+            if last:
+                del node[index]
+                return
+            node = node[index]
+        elif isinstance(node, dict):
+            if str(segment) not in node:
+                return
+            if last:
+                del node[str(segment)]
+                return
+            node = node[str(segment)]
+        else:
+            raise InputError(f"--unset {_dotted(segments)}: {_dotted(segments[:depth])} is "
+                             f"not a table")

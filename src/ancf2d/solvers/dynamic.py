@@ -248,7 +248,8 @@ class DynamicProblem:
         critical = self.critical_step()
         raise SolverError(f"{self.integrator} is unstable at t = {t:.6g} s: {what}; step "
                           f"dt = {self.dt:g} s, estimated stable step 2/omega_max = "
-                          f"{critical:.3g} s; last converged time {self.trajectory.t[-1]:.6g} s")
+                          f"{critical:.3g} s; last converged time {self.trajectory.t[-1]:.6g} s",
+                          time=t)
 
     def _extent(self):
         """Size of the body, m."""
@@ -356,7 +357,7 @@ class DynamicProblem:
             what = ("Newton did not converge" if status == NOT_CONVERGED
                     else "the effective tangent is singular")
             raise SolverError(f"generalized-alpha: {what} at t = {t + h:.6g} s (dt = {h:g} s);"
-                              f" last converged time {t:.6g} s")
+                              f" last converged time {t:.6g} s", time=t + h)
 
         self._drive(advance_alpha, arrays, z, v, failure)
 

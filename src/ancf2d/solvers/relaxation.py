@@ -383,7 +383,7 @@ class RelaxationProblem:
                         f"{t:.6g} s even with a step of {2 * h:.3g} s (T = {period:.6g} s); "
                         f"last converged pseudo-time {t:.6g} s ({t / period:.3g} periods, "
                         f"{stats.pseudo_time_steps} steps) with relative residual "
-                        f"{relative:.3g}") from None
+                        f"{relative:.3g}", displacement=self.displacement) from None
                 continue
             z, v, t = z_new, v_new, t + h
             stats.pseudo_time_steps += 1
@@ -403,4 +403,5 @@ class RelaxationProblem:
             f"dynamic relaxation did not reach the tolerance {self.tolerance:.3g} within "
             f"max_steps = {self.max_steps} pseudo-time steps: relative residual {relative:.3g} "
             f"(damping force {moving:.3g}); last converged pseudo-time {t:.6g} s "
-            f"({t / period:.3g} periods of T = {period:.6g} s)")
+            f"({t / period:.3g} periods of T = {period:.6g} s)",
+            displacement=self.displacement)

@@ -122,9 +122,15 @@ class StaticStats:
     wall_time_s: float = 0.0
     history: list = field(default_factory=list)  # (load factor, iterations, relative residual)
 
+    @property
+    def relative_residual(self):
+        """‖Tᵀ(Q - λQ_e)‖ / ‖Tᵀ Q_e‖ of the last converged step (0 without a load)."""
+        return float(self.history[-1][2]) if self.history else 0.0
+
     def as_dict(self):
         return {"newton_iterations": self.newton_iterations, "load_steps": self.load_steps,
-                "cutbacks": self.cutbacks, "wall_time_s": self.wall_time_s}
+                "cutbacks": self.cutbacks, "wall_time_s": self.wall_time_s,
+                "relative_residual": self.relative_residual}
 
 
 class StaticProblem:
@@ -162,6 +168,7 @@ class StaticProblem:
         self.increment_tolerance = (increment_tolerance if increment_tolerance is not None
                                     else max(np.sqrt(self.tolerance), 1e-12) * extent)
         self.stats = StaticStats()
+        self.load_factor = 0.0  # the last converged load factor
         self._pattern = model.kernel.reduced_pattern(elimination)
         self._arrays = None
 
@@ -227,6 +234,7 @@ class StaticProblem:
             trial, iterations, norm, ok = self._newton(z, load + step, reduced_load)
             if ok:
                 z, load = trial, load + step
+                self.load_factor = load
                 self.stats.load_steps += 1
                 self.stats.history.append((load, iterations, float(norm)))
                 easy = easy + 1 if iterations <= 6 else 0
@@ -241,6 +249,7 @@ class StaticProblem:
                 raise SolverError(
                     f"Newton failed at load factor {load + 2 * step:.6g} even with a load "
                     f"increment of {2 * step:.3g}; last converged load factor {load:.6g} "
-                    f"after {self.stats.load_steps} load steps")
+                    f"after {self.stats.load_steps} load steps",
+                    load_factor=load, displacement=elim.expand(z))
         self.stats.wall_time_s = time.perf_counter() - start
         return elim.expand(z)

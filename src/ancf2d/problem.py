@@ -1,0 +1,262 @@
+"""From a validated scene to a problem that owns its solver: the one place scene keys meet
+the mechanics.
+
+:func:`problem_from_scene` builds the model (mesh, element, material), the supports and their
+exact elimination, the loads, the probes and the solver of ``analysis.type``, and returns a
+:class:`Problem`. Every path that solves a scene (the command line, :func:`ancf2d.solve`,
+``advise``, sweeps, the studies and the benchmarks) comes through here, so errors that need the
+mesh (an element that does not fit its cells, an unknown boundary name, a point outside the
+body, a structure that is not held) are raised here, naming the scene key. Below this layer the
+solvers take plain keyword arguments.
+
+A new analysis type adds its keys to :mod:`ancf2d.scene`, one builder to :data:`_SOLVERS` here
+and one solver module.
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from .constraints import Constraints, boundary_rows, check_restrained, eliminate, point_rows
+from .elements import get_element
+from .errors import InputError, SolverError
+from .mesh import cell_kind, create_line, create_rectangle, load_mesh
+from .model import Material, Model
+
+_CELL_NAMES = {"quad": "quadrilateral", "tri": "triangle", "line": "line"}
+
+
+# -- the model and what acts on it -----------------------------------------------------------
+def build_mesh(scene):
+    """The undeformed mesh of a scene (structured strip, line, or file)."""
+    mesh_section = scene.mesh
+    family = get_element(mesh_section.element)
+    if mesh_section.rectangle is not None:
+        r = mesh_section.rectangle
+        return create_rectangle(r.length, r.height, r.nx, r.ny,
+                                cells="quad" if family.cell == "quad" else "tri")
+    if mesh_section.line is not None:
+        return create_line(mesh_section.line.length, mesh_section.line.n)
+    return load_mesh(mesh_section.file)
+
+
+def build_model(scene) -> Model:
+    """The :class:`~ancf2d.model.Model` of a scene."""
+    family = get_element(scene.mesh.element)
+    mesh = build_mesh(scene)
+    kind = cell_kind(mesh)
+    if kind != family.cell:
+        where = f"the mesh file {scene.mesh.file}" if scene.mesh.file else "the mesh"
+        raise InputError(f"mesh.element = {family.code!r}: needs {_CELL_NAMES[family.cell]} "
+                         f"cells, but {where} has {_CELL_NAMES[kind]} cells")
+    m = scene.material
+    material = Material(m.E, m.nu, m.thickness, m.density)
+    height = None
+    if family.kind == "beam":
+        if scene.mesh.line is None:
+            raise InputError("mesh.line.height: a 1222 beam read from a file needs its section "
+                             "height; use mesh.line")
+        height = scene.mesh.line.height
+    return Model(mesh, family, material, section_height=height)
+
+
+def build_constraints(model, scene) -> Constraints:
+    """The supports of a scene as constraint rows C (holding the undeformed state)."""
+    constraints = Constraints(model.n)
+    for index, support in enumerate(scene.supports):
+        key = f"support.{index}"
+        if support.on is not None:
+            rows = boundary_rows(model, support.on, support.fix, key=f"{key}.on")
+            constraints.add(rows, f"{key}: {support.fix} on {support.on}")
+        else:
+            rows = point_rows(model, support.at, support.fix, key=f"{key}.at")
+            constraints.add(rows, f"{key}: {support.fix} at {list(support.at)}")
+    return constraints
+
+
+def build_loads(model, scene):
+    """The dead loads of a scene, N: (all of them, gravity alone, all but gravity).
+
+    The first is summed in the scene's order (what statics solve for); dynamics keep gravity
+    apart for its potential energy.
+    """
+    total, gravity, other = np.zeros(model.n), np.zeros(model.n), np.zeros(model.n)
+    for index, load in enumerate(scene.loads):
+        key = f"load.{index}"
+        if load.kind == "force":
+            force = model.point_force(load.at, load.force, key=f"{key}.at")
+        elif load.kind == "traction":
+            model.boundary_facets(load.on, key=f"{key}.on")
+            force = model.traction_force(load.on, load.traction)
+        else:
+            force = model.gravity_force(load.gravity)
+        total += force
+        if load.kind == "gravity":
+            gravity += force
+        else:
+            other += force
+    return total, gravity, other
+
+
+def build_probes(model, scene):
+    """Probe names and material points (npoints, 2); checks that every probe lies in the body."""
+    names = list(scene.probes)
+    points = np.array([scene.probes[name] for name in names], float).reshape(-1, 2)
+    for name, point in zip(names, points, strict=True):
+        model.locate([point], key=f"probes.{name}")
+    return names, points
+
+
+# -- the solvers, one builder per analysis type ----------------------------------------------
+def _static(model, elimination, loads, analysis, progress):
+    from .solvers.static import StaticProblem
+
+    return StaticProblem(model, elimination, loads[0], load_steps=analysis.load_steps,
+                         tolerance=analysis.tolerance, max_iterations=analysis.max_iterations)
+
+
+def _relaxation(model, elimination, loads, analysis, progress):
+    from .solvers.relaxation import RelaxationProblem
+
+    return RelaxationProblem(model, elimination, loads[0], tolerance=analysis.tolerance,
+                             period=analysis.period, period_method=analysis.period_method,
+                             max_steps=analysis.max_steps,
+                             steps_per_period=analysis.steps_per_period)
+
+
+def _dynamic(model, elimination, loads, analysis, progress):
+    from .solvers.dynamic import DynamicProblem
+
+    return DynamicProblem(model, elimination, loads[1], loads[2],
+                          integrator=analysis.integrator, t_end=analysis.t_end, dt=analysis.dt,
+                          rho_inf=analysis.rho_inf, rtol=analysis.rtol, atol=analysis.atol,
+                          damping=analysis.damping, output_dt=analysis.output_dt,
+                          max_newton=analysis.max_iterations,
+                          newton_tolerance=analysis.tolerance, progress=progress)
+
+
+#: ``analysis.type`` -> (builder of its solver, whether the supports must hold every rigid
+#: motion). Dynamics allow mechanisms (the ellipsograph has one rigid degree of freedom).
+_SOLVERS = {"static": (_static, True), "relaxation": (_relaxation, True),
+            "dynamic": (_dynamic, False)}
+
+
+class Problem:
+    """A scene's problem: its model, supports, loads and probes, and the solver that owns them.
+
+    Built by :func:`problem_from_scene`. The same protocol for every analysis type:
+    :meth:`solve` returns a :class:`~ancf2d.result.Result`, :attr:`stats` holds the solver's
+    counters, :attr:`trajectory` the samples of a transient run so far.
+
+    Attributes
+    ----------
+    scene : ancf2d.scene.Scene
+        The validated scene.
+    model : ancf2d.model.Model
+        Mesh, element, material: mass, loads, point evaluation.
+    constraints : ancf2d.constraints.Constraints
+        The support rows C (C u = 0 holds the undeformed state).
+    elimination : ancf2d.constraints.Elimination
+        Their exact elimination, u = T z + g.
+    external_force, gravity_force, other_force : ndarray
+        Dead loads on the coordinates, N: all, gravity, all but gravity.
+    probe_names : list of str
+    probe_points : ndarray, shape (nprobes, 2)
+        Material points of the probes, m.
+    solver : StaticProblem, RelaxationProblem or DynamicProblem
+        The solver object of ``analysis.type`` (:mod:`ancf2d.solvers`), for those who want to
+        drive it themselves.
+    setup_s : float
+        Wall time of building all this, s.
+    """
+
+    def __init__(self, scene, model, constraints, elimination, loads, probes, solver, setup_s):
+        self.scene = scene
+        self.model = model
+        self.constraints = constraints
+        self.elimination = elimination
+        self.external_force, self.gravity_force, self.other_force = loads
+        self.probe_names, self.probe_points = probes
+        self.solver = solver
+        self.setup_s = setup_s
+
+    @property
+    def analysis(self) -> str:
+        """``"static"``, ``"relaxation"`` or ``"dynamic"``."""
+        return self.scene.analysis.type
+
+    @property
+    def is_transient(self) -> bool:
+        return self.analysis == "dynamic"
+
+    @property
+    def stats(self):
+        """The solver's counters (a dataclass with ``as_dict()``)."""
+        return self.solver.stats
+
+    @property
+    def trajectory(self):
+        """The samples of a transient run so far (:class:`~ancf2d.solvers.dynamic.Trajectory`),
+        ``None`` for statics."""
+        return getattr(self.solver, "trajectory", None) if self.is_transient else None
+
+    def solve(self):
+        """Solve and return the :class:`~ancf2d.result.Result`.
+
+        Raises
+        ------
+        SolverError
+            The solver failed after its recovery attempts. ``error.result`` is the result of
+            the last converged state (statics: at ``error.load_factor``; dynamics: the
+            trajectory up to ``error.time``), with the counters so far.
+        """
+        from .result import Result
+
+        try:
+            state = self.solver.solve()
+        except SolverError as error:
+            if self.is_transient:
+                state = self.trajectory
+            else:
+                state = error.displacement
+                if state is None:
+                    state = np.zeros(self.model.n)
+            error.result = Result.from_problem(self, state, error=error)
+            raise
+        return Result.from_problem(self, state)
+
+    def __repr__(self):
+        return (f"Problem({self.analysis}, element {self.model.family.code}, "
+                f"{self.model.n} coordinates, {self.elimination.T.shape[1]} free)")
+
+
+def problem_from_scene(scene, progress=None) -> Problem:
+    """Build the :class:`Problem` of a validated scene.
+
+    Parameters
+    ----------
+    scene : ancf2d.scene.Scene
+        From :func:`ancf2d.load_scene` or :meth:`ancf2d.Scene.from_dict`.
+    progress : callable, optional
+        Transient runs call ``progress(t)`` with the simulated time (s) as they go.
+
+    Raises
+    ------
+    InputError
+        What needs the mesh to be checked: element and cells, boundary names, points outside
+        the body, supports that leave a rigid motion free (statics), with the scene key.
+    """
+    start = time.perf_counter()
+    build, must_hold = _SOLVERS[scene.analysis.type]
+    model = build_model(scene)
+    constraints = build_constraints(model, scene)
+    if must_hold:
+        check_restrained(model, constraints.matrix)
+    elimination = eliminate(constraints.matrix, np.zeros(len(constraints)), model.n)
+    loads = build_loads(model, scene)
+    probes = build_probes(model, scene)
+    solver = build(model, elimination, loads, scene.analysis, progress)
+    return Problem(scene, model, constraints, elimination, loads, probes, solver,
+                   time.perf_counter() - start)
