@@ -121,18 +121,39 @@ def njit(function=None, **options):
 
 
 class _Notice(event.Listener):
-    def __init__(self, stream):
-        self.stream, self.shown = stream, False
+    """Prints the notice at the first compilation of the process. Object-mode blocks (the
+    SuperLU calls) are compiled in every process on their first call, cache or not, in
+    milliseconds: they are not what the notice is about."""
+
+    def __init__(self):
+        self.enabled, self.stream, self.shown = False, None, False
 
     def on_start(self, event):
-        if not self.shown:
-            self.shown = True
-            print(_NOTICE, file=self.stream, flush=True)
+        if self.shown or not self.enabled:
+            return
+        from numba.core.dispatcher import LiftedCode
+
+        if isinstance(event.data.get("dispatcher"), LiftedCode):
+            return
+        self.shown = True
+        print(_NOTICE, file=self.stream or sys.stderr, flush=True)
 
     def on_end(self, event):
         pass
 
 
+_notice = _Notice()
+event.register("numba:compile", _notice)
+
+
 def announce_compilation(stream=None):
-    """Print one line on ``stream`` (default stderr) when this process starts compiling."""
-    event.register("numba:compile", _Notice(stream or sys.stderr))
+    """From now on print one line on ``stream`` (default: ``sys.stderr`` at the time) when this
+    process starts compiling; at most once per process."""
+    _notice.enabled, _notice.stream = True, stream
+
+
+def load_compiled(dispatcher, *args):
+    """Load ``dispatcher``'s code for the types of ``args`` from the cache (compiling it where
+    it is not cached) without calling it: solvers do this while they are set up, so that their
+    solve time does not include it."""
+    dispatcher.compile(tuple(numba.typeof(value) for value in args))

@@ -5,6 +5,8 @@
 
 ``ancf2d advise SCENE.toml --tol REL [--probe NAME] [--json] [--write OUT.toml] ...``
 
+``ancf2d warmup``: compile the solver loops ahead of the first run (see :mod:`ancf2d.warmup`).
+
 Exit status: 0 success; 2 bad input (one line ``error: ...`` on stderr naming the key, value or
 file); 3 the solver failed (the message says what was last converged). Heavy modules are
 imported only when a command needs them, so that ``ancf2d --help`` starts at once.
@@ -77,6 +79,10 @@ def _parser():
         "advise", help="find the cheapest model that meets an accuracy target",
         description="Refine every element family that fits the scene, estimate each level's "
                     "error from the sequence, and report the cheapest trusted model."))
+    commands.add_parser(
+        "warmup", help="compile the solver ahead of the first run",
+        description="Compile (or load from numba's cache) every compiled solver loop by "
+                    "solving tiny scenes: the first run after installing then starts at once.")
     commands.add_parser("elements", help="list the element families",
                         description="List the element families by dncm code: cells and "
                                     "nodal coordinates.")
@@ -221,14 +227,27 @@ def _elements():
         print(f"{code}  {family.cell:<5} {family.description}")
 
 
+def _warmup():
+    from .warmup import warmup
+
+    for analysis, integrator, seconds in warmup():
+        print(f"{analysis + (' ' + integrator if integrator else ''):<30} {seconds:8.2f} s")
+
+
 def main(argv=None):
     """Entry point of the console script; returns the exit status."""
     args = _parser().parse_args(argv)
     from .errors import InputError, SolverError
 
+    if args.command in ("run", "advise", "warmup"):
+        from ._jit import announce_compilation
+
+        announce_compilation()  # one line on stderr, only when something must be compiled
     try:
         if args.command == "run":
             _run(args)
+        elif args.command == "warmup":
+            _warmup()
         elif args.command == "advise":
             from .advise import run_advise
 

@@ -23,7 +23,7 @@ do no temporary work.
 import numpy as np
 import scipy.sparse as sp
 
-from ._jit import njit
+from ._jit import load_compiled, njit
 from .laws import evaluate_point
 from .linalg import ReducedPattern
 
@@ -195,6 +195,13 @@ class ElasticKernel:
                                with_tangent, force, self._none if magnitude is None else magnitude,
                                scatter, target)
         return energy, force
+
+    def prepare(self):
+        """Load the compiled element loop for this kernel's arrays (from the cache; compiled
+        on a first run), so that the first force or tangent call does not pay for it."""
+        vector = np.zeros(self.n)
+        load_compiled(element_loop, self._d, self._w, self._elem, vector, self._law_id,
+                      self._parameters, True, vector, self._none, self._scatter, self._none)
 
     def gradients(self, displacement):
         """Displacement part h (nel, nq, 2, 2) of the derivative vectors at every point."""

@@ -258,5 +258,6 @@ def problem_from_scene(scene, progress=None) -> Problem:
     loads = build_loads(model, scene)
     probes = build_probes(model, scene)
     solver = build(model, elimination, loads, scene.analysis, progress)
+    solver.prepare()  # loads (or, on a first run, compiles) the solver's code: set-up time
     return Problem(scene, model, constraints, elimination, loads, probes, solver,
                    time.perf_counter() - start)

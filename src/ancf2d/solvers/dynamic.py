@@ -55,6 +55,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import scipy.sparse.linalg as spla
 
+from .._jit import load_compiled
 from ..errors import InputError, SolverError
 from ..linalg import Factorization
 from .central_difference import advance as advance_central_difference
@@ -333,14 +334,32 @@ class DynamicProblem:
             self.model.kernel.reduction_arrays(self.elimination)
         return (t_indptr, t_indices, t_data, offset, displacement, force)
 
-    def _run_generalized_alpha(self, z, v):
-        """Generalized-α (:mod:`ancf2d.solvers.generalized_alpha`): compiled runs of steps
-        between output samples (and progress updates), sampled here."""
+    def prepare(self):
+        """Load the compiled code of the integrator (from the cache; compiled on a first run)
+        while the problem is set up, so that ``stats.wall_time_s`` is the integration alone."""
+        self.model.kernel.prepare()
+        m = self.mass.shape[0]
+        z, v = np.zeros(m), np.zeros(m)
+        before = (np.empty(m), np.empty(m))
+        clock, counters = np.zeros(5), np.zeros(4, np.int64)
+        if self.integrator == "generalized-alpha":
+            load_compiled(advance_alpha, *self._alpha_arrays(z, v), before, clock, counters,
+                          0.0)
+        elif self.integrator == "central-difference":
+            load_compiled(advance_central_difference, *self._central_arrays(z, v), before,
+                          clock, counters, 0.0)
+        else:
+            self.model.kernel.reduced_force(z, self.elimination)
+        self.stats.force_evaluations = 0
+
+    def _alpha_arrays(self, z, v):
+        """The compiled generalized-α loop's arrays for the state (z, v)."""
         am, af, gamma, beta = alpha_coefficients(self.rho_inf)
         a = self.acceleration(z, v)
         kernel, pattern = self.model.kernel, self._pattern
         storage = np.empty(int(np.prod(pattern.shape)))
-        factors = Factorization(pattern, storage)  # the effective tangent, kept across calls
+        # the effective tangent, kept across calls (its SuperLU slot lives as long as it)
+        self._factors = factors = Factorization(pattern, storage)
         arrays = (
             (*kernel.compiled_arrays(), np.zeros(kernel.nnz)),
             self._compiled_reduction(),
@@ -351,6 +370,12 @@ class DynamicProblem:
                       self.newton_tolerance, math.sqrt(self.newton_tolerance), self._extent(),
                       max(np.linalg.norm(self.load), 1e-300), self.max_newton]),
             self.load, (z, v, a))
+        return arrays
+
+    def _run_generalized_alpha(self, z, v):
+        """Generalized-α (:mod:`ancf2d.solvers.generalized_alpha`): compiled runs of steps
+        between output samples (and progress updates), sampled here."""
+        arrays = self._alpha_arrays(z, v)
 
         def failure(status, t):
             h = min(self.dt, self.t_end - t)
@@ -361,9 +386,8 @@ class DynamicProblem:
 
         self._drive(advance_alpha, arrays, z, v, failure)
 
-    def _run_central_difference(self, z, v):
-        """Central difference (:mod:`ancf2d.solvers.central_difference`), compiled between
-        the samples; the energy test of a blow-up at each sample."""
+    def _central_arrays(self, z, v):
+        """The compiled central-difference loop's arrays for the state (z, v)."""
         a = self.acceleration(z, v)
         kernel, mass_lu = self.model.kernel, self._mass_lu
         pattern = mass_lu.pattern
@@ -374,6 +398,12 @@ class DynamicProblem:
              mass_lu.storage),
             np.array([self.damping, self.dt, self.t_end]),
             self.load, (z, v, a))
+        return arrays
+
+    def _run_central_difference(self, z, v):
+        """Central difference (:mod:`ancf2d.solvers.central_difference`), compiled between
+        the samples; the energy test of a blow-up at each sample."""
+        arrays = self._central_arrays(z, v)
         scale = self._energy_scale()
 
         def failure(status, t):

@@ -177,6 +177,10 @@ class RelaxationProblem:
         self._lu = None
         self._lu_shift = None
 
+    def prepare(self):
+        """Load the compiled element loop (set-up time, not solve time)."""
+        self.model.kernel.prepare()
+
     # -- operators ---------------------------------------------------------------------------
     @property
     def mass_matrix(self):

@@ -21,7 +21,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .._jit import njit
+from .._jit import load_compiled, njit
 from ..errors import SolverError
 from ..kernel import element_loop
 from ..linalg import Factorization, factorize_storage, solve_storage
@@ -178,15 +178,10 @@ class StaticProblem:
         return self.elimination.reduce_vector(self.model.kernel.force(u) - load_factor
                                               * self.external_force)
 
-    def _newton(self, z, load_factor, reduced_load):
-        """Newton iterations at a fixed load factor (:func:`newton`, compiled). Returns (z,
-        iterations, relative residual, converged).
-
-        The residual is evaluated after every update (a force-only pass), so a converged
-        iterate costs no extra tangent.
-        """
-        kernel, pattern = self.model.kernel, self._pattern
+    def _compiled_arrays(self):
+        """The arrays of the compiled Newton loop (built once)."""
         if self._arrays is None:
+            kernel, pattern = self.model.kernel, self._pattern
             (t_indptr, t_indices, t_data, offset), displacement, force = \
                 kernel.reduction_arrays(self.elimination)
             storage = np.empty(int(np.prod(pattern.shape)))
@@ -196,6 +191,23 @@ class StaticProblem:
                 (t_indptr, t_indices, t_data, offset, displacement, force),
                 (pattern.kind_code, self._factors.key, pattern.band_rows, pattern.order,
                  *pattern.operator_arrays(), storage))
+        return self._arrays
+
+    def prepare(self):
+        """Build the compiled loop's arrays and load its code (part of the set-up, so that
+        ``stats.wall_time_s`` is the solve alone)."""
+        z = np.zeros(self.elimination.T.shape[1])
+        load_compiled(newton, *self._compiled_arrays(), self.external_force, 1.0, z,
+                      np.zeros(5))
+
+    def _newton(self, z, load_factor, reduced_load):
+        """Newton iterations at a fixed load factor (:func:`newton`, compiled). Returns (z,
+        iterations, relative residual, converged).
+
+        The residual is evaluated after every update (a force-only pass), so a converged
+        iterate costs no extra tangent.
+        """
+        self._compiled_arrays()
         settings = np.array([np.linalg.norm(reduced_load), self.tolerance,
                              self.increment_tolerance, self._extent, self.max_iterations])
         z = np.array(z, dtype=float)

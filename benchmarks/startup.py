@@ -1,0 +1,238 @@
+"""Cold start: set-up plus first solve, and the whole process, in fresh interpreters.
+
+The two problems of ``compare_exudyn.py`` (the 1222 cantilever, n = 16, 10 load steps; the
+flexible pendulum, n = 16, 1 s, dt = 1e-3), each solved once in a fresh Python process:
+
+* **ancf2d**: ``problem_from_scene`` (``stats.setup_s``: model, patterns, loading the compiled
+  code from numba's cache) and ``Problem.solve`` (``stats.wall_time_s``);
+* **Exudyn**: building the system (``compare_exudyn.build_exudyn`` / ``build_exudyn_pendulum``,
+  ``mbs.Assemble()``) and its first ``SolveStatic`` / ``SolveDynamic``; its import, like
+  ancf2d's, is outside that time;
+* **whole process**: ``ancf2d run beam.toml --json`` against a standalone Exudyn script that
+  builds, solves and prints the tip as JSON; and the floor of ancf2d's mandated stack, a process
+  that only imports numpy, numba, scipy.sparse and scikit-fem, plus ``python -c pass``.
+
+The variants run interleaved (one of each per round, ``--rounds`` rounds) so that load from
+other processes hits all alike; the table gives medians and the median of the per-round
+ratios. Bytecode is written (``PYTHONDONTWRITEBYTECODE`` is dropped for the children) and one
+untimed round runs first, so that no child compiles Python source or numba code.
+
+    python benchmarks/startup.py [--rounds 7] [--out DIR]
+"""
+
+import argparse
+import json
+import os
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+HERE = Path(__file__).resolve().parent
+
+ANCF2D_CHILD = """
+import json, sys, time
+start = time.perf_counter()
+from ancf2d import load_scene, problem_from_scene
+imported = time.perf_counter()
+problem = problem_from_scene(load_scene(sys.argv[1]))
+result = problem.solve()
+done = time.perf_counter()
+print(json.dumps({"import_s": imported - start, "setup_s": result.stats["setup_s"],
+                  "solve_s": result.stats["wall_time_s"], "total_s": done - imported}))
+"""
+
+EXUDYN_CHILD = """
+import json, sys, time, warnings
+sys.path.insert(0, sys.argv[2])
+warnings.simplefilter("ignore")
+import compare_exudyn as c  # imports ancf2d too: outside the timed part
+import exudyn as exu
+kind = sys.argv[1]
+start = time.perf_counter()
+if kind == "static":
+    sc, mbs, nodes, settings = c.build_exudyn(exu, 16, 10, 0)
+    built = time.perf_counter()
+    exu.SolveStatic(mbs, settings)
+else:
+    sc, mbs, nodes, settings = c.build_exudyn_pendulum(exu, 16, 1e-3, 0.9, 1e-8, "EigenSparse")
+    built = time.perf_counter()
+    exu.SolveDynamic(mbs, settings, solverType=exu.DynamicSolverType.GeneralizedAlpha)
+done = time.perf_counter()
+print(json.dumps({"setup_s": built - start, "solve_s": done - built, "total_s": done - start}))
+"""
+
+# The cantilever of compare_exudyn.build_exudyn (n = 16, 10 load steps, EigenSparse), standalone
+# so that the process imports Exudyn and nothing else; prints the tip like ``--json`` would.
+EXUDYN_PROCESS = """
+import json
+import exudyn as exu
+import exudyn.itemInterface as eii
+L, H, B, E, n, steps = 0.5, 0.05, 0.01, 2.0e6, 16, 10
+EA, EI = E * B * H, E * B * H**3 / 12
+sc = exu.SystemContainer()
+mbs = sc.AddSystem()
+nodes = [mbs.AddNode(eii.NodePoint2DSlope1(referenceCoordinates=[L * i / n, 0, 1, 0]))
+         for i in range(n + 1)]
+for i in range(n):
+    mbs.AddObject(eii.ObjectANCFCable2D(nodeNumbers=[nodes[i], nodes[i + 1]], length=L / n,
+                                        massPerLength=1000 * B * H, bendingStiffness=EI,
+                                        axialStiffness=EA))
+ground = mbs.AddNode(eii.NodePointGround(referenceCoordinates=[0, 0, 0]))
+gm = mbs.AddMarker(eii.MarkerNodeCoordinate(nodeNumber=ground, coordinate=0))
+for k in (0, 1, 3):
+    m = mbs.AddMarker(eii.MarkerNodeCoordinate(nodeNumber=nodes[0], coordinate=k))
+    mbs.AddObject(eii.CoordinateConstraint(markerNumbers=[gm, m]))
+tip = mbs.AddMarker(eii.MarkerNodePosition(nodeNumber=nodes[-1]))
+mbs.AddLoad(eii.LoadForceVector(markerNumber=tip, loadVector=[0, -10 * EI / L**2, 0]))
+mbs.Assemble()
+s = exu.SimulationSettings()
+s.solutionSettings.writeSolutionToFile = False
+s.staticSolver.numberOfLoadSteps = steps
+s.staticSolver.newton.relativeTolerance = s.staticSolver.newton.absoluteTolerance = 1e-10
+s.staticSolver.verboseMode = 0
+s.linearSolverType = exu.LinearSolverType.EigenSparse
+exu.SolveStatic(mbs, s)
+u = mbs.GetNodeOutput(nodes[-1], exu.OutputVariableType.Displacement)
+print(json.dumps({"tip": {"displacement": [float(u[0]), float(u[1])]}}))
+"""
+
+FLOOR = "import numpy, numba, scipy.sparse, skfem"
+
+
+def child_env():
+    env = dict(os.environ)
+    env.pop("PYTHONDONTWRITEBYTECODE", None)  # a user's interpreter writes bytecode
+    return env
+
+
+def timed(command, env):
+    """(wall seconds of the process, its stdout)."""
+    start = time.perf_counter()
+    run = subprocess.run(command, env=env, capture_output=True, text=True, check=False)
+    seconds = time.perf_counter() - start
+    if run.returncode != 0:
+        raise RuntimeError(f"{command[:3]} failed: {run.stderr[-2000:]}")
+    return seconds, run.stdout
+
+
+def have_exudyn():
+    return subprocess.run([sys.executable, "-c", "import exudyn"],
+                          capture_output=True).returncode == 0
+
+
+def variants(folder, exudyn):
+    """name -> command; the JSON-printing children report their own phases."""
+    sys.path.insert(0, str(HERE))
+    import compare_exudyn as c
+
+    beam, pendulum = folder / "beam.toml", folder / "pendulum.toml"
+    beam.write_text(c.SCENE.replace("n = 4,", "n = 16,"))
+    pendulum.write_text(c.PENDULUM)
+    py = sys.executable
+    out = {"ancf2d static": [py, "-c", ANCF2D_CHILD, str(beam)],
+           "ancf2d dynamic": [py, "-c", ANCF2D_CHILD, str(pendulum)],
+           "ancf2d run --json (process)": [py, "-m", "ancf2d", "run", str(beam), "--json"],
+           "floor: numpy+numba+scipy.sparse+skfem (process)": [py, "-c", FLOOR],
+           "python -c pass (process)": [py, "-c", "pass"]}
+    if exudyn:
+        out.update({"Exudyn static": [py, "-c", EXUDYN_CHILD, "static", str(HERE)],
+                    "Exudyn dynamic": [py, "-c", EXUDYN_CHILD, "dynamic", str(HERE)],
+                    "Exudyn script (process)": [py, "-c", EXUDYN_PROCESS]})
+    return out
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--rounds", type=int, default=7)
+    parser.add_argument("--out", type=Path, default=HERE / "results")
+    args = parser.parse_args(argv)
+    exudyn = have_exudyn()
+    if not exudyn:
+        print("Exudyn is not installed (pip install '.[bench]'): ancf2d only", file=sys.stderr)
+    env = child_env()
+    samples = {}
+    with tempfile.TemporaryDirectory() as folder:
+        commands = variants(Path(folder), exudyn)
+        for command in commands.values():  # bytecode, numba's cache: untimed
+            timed(command, env)
+        for _ in range(args.rounds):
+            for name, command in commands.items():
+                seconds, stdout = timed(command, env)
+                row = {"process_s": seconds}
+                if "(process)" not in name:
+                    row.update(json.loads(stdout))
+                elif name.startswith(("ancf2d run", "Exudyn script")):
+                    row["tip"] = json.loads(stdout)["probes" if "ancf2d" in name
+                                                    else "tip"]
+                samples.setdefault(name, []).append(row)
+    report = summarise(samples, exudyn)
+    args.out.mkdir(parents=True, exist_ok=True)
+    (args.out / "startup.json").write_text(json.dumps({"samples": samples, "summary": report},
+                                                      indent=2) + "\n")
+    print(markdown(report))
+
+
+def _median(rows, key):
+    return statistics.median(r[key] for r in rows)
+
+
+def _ratio(a, b, key_a, key_b=None):
+    """Median of the per-round ratios a/b."""
+    key_b = key_b or key_a
+    return statistics.median(x[key_a] / y[key_b] for x, y in zip(a, b, strict=True))
+
+
+def summarise(samples, exudyn):
+    report = {"cold": {}, "process": {}}
+    for kind in ("static", "dynamic"):
+        ours = samples[f"ancf2d {kind}"]
+        for row in ours:
+            row["setup_plus_solve_s"] = row["setup_s"] + row["solve_s"]
+        entry = {key: _median(ours, key) for key in ("import_s", "setup_s", "solve_s",
+                                                      "setup_plus_solve_s")}
+        if exudyn:
+            theirs = samples[f"Exudyn {kind}"]
+            entry["exudyn"] = {key: _median(theirs, key) for key in ("setup_s", "solve_s",
+                                                                      "total_s")}
+            entry["ratio"] = _ratio(ours, theirs, "setup_plus_solve_s", "total_s")
+        report["cold"][kind] = entry
+    for name, rows in samples.items():
+        if "(process)" in name:
+            report["process"][name] = _median(rows, "process_s")
+    run = samples["ancf2d run --json (process)"]
+    floor = samples["floor: numpy+numba+scipy.sparse+skfem (process)"]
+    report["process_over_floor"] = _ratio(run, floor, "process_s")
+    if exudyn:
+        report["process_ratio"] = _ratio(run, samples["Exudyn script (process)"], "process_s")
+        ours = run[0]["tip"]["tip"]["displacement"]
+        theirs = samples["Exudyn script (process)"][0]["tip"]["displacement"]
+        report["tip_difference_m"] = max(abs(a - b) for a, b in zip(ours, theirs, strict=True))
+    return report
+
+
+def markdown(report):
+    lines = ["| fresh process | ancf2d setup_s | ancf2d wall_time_s | ancf2d sum | "
+             "Exudyn build | Exudyn first solve | Exudyn sum | ratio |", "|---" * 8 + "|"]
+    for kind, e in report["cold"].items():
+        x = e.get("exudyn", {})
+        lines.append(f"| {kind} | {1e3 * e['setup_s']:.1f} ms | {1e3 * e['solve_s']:.1f} ms | "
+                     f"{1e3 * e['setup_plus_solve_s']:.1f} ms | "
+                     + (f"{1e3 * x['setup_s']:.1f} ms | {1e3 * x['solve_s']:.1f} ms | "
+                        f"{1e3 * x['total_s']:.1f} ms | {e['ratio']:.2f} |" if x else
+                        "– | – | – | – |"))
+    lines += ["", "| whole process | median, s |", "|---|---|"]
+    lines += [f"| {name.replace(' (process)', '')} | {s:.3f} |"
+              for name, s in report["process"].items()]
+    lines.append("")
+    lines.append(f"`ancf2d run` / floor: {report['process_over_floor']:.2f}"
+                 + (f"; `ancf2d run` / Exudyn script: {report['process_ratio']:.2f} (tips "
+                    f"agree to {report['tip_difference_m']:.1e} m)"
+                    if "process_ratio" in report else ""))
+    return "\n".join(lines)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,127 @@
+"""numba's cache location fallback, the first-run notice and ``ancf2d warmup``
+(:mod:`ancf2d._jit`, :mod:`ancf2d.warmup`)."""
+
+import os
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import ancf2d
+from ancf2d import _jit
+
+PACKAGE = Path(ancf2d.__file__).parent
+
+
+def _unwritable_copy(tmp_path):
+    """A copy of the package whose __pycache__ folders cannot be created (a file is in the
+    way: permissions would not stop root), and a HOME and cache home that are files too."""
+    copy = tmp_path / "site" / "ancf2d"
+    shutil.copytree(PACKAGE, copy, ignore=shutil.ignore_patterns("__pycache__", "*.nbi",
+                                                                 "*.nbc"))
+    for folder in [copy, *[p for p in copy.rglob("*") if p.is_dir()]]:
+        (folder / "__pycache__").write_text("not a folder\n")
+    blocked = tmp_path / "blocked"
+    blocked.write_text("not a folder\n")
+    temporary = tmp_path / "tmp"
+    temporary.mkdir()
+    env = {key: value for key, value in os.environ.items()
+           if not key.startswith("NUMBA_") and key not in ("PYTHONPATH",)}
+    env.update(HOME=str(blocked), XDG_CACHE_HOME=str(blocked), TMPDIR=str(temporary),
+               PYTHONPATH=str(copy.parent), PYTHONDONTWRITEBYTECODE="1")
+    return copy, temporary, env
+
+
+def test_read_only_package_and_home_cache_in_a_private_temporary_folder(tmp_path):
+    copy, temporary, env = _unwritable_copy(tmp_path)
+    code = ("import numpy as np, ancf2d, numba\n"
+            "from ancf2d.solvers.convergence import vector_norm\n"
+            "print(ancf2d.__file__)\n"
+            "print(numba.config.CACHE_DIR)\n"
+            "print(vector_norm(np.array([3.0, 4.0])))\n")
+    run = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True,
+                         timeout=300)
+    # numba alone raises "cannot cache function ...: no locator available" on the import
+    assert run.returncode == 0, run.stderr
+    file, cache_dir, norm = run.stdout.split("\n")[:3]
+    assert Path(file).parent == copy
+    assert float(norm) == 5.0
+    assert Path(cache_dir).parent == temporary
+    assert any(Path(cache_dir).rglob("*.nbi"))  # the compiled function was cached there
+    notes = [line for line in run.stderr.splitlines() if line.startswith("ancf2d:")]
+    assert len(notes) == 1 and cache_dir in notes[0]
+
+
+def test_no_writable_folder_at_all_runs_uncached(monkeypatch, capsys):
+    monkeypatch.setattr(_jit.numba.config, "CACHE_DIR", "")
+    monkeypatch.setattr(_jit, "_cache_locatable", lambda: False)
+    monkeypatch.setattr(_jit, "_private_cache_dir", lambda: None)
+    assert _jit._configure_cache() is False
+    assert "running uncached" in capsys.readouterr().err
+    monkeypatch.setattr(_jit, "CACHE", False)
+
+    @_jit.njit(cache=True)
+    def twice(x):
+        return 2.0 * x
+
+    assert twice(1.5) == 3.0
+    assert twice._cache.__class__.__name__ == "NullCache"
+
+
+def test_writable_cache_says_nothing(monkeypatch, capsys):
+    monkeypatch.setattr(_jit.numba.config, "CACHE_DIR", "")
+    assert _jit._configure_cache() is True
+    assert capsys.readouterr().err == ""
+
+
+def test_notice_once_while_compiling_and_never_for_cached_code(monkeypatch, capsys):
+    from numba import njit
+
+    monkeypatch.setattr(_jit._notice, "shown", False)
+    monkeypatch.setattr(_jit._notice, "enabled", False)
+    njit(lambda x: x + 1)(1)  # compiling without the notice switched on: silent
+    assert capsys.readouterr().err == ""
+    _jit.announce_compilation()
+    from ancf2d.solvers.convergence import vector_norm
+
+    vector_norm(np.ones(2))  # cached (or compiled already in this process): no compilation
+    assert capsys.readouterr().err == ""
+    njit(lambda x: x + 2)(1)
+    njit(lambda x: x + 3)(1)
+    err = capsys.readouterr().err
+    assert err.count("compiling the solver, first run only") == 1
+    assert err.endswith("\n") and err.count("\n") == 1
+
+
+@pytest.mark.parametrize("analysis", ["static", "relaxation", "dynamic"])
+def test_prepared_solvers_do_not_load_code_in_the_solve(analysis, monkeypatch):
+    """Loading (or compiling) the compiled loops belongs to the set-up: the solve dispatches to
+    code that is already there."""
+    from ancf2d import problem_from_scene
+    from ancf2d.warmup import scenes
+
+    scene = next(s for s in scenes() if s.analysis.type == analysis)
+    problem = problem_from_scene(scene)
+    loaded = []
+    from numba.core.dispatcher import Dispatcher
+
+    original = Dispatcher.compile
+    monkeypatch.setattr(Dispatcher, "compile",
+                        lambda self, sig: loaded.append(self.py_func.__name__)
+                        or original(self, sig))
+    result = problem.solve()
+    assert loaded == []
+    assert result.stats["setup_s"] > 0 and result.stats["wall_time_s"] > 0
+
+
+def test_warmup_command():
+    run = subprocess.run([sys.executable, "-m", "ancf2d", "warmup"], capture_output=True,
+                         text=True, timeout=600)
+    assert run.returncode == 0, run.stderr
+    lines = run.stdout.splitlines()
+    assert [line.split()[0] for line in lines] == ["static", "relaxation", "dynamic",
+                                                   "dynamic"]
+    assert "error" not in run.stderr
