@@ -125,3 +125,52 @@ def test_warmup_command():
     assert [line.split()[0] for line in lines] == ["static", "relaxation", "dynamic",
                                                    "dynamic"]
     assert "error" not in run.stderr
+
+
+class _Recorder:
+    def __init__(self):
+        self.calls = []
+
+    def __call__(self, value, note=None, force=False):
+        self.calls.append((value, note, force))
+
+
+@pytest.mark.parametrize("analysis", ["static", "relaxation"])
+def test_progress_of_statics_and_relaxation_goes_to_one(analysis):
+    from ancf2d import problem_from_scene
+    from ancf2d.warmup import scenes
+
+    scene = next(s for s in scenes() if s.analysis.type == analysis)
+    if analysis == "static":
+        scene = scene.replace("analysis.load_steps", 4)
+    recorder = _Recorder()
+    problem_from_scene(scene, progress=recorder).solve()
+    values = [value for value, _, _ in recorder.calls]
+    assert values[-1] == 1.0 and recorder.calls[-1][2]  # the end is always drawn
+    assert all(0.0 <= a <= b <= 1.0 for a, b in zip(values, values[1:], strict=False))
+    if analysis == "static":
+        assert values[:4] == pytest.approx([0.0, 0.25, 0.5, 0.75])
+        assert "Newton at load factor 0.25" in recorder.calls[0][1]
+        assert "Newton iterations" in recorder.calls[-1][1]
+    else:
+        assert len(values) >= 2 and "residual" in recorder.calls[-1][1]
+
+
+def test_progress_bar_draws_notes_on_a_terminal():
+    import io
+
+    from ancf2d.progress import ProgressBar
+
+    class Terminal(io.StringIO):
+        def isatty(self):
+            return True
+
+    stream = Terminal()
+    bar = ProgressBar(1.0, label="load factor", stream=stream)
+    bar(0.5, "3 Newton iterations", force=True)
+    bar.close()
+    text = stream.getvalue()
+    assert "load factor [" in text and " 50.0%" in text and "3 Newton iterations" in text
+    silent = io.StringIO()  # not a terminal: nothing
+    ProgressBar(1.0, stream=silent)(0.5, "x", force=True)
+    assert silent.getvalue() == ""

@@ -133,14 +133,14 @@ def _run(args):
     wants_output = bool(args.vtk or args.png or args.gif)
     if wants_output:
         _check_output_args(args, scene)
-    bar = None
-    if scene.analysis.type == "dynamic":
-        bar = ProgressBar(scene.analysis.t_end, label="t", enabled=None if not args.json else False)
+    analysis = scene.analysis.type
+    total, label = ((scene.analysis.t_end, "t") if analysis == "dynamic" else
+                    (1.0, "load factor" if analysis == "static" else "relaxation"))
+    bar = ProgressBar(total, label=label, enabled=None if not args.json else False)
     try:
         result = solve(scene, progress=bar)
     finally:
-        if bar is not None:
-            bar.close()
+        bar.close()
     results, model = result.to_json(), result.model
     state = result.trajectory if result.is_transient else result.displacement
     if args.output:

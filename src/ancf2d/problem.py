@@ -114,7 +114,8 @@ def _static(model, elimination, loads, analysis, progress):
     from .solvers.static import StaticProblem
 
     return StaticProblem(model, elimination, loads[0], load_steps=analysis.load_steps,
-                         tolerance=analysis.tolerance, max_iterations=analysis.max_iterations)
+                         tolerance=analysis.tolerance, max_iterations=analysis.max_iterations,
+                         progress=progress)
 
 
 def _relaxation(model, elimination, loads, analysis, progress):
@@ -123,7 +124,7 @@ def _relaxation(model, elimination, loads, analysis, progress):
     return RelaxationProblem(model, elimination, loads[0], tolerance=analysis.tolerance,
                              period=analysis.period, period_method=analysis.period_method,
                              max_steps=analysis.max_steps,
-                             steps_per_period=analysis.steps_per_period)
+                             steps_per_period=analysis.steps_per_period, progress=progress)
 
 
 def _dynamic(model, elimination, loads, analysis, progress):
@@ -240,7 +241,10 @@ def problem_from_scene(scene, progress=None) -> Problem:
     scene : ancf2d.scene.Scene
         From :func:`ancf2d.load_scene` or :meth:`ancf2d.Scene.from_dict`.
     progress : callable, optional
-        Transient runs call ``progress(t)`` with the simulated time (s) as they go.
+        Transient runs call ``progress(t)`` with the simulated time (s) as they go; statics
+        ``progress(load_factor, note, force=True)`` at each load step, relaxation
+        ``progress(fraction, note, force=True)`` with the fraction of the residual's decades
+        from its start to the tolerance (:class:`ancf2d.progress.ProgressBar` takes both).
 
     Raises
     ------

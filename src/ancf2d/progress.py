@@ -1,7 +1,9 @@
 """A minimal progress bar on stderr, shown only when stderr is a terminal.
 
-Long runs (transient integration) report their simulated time; with ``--json`` or when stderr
-is piped or redirected the bar stays silent, so that logs and machine-read output stay clean.
+Long runs report their progress: transient integration its simulated time, statics the load
+factor (and Newton iterations), dynamic relaxation the decades of the residual; with ``--json``
+or when stderr is piped or redirected the bar stays silent, so that logs and machine-read output
+stay clean.
 """
 
 import sys
@@ -30,19 +32,21 @@ class ProgressBar:
         self._last = 0.0
         self._start = time.perf_counter()
 
-    def __call__(self, value):
-        """Report the current value; draws at most every ``interval`` seconds."""
+    def __call__(self, value, note=None, force=False):
+        """Report the current value (and a ``note`` after the bar, e.g. Newton iterations);
+        draws at most every ``interval`` seconds unless ``force``."""
         if not self.enabled:
             return
         now = time.perf_counter()
-        if now - self._last < self.interval and value < self.total:
+        if now - self._last < self.interval and value < self.total and not force:
             return
         self._last = now
         fraction = min(max(value / self.total, 0.0), 1.0)
         filled = int(round(fraction * self.width))
         bar = "#" * filled + "-" * (self.width - filled)
         self.stream.write(f"\r{self.label} [{bar}] {100 * fraction:5.1f}% "
-                          f"({value:.4g}/{self.total:.4g}, {now - self._start:.1f} s)")
+                          f"({value:.4g}/{self.total:.4g}, {now - self._start:.1f} s)"
+                          + (f" {note}" if note else "") + "\033[K")
         self.stream.flush()
 
     def close(self):

@@ -148,11 +148,15 @@ class RelaxationProblem:
     density : float, optional
         Mass density, kg/m³; default the material's, or 1 kg/m³ when it has none (the static
         solution does not depend on it).
+    progress : callable, optional
+        ``progress(fraction, note, force=...)`` after each pseudo-time step: the fraction of
+        the decades from the first step's residual down to the tolerance
+        (:class:`ancf2d.progress.ProgressBar`).
     """
 
     def __init__(self, model, elimination, external_force, tolerance=1e-10, period=None,
                  period_method="eigen", max_steps=10000, steps_per_period=20,
-                 max_iterations=25, density=None):
+                 max_iterations=25, density=None, progress=None):
         if period_method not in PERIOD_METHODS:
             raise ValueError(f"period_method must be one of {PERIOD_METHODS}")
         if period is not None and not period > 0:
@@ -170,6 +174,8 @@ class RelaxationProblem:
             density = model.material.density if model.material.density is not None else 1.0
         self.density = float(density)
         self.stats = RelaxationStats()
+        self.progress = progress  # progress(fraction of the residual's decades, note)
+        self._progress_shown = 0.0
         self.displacement = None  # the last converged state, also after a failure
         self._Tt = elimination.T.T.tocsr()
         self._reduced_load = self._Tt @ self.external_force
@@ -180,6 +186,16 @@ class RelaxationProblem:
     def prepare(self):
         """Load the compiled element loop (set-up time, not solve time)."""
         self.model.kernel.prepare()
+
+    def _report(self, first, relative, moving):
+        """The progress bar: decades of max(residual, damping force) from the first step's
+        residual down to the tolerance."""
+        now = max(relative, moving, self.tolerance)
+        span = math.log10(max(first, 10.0 * self.tolerance) / self.tolerance)
+        fraction = min(max(1.0 - math.log10(now / self.tolerance) / span, 0.0), 1.0)
+        fraction = self._progress_shown = max(fraction, self._progress_shown)  # never back
+        self.progress(fraction, f"{self.stats.pseudo_time_steps} steps, residual "
+                                f"{relative:.2e}", force=fraction == 1.0)
 
     # -- operators ---------------------------------------------------------------------------
     @property
@@ -396,6 +412,9 @@ class RelaxationProblem:
             moving = damping * float(np.linalg.norm(mass @ v)) / scale
             stats.relative_residual, stats.pseudo_time_s = relative, t
             stats.history.append((t, relative, moving))
+            if self.progress is not None:
+                self._report(stats.history[0][1] if stats.history else relative, relative,
+                             moving)
             if relative <= self.tolerance and moving <= self.tolerance:
                 stats.wall_time_s = time.perf_counter() - start
                 return self.displacement

@@ -152,10 +152,13 @@ class StaticProblem:
         Newton iterations per load step before the step is cut back.
     min_step : float
         Smallest load increment, as a fraction of the initial increment, before giving up.
+    progress : callable, optional
+        ``progress(load_factor, note, force=True)`` before each load step and at the end
+        (:class:`ancf2d.progress.ProgressBar`).
     """
 
     def __init__(self, model, elimination, external_force, load_steps=10, tolerance=1e-10,
-                 max_iterations=25, min_step=1e-4, increment_tolerance=None):
+                 max_iterations=25, min_step=1e-4, increment_tolerance=None, progress=None):
         self.model = model
         self.elimination = elimination
         self.external_force = np.asarray(external_force, float)
@@ -168,6 +171,7 @@ class StaticProblem:
         self.increment_tolerance = (increment_tolerance if increment_tolerance is not None
                                     else max(np.sqrt(self.tolerance), 1e-12) * extent)
         self.stats = StaticStats()
+        self.progress = progress  # progress(load factor, note) before and after each step
         self.load_factor = 0.0  # the last converged load factor
         self._pattern = model.kernel.reduced_pattern(elimination)
         self._arrays = None
@@ -243,6 +247,7 @@ class StaticProblem:
         easy = 0
         while load < 1.0 - 1e-14:
             step = min(step, 1.0 - load)
+            self._report(load, f"Newton at load factor {load + step:.4g}")
             trial, iterations, norm, ok = self._newton(z, load + step, reduced_load)
             if ok:
                 z, load = trial, load + step
@@ -263,5 +268,12 @@ class StaticProblem:
                     f"increment of {2 * step:.3g}; last converged load factor {load:.6g} "
                     f"after {self.stats.load_steps} load steps",
                     load_factor=load, displacement=elim.expand(z))
+        self._report(1.0, "")
         self.stats.wall_time_s = time.perf_counter() - start
         return elim.expand(z)
+
+    def _report(self, load, note):
+        if self.progress is not None:
+            stats = self.stats
+            self.progress(load, f"{stats.load_steps} steps, {stats.newton_iterations} Newton "
+                                f"iterations{'; ' + note if note else ''}", force=True)
