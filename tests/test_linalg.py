@@ -67,3 +67,27 @@ def test_sparse_slots_are_released(clamped_plate):
     assert len(linalg._SPARSE_SLOTS) == before + 1
     del factorization
     assert len(linalg._SPARSE_SLOTS) == before
+
+
+@pytest.mark.parametrize("support", ["clamp", "pin off the nodes"])
+def test_csr_storage_is_the_reduced_matrix(clamped_plate, support):
+    """The csr storage holds Tᵀ K T entry for entry: for a selection T (a clamp on nodes, whose
+    triplets are already in CSR order and skip the sort) and for a general T (a pin at a point
+    inside a cell couples the coordinates of the cell)."""
+    from ancf2d.constraints import point_rows
+
+    model, elimination, data, dense = clamped_plate
+    if support != "clamp":
+        constraints = Constraints(model.n)
+        constraints.add(boundary_rows(model, "left", "clamp"), "clamp")
+        constraints.add(point_rows(model, (0.6, 0.15), "pin"), "pin")
+        elimination = eliminate_constraints(constraints.matrix, np.zeros(len(constraints)),
+                                            model.n)
+        dense = elimination.reduce_matrix(sp.csr_matrix(
+            (data, model.kernel._indices, model.kernel._indptr),
+            shape=(model.n, model.n))).toarray()
+    pattern = ReducedPattern(model.kernel._indptr, model.kernel._indices, elimination.T,
+                             band_flops=0.0)
+    reduced = pattern.as_sparse(pattern.reduce(data))
+    assert reduced.has_canonical_format
+    assert np.allclose(reduced.toarray(), dense, rtol=0, atol=1e-12 * np.abs(dense).max())

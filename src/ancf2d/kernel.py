@@ -145,6 +145,39 @@ def affine_residual_loop(derivatives, weights, elements, law, parameters, z0, in
     return np.sqrt(norm)
 
 
+def _vector_pattern(elements, n_scalar):
+    """CSR pattern (indptr, indices) of the element coupling of the 2 n_scalar coordinates and
+    the map ``scatter[e, k]`` of entry k of element e's matrix (row-major over (a, c), (b, d))
+    into its data.
+
+    The pattern is found among the scalar DOF (np.unique on nel nb² keys, a quarter of the
+    coordinate pairs) and spread to the 2 x 2 blocks: row 2 a + c holds the columns 2 b + d of
+    the scalar row a in order, so the position of (2 a + c, 2 b + d) is
+    indptr[2 a + c] + 2 (position of b in scalar row a) + d.
+    """
+    nel, nb = elements.shape
+    key, inverse = np.unique((elements[:, :, None] * n_scalar + elements[:, None, :]).ravel(),
+                             return_inverse=True)
+    scalar_rows, scalar_cols = np.divmod(key, n_scalar)
+    scalar_indptr = np.searchsorted(scalar_rows, np.arange(n_scalar + 1))
+    counts = np.diff(scalar_indptr)
+    indptr = np.zeros(2 * n_scalar + 1, np.int64)
+    indptr[1:] = np.cumsum(np.repeat(2 * counts, 2))
+    indices = np.empty(indptr[-1], np.int32)
+    # row 2a + c: the 2 counts[a] columns (2b, 2b + 1) for b in scalar row a
+    within = np.arange(len(key)) - scalar_indptr[scalar_rows]  # position of b in its row
+    for c in range(2):
+        start = indptr[2 * scalar_rows + c] + 2 * within
+        indices[start] = 2 * scalar_cols
+        indices[start + 1] = 2 * scalar_cols + 1
+    position = (inverse - scalar_indptr[scalar_rows[inverse]]).reshape(nel, nb, nb)  # (e, a, b)
+    row_a = elements[:, :, None, None, None] * 2 + np.arange(2)[None, None, :, None, None]
+    scatter = (indptr[row_a] + 2 * position[:, :, None, :, None]
+               + np.arange(2)[None, None, None, None, :])  # (e, a, c, b, d)
+    return indptr, indices, np.ascontiguousarray(scatter.reshape(nel, 4 * nb * nb),
+                                                 dtype=np.int64)
+
+
 class ElasticKernel:
     """Elastic energy, force and tangent of one mesh for one law.
 
@@ -175,15 +208,8 @@ class ElasticKernel:
         self._d = np.ascontiguousarray(derivatives, dtype=float)
         self._w = np.ascontiguousarray(weights, dtype=float)
         self._law_id, self._parameters = law.law_id, law.parameters
-        vector_dofs = (2 * self._elem[:, :, None] + np.arange(2)).reshape(nel, 2 * nb)
-        self._rows = np.repeat(vector_dofs, 2 * nb, axis=1).ravel()
-        self._cols = np.tile(vector_dofs, (1, 2 * nb)).ravel()
-        key, inverse = np.unique(self._rows * self.n + self._cols, return_inverse=True)
-        rows, cols = np.divmod(key, self.n)
-        self._indptr = np.searchsorted(rows, np.arange(self.n + 1))
-        self._indices = cols.astype(np.int32)
-        self._nnz = len(key)
-        self._scatter = inverse.reshape(nel, 4 * nb * nb).astype(np.int64)
+        self._indptr, self._indices, self._scatter = _vector_pattern(self._elem, n_scalar)
+        self._nnz = len(self._indices)
         self._no_scatter = np.zeros((1, 1), np.int64)
         self._none = np.zeros(1)
         self._patterns = {}

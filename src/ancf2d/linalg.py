@@ -235,7 +235,15 @@ class ReducedPattern:
         rows, cols, source, weight = _reduction_triplets(
             indptr.astype(np.int64), indices.astype(np.int64), T.indptr.astype(np.int64),
             T.indices.astype(np.int64), T.data.astype(float))
-        graph = sp.csr_matrix((np.ones(len(rows)), (rows, cols)), shape=(m, m))
+        key = rows * m + cols
+        # already in CSR order without repeats (T a selection that keeps the order of the
+        # coordinates, as for supports on nodes): no sorting needed below
+        in_order = len(key) > 0 and bool(np.all(key[1:] > key[:-1]))
+        if in_order:
+            graph = sp.csr_matrix((np.ones(len(rows)), cols, np.searchsorted(rows, np.arange(
+                m + 1))), shape=(m, m))
+        else:
+            graph = sp.csr_matrix((np.ones(len(rows)), (rows, cols)), shape=(m, m))
         order = reverse_cuthill_mckee(graph, symmetric_mode=True)
         position = np.empty(m, np.int64)
         position[order] = np.arange(m)
@@ -249,7 +257,10 @@ class ReducedPattern:
             targets = ((pr - pc) * m + pc)[lower]
             source, weight = source[lower], weight[lower]
         else:
-            key, targets = np.unique(rows * m + cols, return_inverse=True)
+            if in_order:  # each entry is its own target
+                targets = None
+            else:
+                key, targets = np.unique(key, return_inverse=True)
             csr_rows, csr_cols = np.divmod(key, m)
             self.indptr = np.searchsorted(csr_rows, np.arange(m + 1))
             self.indices = csr_cols.astype(np.int32)
@@ -258,8 +269,12 @@ class ReducedPattern:
         self.kind_code = BANDED if self.kind == "banded" else SPARSE
         self.band_rows = self.shape[0] if self.kind == "banded" else 1
         self.order = np.ascontiguousarray(self.order, dtype=np.int64)
-        self._operator = sp.csr_matrix((weight, (targets, source)),
-                                       shape=(int(np.prod(self.shape)), len(indices)))
+        shape = (int(np.prod(self.shape)), len(indices))
+        if targets is None:  # one source entry per storage entry, in order
+            self._operator = sp.csr_matrix((weight, source, np.arange(len(source) + 1)),
+                                           shape=shape)
+        else:
+            self._operator = sp.csr_matrix((weight, (targets, source)), shape=shape)
 
     def reduce(self, data):
         """Storage of Tᵀ A T from the CSR data of A (in the kernel's pattern)."""
