@@ -91,3 +91,68 @@ def test_csr_storage_is_the_reduced_matrix(clamped_plate, support):
     reduced = pattern.as_sparse(pattern.reduce(data))
     assert reduced.has_canonical_format
     assert np.allclose(reduced.toarray(), dense, rtol=0, atol=1e-12 * np.abs(dense).max())
+
+
+def _laplacian(k, shift=0.0):
+    """The 5-point Laplacian on k x k points (positive definite), shifted by ``shift`` I."""
+    line = sp.diags([np.full(k - 1, -1.0), np.full(k, 2.0), np.full(k - 1, -1.0)], [-1, 0, 1])
+    return sp.csc_matrix(sp.kronsum(line, line) + shift * sp.eye(k * k))
+
+
+@pytest.mark.parametrize("shift, positive_definite", [(0.0, True), (-0.5, False)])
+def test_cholmod_backend_where_positive_definite_superlu_otherwise(monkeypatch, capfd, shift,
+                                                                   positive_definite):
+    pytest.importorskip("sksparse_minimal")
+    from ancf2d import linalg, sparse_backends
+
+    matrix = _laplacian(80, shift)  # 6400 unknowns: CHOLMOD's size under "auto"
+    csr = sp.csr_matrix(matrix)
+    slot_key = next(linalg._slot_keys)
+    linalg._SPARSE_SLOTS[slot_key] = linalg._SparseSlot(csr.indptr, csr.indices, csr.shape[0])
+    try:
+        rhs = np.random.default_rng(1).standard_normal(csr.shape[0])
+        for choice in ("auto", "superlu"):
+            monkeypatch.setenv("ANCF2D_SPARSE_SOLVER", choice)
+            assert linalg._sparse_factorize(slot_key, csr.data.copy())
+            used = type(linalg._SPARSE_SLOTS[slot_key].lu).__name__
+            assert used == ("_Cholesky" if choice == "auto" and positive_definite
+                            else "SuperLU")
+            x = linalg._sparse_solve(slot_key, rhs)
+            assert np.linalg.norm(matrix @ x - rhs) < 1e-10 * np.linalg.norm(rhs)
+        assert sparse_backends.backend() == "superlu"  # the variable still says superlu
+    finally:
+        linalg._SPARSE_SLOTS.pop(slot_key)
+    out, err = capfd.readouterr()
+    assert out == ""  # CHOLMOD's "not positive definite" printf does not reach stdout
+
+
+def test_small_matrices_stay_with_superlu_under_auto(monkeypatch):
+    pytest.importorskip("sksparse_minimal")
+    from ancf2d import sparse_backends
+
+    monkeypatch.setenv("ANCF2D_SPARSE_SOLVER", "auto")
+    assert sparse_backends.cholesky(_laplacian(20)) is None
+    monkeypatch.setenv("ANCF2D_SPARSE_SOLVER", "cholmod")
+    assert sparse_backends.cholesky(_laplacian(20)) is not None
+
+
+def test_static_solve_is_the_same_with_either_sparse_backend(monkeypatch):
+    pytest.importorskip("sksparse_minimal")
+    from ancf2d import Scene, problem_from_scene
+
+    scene = Scene.from_dict({
+        "mesh": {"element": "2432", "rectangle": {"length": 0.5, "height": 0.05, "nx": 16,
+                                                  "ny": 8}},
+        "material": {"E": 2.0e6, "nu": 0.3, "thickness": 0.01},
+        "support": [{"on": "left", "fix": "clamp"}],
+        "load": [{"at": [0.5, 0.0], "force": [0.0, -0.0125]}],
+        "analysis": {"type": "static", "load_steps": 1, "tolerance": 1e-10},
+        "probes": {"tip": [0.5, 0.025]}})
+    tips = {}
+    for choice in ("cholmod", "superlu"):
+        monkeypatch.setenv("ANCF2D_SPARSE_SOLVER", choice)
+        problem = problem_from_scene(scene)
+        assert problem.solver._pattern.kind == "csr"
+        result = problem.solve()
+        tips[choice] = np.asarray(result.probes["tip"].displacement)
+    assert np.allclose(tips["cholmod"], tips["superlu"], rtol=1e-9, atol=0)

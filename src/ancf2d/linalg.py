@@ -107,12 +107,18 @@ _slot_keys = itertools.count(1)
 
 
 def _sparse_factorize(key, data):
-    """Object-mode callback: SuperLU of the csr storage ``data`` into slot ``key``."""
+    """Object-mode callback: SuperLU of the csr storage ``data`` into slot ``key`` (CHOLMOD
+    first where it is installed and the matrix positive definite, :mod:`.sparse_backends`)."""
     import scipy.sparse.linalg as spla
+
+    from .sparse_backends import cholesky
 
     slot = _SPARSE_SLOTS[key]
     matrix = sp.csc_matrix(sp.csr_matrix((data, slot.indices, slot.indptr),
                                          shape=(slot.size, slot.size)))
+    slot.lu = cholesky(matrix)
+    if slot.lu is not None:
+        return True
     try:
         slot.lu = spla.splu(matrix, permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0,
                             options={"SymmetricMode": True})
