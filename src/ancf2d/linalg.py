@@ -157,6 +157,31 @@ def solve_storage(kind, key, storage, band_rows, order, rhs):
     return x
 
 
+_sparse_calls_ready = False
+
+
+def _warm_sparse_calls():
+    """Run the object-mode SuperLU calls once on a 1 x 1 matrix.
+
+    numba compiles object-mode blocks at their first call in every process, cache or not; the
+    first one also starts numba's compiler (~0.5-1 s here). Done while a ``csr`` pattern is
+    built, that is set-up time; each compiled loop's own blocks still compile at their first
+    call (~0.1 s).
+    """
+    global _sparse_calls_ready
+    if _sparse_calls_ready:
+        return
+    key = next(_slot_keys)
+    _SPARSE_SLOTS[key] = _SparseSlot(np.array([0, 1]), np.array([0], np.int32), 1)
+    try:
+        storage = np.ones(1)
+        factorize_storage(SPARSE, key, storage, 1)
+        solve_storage(SPARSE, key, storage, 1, np.zeros(0, np.int64), np.ones(1))
+    finally:
+        _SPARSE_SLOTS.pop(key, None)
+    _sparse_calls_ready = True
+
+
 class Factorization:
     """A factorised reduced matrix of a :class:`ReducedPattern`; ``solve(rhs)``.
 
@@ -273,6 +298,8 @@ class ReducedPattern:
             self.shape = (len(key),)
             self.order, self.band = np.zeros(0, np.int64), 0
         self.kind_code = BANDED if self.kind == "banded" else SPARSE
+        if self.kind_code == SPARSE:
+            _warm_sparse_calls()
         self.band_rows = self.shape[0] if self.kind == "banded" else 1
         self.order = np.ascontiguousarray(self.order, dtype=np.int64)
         shape = (int(np.prod(self.shape)), len(indices))
