@@ -2,8 +2,8 @@
 
 from .acm_quad import ElementQuadACM
 from .hermite_beam import ElementLineHermiteExact
-from .registry import ELEMENTS, ElementFamily, get_element
+from .registry import ELEMENTS, ElementFamily, families, get_element
 from .specht_tri import ElementTriSpecht
 
 __all__ = ["ELEMENTS", "ElementFamily", "ElementLineHermiteExact", "ElementQuadACM",
-           "ElementTriSpecht", "get_element"]
+           "ElementTriSpecht", "families", "get_element"]

@@ -22,7 +22,7 @@ The nonlinear (Green-Lagrange) terms are of higher degree and are integrated by 
 """
 
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 from skfem.element import Element, ElementQuad1, ElementTriP1
 
@@ -52,6 +52,16 @@ class ElementFamily:
         ``"plane"`` (plane-stress continuum) or ``"beam"`` (thin beam, axial + bending).
     description : str
         One line for people.
+    order_band : (float, float)
+        The band of observed convergence orders of a probe displacement under mesh halving
+        that ``ancf2d advise`` trusts (the upper end: the order of a smooth field; the lower
+        end 1 admits a clamp's corner singularity, not a locking element's slow start).
+    base_aspect : float or None
+        Largest cell aspect ratio of the coarsest strip mesh that ``ancf2d advise`` starts a
+        refinement from: long cells for families with slopes (they bend without locking),
+        near-square ones for the position-only families; ``None`` for the beam.
+    marker, color : str
+        Chart style (matplotlib marker and colour) of the family in every figure.
     """
 
     code: str
@@ -61,6 +71,10 @@ class ElementFamily:
     has_slopes: bool
     kind: str
     description: str
+    order_band: tuple[float, float] = (1.0, 4.5)
+    base_aspect: float | None = None
+    marker: str = "x"
+    color: str = "k"
 
     @property
     def nodal_coordinates(self) -> int:
@@ -83,6 +97,24 @@ ELEMENTS = {
                       "2-node planar ANCF thin beam, position and axial slope (8 DOF)"),
     )
 }
+
+
+#: The facts that studies and ``ancf2d advise`` use, by code (see :class:`ElementFamily`).
+_STUDY_FACTS = {
+    "2432": {"order_band": (1.0, 4.5), "base_aspect": 8.0, "marker": "o", "color": "C0"},
+    "2332": {"order_band": (1.0, 4.5), "base_aspect": 8.0, "marker": "^", "color": "C1"},
+    "2412": {"order_band": (1.0, 2.5), "base_aspect": 2.0, "marker": "s", "color": "C2"},
+    "2312": {"order_band": (1.0, 2.5), "base_aspect": 2.0, "marker": "v", "color": "C3"},
+    "1222": {"order_band": (1.0, 4.5), "base_aspect": None, "marker": "D", "color": "C4"},
+}
+ELEMENTS = {code: replace(family, **_STUDY_FACTS.get(code, {}))
+            for code, family in ELEMENTS.items()}
+
+
+def families(kind=None) -> tuple[str, ...]:
+    """The element codes, in the registry's order; only those of ``kind`` (``"plane"`` or
+    ``"beam"``) if given."""
+    return tuple(code for code, family in ELEMENTS.items() if kind is None or family.kind == kind)
 
 
 def get_element(code) -> ElementFamily:
