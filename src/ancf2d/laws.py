@@ -13,14 +13,24 @@ the exact undeformed value (the identity for a plane body, (e_x, 0) for a straig
 form the strains from h without cancellation: E = (h + hᵀ + h hᵀ)/2 rather than (g gᵀ - I)/2.
 With positions of order 1 m and strains of 1e-6 the difference is many digits of the force.
 
-Each law is one compiled point function (numba), ``point(h, parameters, first, second) -> W``,
-used by the kernel's element loop; the classes wrap it for arrays of points.
+The strains, the plane-stress 2nd Piola-Kirchhoff stress and the beam's axis measures come
+from :mod:`ancf2d.kinematics` (its compiled ``*_point`` functions); a law adds its energy and
+derivatives. Each law is one compiled point function (numba),
+``point(h, parameters, first, second) -> W``, used by the kernel's element loop; the classes
+wrap it for arrays of points.
 """
 
 from dataclasses import dataclass
 
 import numpy as np
 from numba import njit
+
+from .kinematics import (
+    beam_axis_point,
+    green_lagrange_point,
+    plane_stress_moduli_point,
+    second_piola_kirchhoff_point,
+)
 
 PLANE_STRESS, THIN_BEAM = 0, 1
 
@@ -29,15 +39,10 @@ PLANE_STRESS, THIN_BEAM = 0, 1
 def plane_stress_point(h, parameters, first, second, with_second):
     """Plane-stress St. Venant-Kirchhoff at one point; fills ∂W/∂g (and ∂²W/∂g∂g if
     ``with_second``), returns W."""
-    young, nu = parameters[0], parameters[1]
-    c = young / (1.0 - nu * nu)
-    shear = 0.5 * c * (1.0 - nu)
-    e11 = h[0, 0] + 0.5 * (h[0, 0] * h[0, 0] + h[0, 1] * h[0, 1])
-    e22 = h[1, 1] + 0.5 * (h[1, 0] * h[1, 0] + h[1, 1] * h[1, 1])
-    e12 = 0.5 * (h[0, 1] + h[1, 0] + h[0, 0] * h[1, 0] + h[0, 1] * h[1, 1])
-    s11 = c * (e11 + nu * e22)
-    s22 = c * (e22 + nu * e11)
-    s12 = 2.0 * shear * e12
+    nu = parameters[1]
+    c, shear = plane_stress_moduli_point(parameters[0], nu)
+    e11, e22, e12 = green_lagrange_point(h[0, 0], h[0, 1], h[1, 0], h[1, 1])
+    s11, s22, s12 = second_piola_kirchhoff_point(e11, e22, e12, c, nu, shear)
     g10, g11 = 1.0 + h[0, 0], h[0, 1]  # g_1 = r_x
     g20, g21 = h[1, 0], 1.0 + h[1, 1]  # g_2 = r_y
     first[0, 0] = s11 * g10 + s12 * g20
@@ -69,11 +74,7 @@ def thin_beam_point(h, parameters, first, second, with_second):
     ea, ei = parameters[0], parameters[1]
     a0, a1 = 1.0 + h[0, 0], h[0, 1]  # r'
     b0, b1 = h[1, 0], h[1, 1]  # r''
-    gg = a0 * a0 + a1 * a1
-    norm = np.sqrt(gg)
-    eps = (2.0 * h[0, 0] + h[0, 0] * h[0, 0] + h[0, 1] * h[0, 1]) / (norm + 1.0)
-    cross = a0 * b1 - a1 * b0
-    kappa = cross / gg
+    gg, norm, eps, cross, kappa = beam_axis_point(h[0, 0], h[0, 1], b0, b1)
     t = (a0 / norm, a1 / norm)
     a = (a0, a1)
     jb = (-b1, b0)  # J b, J the rotation by +90°

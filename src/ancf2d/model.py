@@ -19,6 +19,7 @@ from skfem import BilinearForm, CellBasis, FacetBasis, LinearForm
 from .elements.registry import ElementFamily
 from .errors import InputError
 from .kernel import ElasticKernel
+from .kinematics import director_offset
 from .laws import PlaneStressStVenantKirchhoff, ThinBeam
 
 _J = np.array([[0.0, -1.0], [1.0, 0.0]])
@@ -287,8 +288,8 @@ class Model:
         result = self.shape_matrix(points, key=key) @ u
         if self.is_beam:
             slope = self.shape_matrix(points, derivative=0, key=key) @ u + (1.0, 0.0)
-            normal = slope @ _J.T / np.linalg.norm(slope, axis=1)[:, None]
-            result = result + points[:, 1:2] * (normal - (0.0, 1.0))
+            result = result + np.column_stack(director_offset(slope[:, 0], slope[:, 1],
+                                                              points[:, 1]))
         return result
 
     # -- rigid-body motions --------------------------------------------------------------------

@@ -46,6 +46,17 @@ import numpy as np
 from skfem import CellBasis
 
 from ..errors import InputError
+from ..kinematics import (
+    beam_axis,
+    beam_fibre_stress,
+    cauchy_stress,
+    director_offset,
+    fibre_stretch,
+    green_lagrange,
+    plane_stress_moduli,
+    second_piola_kirchhoff,
+    von_mises,
+)
 
 #: Point-data arrays written to every file, with their units.
 FIELDS = {
@@ -56,9 +67,6 @@ FIELDS = {
     "cauchy_stress": "Pa",
     "von_mises": "Pa",
 }
-
-_J = np.array([[0.0, -1.0], [1.0, 0.0]])
-
 
 def _quad_lattice(k):
     s = np.linspace(0.0, 1.0, k + 1)
@@ -157,8 +165,7 @@ class Subdivision:
         else:
             disp, strain, pk2, cauchy = self._plane_fields(displacement, material.young,
                                                            material.poisson)
-        sxx, syy, sxy = cauchy
-        von_mises = np.sqrt(np.maximum(sxx**2 - sxx * syy + syy**2 + 3.0 * sxy**2, 0.0))
+        von_mises_stress = von_mises(*cauchy)
 
         def columns(parts):
             return np.column_stack([np.ravel(p) for p in parts])
@@ -170,7 +177,7 @@ class Subdivision:
             "green_lagrange_strain": columns(strain),
             "second_piola_kirchhoff": columns(pk2),
             "cauchy_stress": columns(cauchy),
-            "von_mises": von_mises.ravel(),
+            "von_mises": von_mises_stress.ravel(),
         }
 
     def _plane_fields(self, displacement, young, nu):
@@ -178,47 +185,29 @@ class Subdivision:
         # h[i, c] = ∂u_c/∂X_i
         h00, h10 = ux.grad[0], ux.grad[1]
         h01, h11 = uy.grad[0], uy.grad[1]
-        exx = h00 + 0.5 * (h00 * h00 + h01 * h01)
-        eyy = h11 + 0.5 * (h10 * h10 + h11 * h11)
-        exy = 0.5 * (h01 + h10 + h00 * h10 + h01 * h11)
-        c = young / (1.0 - nu * nu)
-        sxx = c * (exx + nu * eyy)
-        syy = c * (eyy + nu * exx)
-        sxy = c * (1.0 - nu) * exy
-        # F[c, i] = δ_ci + ∂u_c/∂X_i
-        f00, f01, f10, f11 = 1.0 + h00, h10, h01, 1.0 + h11
-        det = f00 * f11 - f01 * f10
-        # σ = F S Fᵀ / det F
-        a00 = f00 * sxx + f01 * sxy
-        a01 = f00 * sxy + f01 * syy
-        a10 = f10 * sxx + f11 * sxy
-        a11 = f10 * sxy + f11 * syy
-        cxx = (a00 * f00 + a01 * f01) / det
-        cyy = (a10 * f10 + a11 * f11) / det
-        cxy = (a00 * f10 + a01 * f11) / det
+        exx, eyy, exy = green_lagrange(h00, h01, h10, h11)
+        c, shear = plane_stress_moduli(young, nu)
+        sxx, syy, sxy = second_piola_kirchhoff(exx, eyy, exy, c, nu, shear)
+        cxx, cyy, cxy = cauchy_stress(h00, h01, h10, h11, sxx, syy, sxy)
         disp = (np.asarray(ux), np.asarray(uy))
         return disp, (exx, eyy, exy), (sxx, syy, sxy), (cxx, cyy, cxy)
 
     def _beam_fields(self, displacement, young):
         ux, uy = self._interpolate(displacement)
-        slope = np.stack([1.0 + ux.grad[0], uy.grad[0]])  # r', (2, nel, k+1)
-        second = np.stack([ux.hess[0, 0], uy.hess[0, 0]])  # r''
-        length = np.linalg.norm(slope, axis=0)
-        normal = np.einsum("ab,b...->a...", _J, slope) / length
-        kappa = (slope[0] * second[1] - slope[1] * second[0]) / length**2
+        # h = (r' - e_x, r''), (nel, k+1) each
+        h00, h01, h10, h11 = ux.grad[0], uy.grad[0], ux.hess[0, 0], uy.hess[0, 0]
+        _, length, _, _, kappa = beam_axis(h00, h01, h10, h11)
 
         def faces(a):  # (…, nel, k+1) -> (…, nel, 2 (k+1)): the lower and the upper face
             return np.concatenate([a, a], axis=-1)
 
         y = self._y
         # r(x) + y n(x) - (x, y): u(x) + y (n - e_y)
-        disp = (faces(np.asarray(ux)) + y * faces(normal[0]),
-                faces(np.asarray(uy)) + y * (faces(normal[1]) - 1.0))
-        stretch = faces(length) - y * faces(kappa)
-        exx = 0.5 * (stretch**2 - 1.0)
+        dx, dy = director_offset(faces(1.0 + h00), faces(h01), y)
+        disp = (faces(np.asarray(ux)) + dx, faces(np.asarray(uy)) + dy)
+        exx, sxx, cxx = beam_fibre_stress(fibre_stretch(faces(length), faces(kappa), y), young)
         zero = np.zeros_like(exx)
-        sxx = young * (stretch - 1.0) / stretch
-        return disp, (exx, zero, zero), (sxx, zero, zero), (young * (stretch - 1.0), zero, zero)
+        return disp, (exx, zero, zero), (sxx, zero, zero), (cxx, zero, zero)
 
     def state(self, displacement):
         """Deformed points (npoints, 3) and the point data of the displacement u."""

@@ -56,6 +56,7 @@ import numpy as np
 import scipy.sparse.linalg as spla
 
 from ..errors import InputError, SolverError
+from ..kinematics import beam_axis, deformation_jacobian
 from ..linalg import Factorization
 from .central_difference import advance as advance_central_difference
 from .generalized_alpha import (
@@ -218,10 +219,10 @@ class DynamicProblem:
         element turned inside out (or a beam folded onto itself), and the run has lost its
         physical meaning."""
         h = self.model.kernel.gradients(u)
+        rows = (h[..., 0, 0], h[..., 0, 1], h[..., 1, 0], h[..., 1, 1])
         if self.model.is_beam:
-            return float(np.min(np.hypot(1.0 + h[..., 0, 0], h[..., 0, 1])))
-        return float(np.min((1.0 + h[..., 0, 0]) * (1.0 + h[..., 1, 1])
-                            - h[..., 0, 1] * h[..., 1, 0]))
+            return float(np.min(beam_axis(*rows)[1]))
+        return float(np.min(deformation_jacobian(*rows)))
 
     def _dissipated_over(self, dense, t0, t1):
         """∫ α vᵀ M_r v dt over [t0, t1] of a dense output y(t) = (z, v), by Simpson's rule."""
