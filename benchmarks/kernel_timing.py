@@ -62,7 +62,7 @@ def main(argv=None):
           f"{'tangent s':>10} {'Newton it. s':>13}")
     for code in ("2432", "2332"):
         for nx, ny in SIZES.values():
-            if code == "2332":
+            if get_element(code).cell == "tri":
                 nx //= 2  # two triangles per quad
             nel, dofs, force, tangent, newton = measure(code, nx, ny, args.repeat)
             print(f"{code:>7} {nel:>6} {dofs:>7} {1e6 * force / nel:12.2f} "

@@ -67,6 +67,7 @@ from scipy.integrate import solve_ivp
 from scipy.optimize import brentq
 
 from ancf2d.build import build_dynamic
+from ancf2d.kinematics import deformation_jacobian
 from ancf2d.results import write_json_atomic
 from ancf2d.scene import load_scene
 from ancf2d.solvers.dynamic import DynamicProblem
@@ -114,9 +115,9 @@ def simulate(element, mesh, t_end, dt, output_dt):
     probe = model.shape_matrix(points)  # the probe lies on the axis (beam) or in the plane
     midpoint = np.array([(probe @ u.reshape(-1, 2))[0] for u in trajectory.displacement])
     min_det = None
-    if element != "1222":
-        min_det = min(float(np.min((1.0 + h[..., 0, 0]) * (1.0 + h[..., 1, 1])
-                                   - h[..., 0, 1] * h[..., 1, 0]))
+    if not model.is_beam:
+        min_det = min(float(np.min(deformation_jacobian(h[..., 0, 0], h[..., 0, 1], h[..., 1, 0],
+                                                        h[..., 1, 1])))
                       for h in map(model.kernel.gradients, trajectory.displacement))
     total = np.array(trajectory.total)
     return {"element": element, "mesh": mesh, "dofs": int(model.n), "model": model,

@@ -246,13 +246,13 @@ def plot(path, results):
     ax = axes[0]
     rows = results["slenderness"]
     s = [r["slenderness"] for r in rows]
-    markers = {"2412": "s", "2312": "^", "2332": "o", "2432": "D"}
     for model in rows[0]["models"]:
         key = (model["element"], model["ny"])
         ratios = [next(m["ratio"] for m in r["models"] if (m["element"], m["ny"]) == key)
                   for r in rows]
-        ax.semilogx(s, ratios, marker=markers[key[0]], ls="-" if key[1] == 1 else "--",
-                    label=f"{key[0]}, 8 x {key[1]}")
+        family = get_element(key[0])
+        ax.semilogx(s, ratios, marker=family.marker, color=family.color,
+                    ls="-" if key[1] == 1 else "--", label=f"{key[0]}, 8 x {key[1]}")
     ax.semilogx(s, [r["fine_2432"]["ratio"] for r in rows], "k:", label="2432 fine")
     ax.set_xlabel("slenderness L/h")
     ax.set_ylabel("δ_V / δ_Timoshenko")

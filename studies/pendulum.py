@@ -76,6 +76,7 @@ from scipy.integrate import solve_ivp
 
 from ancf2d.build import build_dynamic
 from ancf2d.errors import SolverError
+from ancf2d.kinematics import deformation_jacobian
 from ancf2d.results import write_json_atomic
 from ancf2d.scene import load_scene
 from ancf2d.solvers.dynamic import DynamicProblem
@@ -138,7 +139,7 @@ def simulate(element, nx, ny, damping, t_end, dt, output_dt):
     centroids = model.mesh.p[:, model.mesh.t].mean(axis=1).T
     for u in trajectory.displacement:  # det F at the quadrature points, where W is evaluated
         h = model.kernel.gradients(u)  # h[e, q, i, c] = ∂u_c/∂x_i
-        det = (1.0 + h[..., 0, 0]) * (1.0 + h[..., 1, 1]) - h[..., 0, 1] * h[..., 1, 0]
+        det = deformation_jacobian(h[..., 0, 0], h[..., 0, 1], h[..., 1, 0], h[..., 1, 1])
         cell = int(np.argmin(det.min(axis=1)))
         min_det.append(float(det[cell].min()))
         worst.append(centroids[cell])

@@ -196,8 +196,8 @@ def plot(results, path):
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    markers = {"2432 ny=1": "o", "2432 ny=2": "s", "2332": "^", "2412": "v", "2312": "<",
-               "1222": "D", "1222 vs elastica": "*"}
+    from ancf2d.elements import get_element
+
     styles = {"newton": "-", "relaxation": "--"}
     series = {}
     for r in results["rows"]:
@@ -209,10 +209,13 @@ def plot(results, path):
             series.setdefault(("1222 vs elastica", r["solver"]), []).append(
                 (r["wall_time_s"], r["error_elastica"]))
     fig, ax = plt.subplots(figsize=(8, 6))
-    for index, ((family, solver), points) in enumerate(sorted(series.items())):
+    for (family, solver), points in sorted(series.items()):
         times, errors = zip(*points, strict=True)
+        element = get_element(family.split()[0])  # the registry's chart style of the family;
+        hollow = family.endswith(("ny=2", "vs elastica"))  # hollow: its second series
         ax.loglog(times, [max(e, 1e-16) for e in errors], styles[solver],
-                  marker=markers.get(family, "x"), color=f"C{index // 2}",
+                  marker=element.marker, color=element.color,
+                  markerfacecolor="none" if hollow else element.color,
                   label=f"{family}, {solver}")
     ax.set_xlabel("solver wall time (s)")
     ax.set_ylabel("relative tip displacement error |Δu|/|u|")

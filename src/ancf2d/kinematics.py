@@ -128,7 +128,7 @@ def beam_fibre_stress(stretch, young):
     return 0.5 * (stretch**2 - 1.0), young * (stretch - 1.0) / stretch, young * (stretch - 1.0)
 
 
-green_lagrange_point = njit(cache=True)(green_lagrange)
-plane_stress_moduli_point = njit(cache=True)(plane_stress_moduli)
-second_piola_kirchhoff_point = njit(cache=True)(second_piola_kirchhoff)
-beam_axis_point = njit(cache=True)(beam_axis)
+green_lagrange_point = njit(cache=True, inline="always")(green_lagrange)
+plane_stress_moduli_point = njit(cache=True, inline="always")(plane_stress_moduli)
+second_piola_kirchhoff_point = njit(cache=True, inline="always")(second_piola_kirchhoff)
+beam_axis_point = njit(cache=True, inline="always")(beam_axis)
