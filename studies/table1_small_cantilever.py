@@ -10,7 +10,7 @@ quad is split along its lower-left to upper-right diagonal).
 References
 ----------
 * Timoshenko beam, Eq. (25): δ_V = P L³/(3EI) + P L/(kGA), k = 5/6: 0.005039 m.
-* Plane stress: NOTES.md quotes 0.005030 m for this clamped strip (parabolic end traction).
+* Plane stress: docs/paper_notes.md quotes 0.005030 m for this clamped strip (parabolic end traction).
   The study also computes the converged plane-stress value of *this* model (the same clamp and
   corner forces) from 2432 meshes refined along and across, extrapolated by Richardson with the
   observed order, and states its estimated error.
@@ -108,7 +108,7 @@ def markdown(results):
     lines = [
         "# Table 1: small cantilever, vertical tip deflection (m)",
         "",
-        f"Timoshenko beam {results['timoshenko']:.6f} m; plane stress (NOTES) "
+        f"Timoshenko beam {results['timoshenko']:.6f} m; plane stress (paper notes) "
         f"{results['notes_plane_stress']:.6f} m; converged plane stress of this model "
         f"{c['value']:.7f} m (Richardson, order {c['order']:.2f}, est. error "
         f"{c['estimated_error']:.1e} m).",

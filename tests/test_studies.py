@@ -28,7 +28,7 @@ def test_table1_golden_2432(table1):
     # golden values of this implementation (clamp holds r and r_y on x = 0; corner forces)
     assert rows[("2432", 1)] == pytest.approx(0.004700418858544, rel=1e-9)
     assert rows[("2432", 8)] == pytest.approx(0.004987428022583, rel=1e-9)
-    # within 1 % of the plane-stress value of NOTES.md at n = 8
+    # within 1 % of the plane-stress value of docs/paper_notes.md at n = 8
     assert rows[("2432", 8)] == pytest.approx(0.005030, rel=0.01)
 
 

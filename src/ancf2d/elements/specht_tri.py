@@ -1,4 +1,4 @@
-"""Element 2332's scalar space: Specht's 9-DOF triangle (paper Eqs. 11-12, read as in NOTES).
+"""Element 2332's scalar space: Specht's 9-DOF triangle (paper Eqs. 11-12, read as in docs/paper_notes.md).
 
 Each vertex carries ``u``, ``u_x``, ``u_y`` (global first derivatives). With the area
 coordinates Δ_i = (c_i1 x + c_i2 y + c_i3) / (2Δ) and, for each cyclic permutation (i, j, k) of
