@@ -381,3 +381,29 @@ def test_line_scene_advises_the_beam():
     # the beam on its own: nearly linear, converges to the solver's precision fast
     assert report["chosen"]["element"] == "1222"
     assert math.isfinite(report["chosen"]["estimated_error"])
+
+
+def test_the_package_re_exports_and_starts_light():
+    """``ancf2d.advise`` keeps its names; the command line's import does not load the solvers
+    (the registry and scikit-fem come with the first name that needs them)."""
+    import subprocess
+
+    code = ("import sys, ancf2d.advise as a; from ancf2d.cli import main; "
+            "assert not {'skfem', 'numpy'} & set(sys.modules), sorted(sys.modules); "
+            "a.Level; assert 'skfem' in sys.modules")
+    subprocess.run([sys.executable, "-c", code], check=True)
+    for name in adv.__all__:
+        assert getattr(adv, name) is not None, name
+    assert adv.ORDER_BAND["2412"] == (1.0, 2.5) and adv.BASE_ASPECT["2432"] == 8.0
+
+
+def test_the_chosen_model_is_a_named_level():
+    limits = {"2432": [0.0, -1.0], "2332": [0.0, -1.0]}
+    advisor = adv.advise(load_scene(SCENES / "small_cantilever.toml"), 1e-3,
+                         elements=["2432", "2332"], solver=fake_solver(limits, {"2432": 2.0,
+                                                                                 "2332": 2.0}))
+    best = advisor.best
+    assert isinstance(best, adv.Level)
+    assert best.run is best[2] and best.candidate.element in ("2432", "2332")
+    assert best.estimate <= 1e-3
+    assert best.run.spec.mesh_label == advisor.report()["chosen"]["label"]

@@ -328,3 +328,19 @@ def test_registry():
 
     with pytest.raises(InputError, match="unknown element"):
         get_element("9999")
+
+
+def test_registry_holds_the_family_facts_studies_and_advise_use():
+    from ancf2d.elements import families
+
+    assert families("plane") == ("2432", "2332", "2412", "2312")
+    assert families("beam") == ("1222",)
+    assert len({f.marker for f in ELEMENTS.values()}) == len(ELEMENTS)  # one style per family
+    assert len({f.color for f in ELEMENTS.values()}) == len(ELEMENTS)
+    for code, family in ELEMENTS.items():
+        low, high = family.order_band
+        assert 0 < low < high, code
+        assert (family.base_aspect is None) == (family.kind == "beam"), code
+        # slopes bend without locking: long base cells; positions only: near-square ones
+        if family.kind == "plane":
+            assert family.base_aspect == (8.0 if family.has_slopes else 2.0), code
