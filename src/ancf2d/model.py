@@ -19,6 +19,7 @@ from skfem import BilinearForm, CellBasis, FacetBasis, LinearForm
 from .elements.registry import ElementFamily
 from .errors import InputError
 from .kernel import ElasticKernel
+from .kinematics import director_offset
 from .laws import PlaneStressStVenantKirchhoff, ThinBeam
 
 _J = np.array([[0.0, -1.0], [1.0, 0.0]])
@@ -297,8 +298,8 @@ class Model:
             result = shape @ u
             if slope_shape is not None:
                 slope = slope_shape @ u + (1.0, 0.0)
-                normal = slope @ _J.T / np.linalg.norm(slope, axis=1)[:, None]
-                result = result + points[:, 1:2] * (normal - (0.0, 1.0))
+                result = result + np.column_stack(director_offset(slope[:, 0], slope[:, 1],
+                                                                  points[:, 1]))
             out[index] = result
         return out if series else out[0]
 
