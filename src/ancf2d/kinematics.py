@@ -20,7 +20,8 @@ the kernel's element loop: the ``*_point`` names are the numba-compiled versions
 """
 
 import numpy as np
-from numba import njit
+
+from ._jit import njit
 
 __all__ = [
     "beam_axis",

@@ -25,7 +25,6 @@ from dataclasses import dataclass
 import numpy as np
 
 from ._jit import njit
-
 from .kinematics import (
     beam_axis_point,
     green_lagrange_point,
