@@ -115,7 +115,8 @@ def evaluate_point(law, h, parameters, first, second, with_second):
 @njit(cache=True)
 def _evaluate_many(law, hs, parameters, energy, first, second):
     for k in range(hs.shape[0]):
-        energy[k] = evaluate_point(law, hs[k], parameters, first[k], second[k], True)
+        energy[k] = evaluate_point(law, hs[k], parameters, first[k], second[k],
+                                   bool(True))  # noqa: UP018 - the element loop's compiled copy
 
 
 class _Law:
