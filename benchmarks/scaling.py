@@ -30,7 +30,7 @@ from pathlib import Path
 
 HERE = Path(__file__).resolve().parent
 SCENE = HERE.parent / "studies" / "scenes" / "small_cantilever.toml"
-UNKNOWNS_PER_NODE = {"2432": 8, "2332": 6}  # 4 or 3 vector coordinates per node
+UNKNOWNS_PER_NODE = {"2432": 6, "2332": 6}  # three vector coordinates r, r_x, r_y per node
 
 CHILD = """
 import json, resource, sys, time

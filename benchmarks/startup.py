@@ -17,7 +17,7 @@ other processes hits all alike; the table gives medians and the median of the pe
 ratios. Bytecode is written (``PYTHONDONTWRITEBYTECODE`` is dropped for the children) and one
 untimed round runs first, so that no child compiles Python source or numba code.
 
-    python benchmarks/startup.py [--rounds 7] [--out DIR]
+    python benchmarks/startup.py [--rounds 7] [--out DIR] [--compare-src OLD/src]
 """
 
 import argparse
@@ -35,14 +35,26 @@ HERE = Path(__file__).resolve().parent
 ANCF2D_CHILD = """
 import json, sys, time
 start = time.perf_counter()
-from ancf2d import load_scene, problem_from_scene
+try:
+    from ancf2d import load_scene, problem_from_scene
+except ImportError:  # a version before problem_from_scene (--compare-src)
+    problem_from_scene = None
+    from ancf2d.run import run_scene
+    from ancf2d.scene import load_scene
 imported = time.perf_counter()
-problem = problem_from_scene(load_scene(sys.argv[1]))
-result = problem.solve()
+if problem_from_scene is not None:
+    problem = problem_from_scene(load_scene(sys.argv[1]))
+    stats = problem.solve().stats
+    setup, solve = stats["setup_s"], stats["wall_time_s"]
+else:  # no setup_s: the first run_scene call less its wall_time_s
+    solve = run_scene(load_scene(sys.argv[1], []))["stats"]["wall_time_s"]
+    setup = time.perf_counter() - imported - solve
 done = time.perf_counter()
-print(json.dumps({"import_s": imported - start, "setup_s": result.stats["setup_s"],
-                  "solve_s": result.stats["wall_time_s"], "total_s": done - imported}))
+print(json.dumps({"import_s": imported - start, "setup_s": setup, "solve_s": solve,
+                  "total_s": done - imported}))
 """
+
+CLI = "import sys; from ancf2d.cli import main; sys.exit(main())"
 
 EXUDYN_CHILD = """
 import json, sys, time, warnings
@@ -123,8 +135,9 @@ def have_exudyn():
                           capture_output=True).returncode == 0
 
 
-def variants(folder, exudyn):
-    """name -> command; the JSON-printing children report their own phases."""
+def variants(folder, exudyn, compare_src=None):
+    """name -> (command, PYTHONPATH or None); the JSON-printing children report their own
+    phases."""
     sys.path.insert(0, str(HERE))
     import compare_exudyn as c
 
@@ -132,15 +145,21 @@ def variants(folder, exudyn):
     beam.write_text(c.SCENE.replace("n = 4,", "n = 16,"))
     pendulum.write_text(c.PENDULUM)
     py = sys.executable
-    out = {"ancf2d static": [py, "-c", ANCF2D_CHILD, str(beam)],
-           "ancf2d dynamic": [py, "-c", ANCF2D_CHILD, str(pendulum)],
-           "ancf2d run --json (process)": [py, "-m", "ancf2d", "run", str(beam), "--json"],
-           "floor: numpy+numba+scipy.sparse+skfem (process)": [py, "-c", FLOOR],
-           "python -c pass (process)": [py, "-c", "pass"]}
+    out = {"ancf2d static": ([py, "-c", ANCF2D_CHILD, str(beam)], None),
+           "ancf2d dynamic": ([py, "-c", ANCF2D_CHILD, str(pendulum)], None),
+           "ancf2d run --json (process)": ([py, "-c", CLI, "run", str(beam), "--json"], None),
+           "floor: numpy+numba+scipy.sparse+skfem (process)": ([py, "-c", FLOOR], None),
+           "python -c pass (process)": ([py, "-c", "pass"], None)}
+    if compare_src is not None:
+        src = str(compare_src.resolve())
+        out.update({"other ancf2d static": ([py, "-c", ANCF2D_CHILD, str(beam)], src),
+                    "other ancf2d dynamic": ([py, "-c", ANCF2D_CHILD, str(pendulum)], src),
+                    "other ancf2d run --json (process)":
+                        ([py, "-c", CLI, "run", str(beam), "--json"], src)})
     if exudyn:
-        out.update({"Exudyn static": [py, "-c", EXUDYN_CHILD, "static", str(HERE)],
-                    "Exudyn dynamic": [py, "-c", EXUDYN_CHILD, "dynamic", str(HERE)],
-                    "Exudyn script (process)": [py, "-c", EXUDYN_PROCESS]})
+        out.update({"Exudyn static": ([py, "-c", EXUDYN_CHILD, "static", str(HERE)], None),
+                    "Exudyn dynamic": ([py, "-c", EXUDYN_CHILD, "dynamic", str(HERE)], None),
+                    "Exudyn script (process)": ([py, "-c", EXUDYN_PROCESS], None)})
     return out
 
 
@@ -148,6 +167,9 @@ def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--rounds", type=int, default=7)
     parser.add_argument("--out", type=Path, default=HERE / "results")
+    parser.add_argument("--compare-src", type=Path, default=None, metavar="DIR",
+                        help="also run the ancf2d package found in DIR (e.g. an older "
+                             "version's src/, from git archive), interleaved")
     args = parser.parse_args(argv)
     exudyn = have_exudyn()
     if not exudyn:
@@ -155,16 +177,20 @@ def main(argv=None):
     env = child_env()
     samples = {}
     with tempfile.TemporaryDirectory() as folder:
-        commands = variants(Path(folder), exudyn)
-        for command in commands.values():  # bytecode, numba's cache: untimed
-            timed(command, env)
+        commands = variants(Path(folder), exudyn, args.compare_src)
+
+        def environment(path):
+            return env if path is None else {**env, "PYTHONPATH": path}
+
+        for command, path in commands.values():  # bytecode, numba's cache: untimed
+            timed(command, environment(path))
         for _ in range(args.rounds):
-            for name, command in commands.items():
-                seconds, stdout = timed(command, env)
+            for name, (command, path) in commands.items():
+                seconds, stdout = timed(command, environment(path))
                 row = {"process_s": seconds}
                 if "(process)" not in name:
                     row.update(json.loads(stdout))
-                elif name.startswith(("ancf2d run", "Exudyn script")):
+                elif "run --json" in name or name.startswith("Exudyn script"):
                     row["tip"] = json.loads(stdout)["probes" if "ancf2d" in name
                                                     else "tip"]
                 samples.setdefault(name, []).append(row)
@@ -187,8 +213,9 @@ def _ratio(a, b, key_a, key_b=None):
 
 def summarise(samples, exudyn):
     report = {"cold": {}, "process": {}}
-    for kind in ("static", "dynamic"):
-        ours = samples[f"ancf2d {kind}"]
+    prefixes = ["", "other "] if "other ancf2d static" in samples else [""]
+    for prefix, kind in [(p, k) for p in prefixes for k in ("static", "dynamic")]:
+        ours = samples[f"{prefix}ancf2d {kind}"]
         for row in ours:
             row["setup_plus_solve_s"] = row["setup_s"] + row["solve_s"]
         entry = {key: _median(ours, key) for key in ("import_s", "setup_s", "solve_s",
@@ -198,13 +225,16 @@ def summarise(samples, exudyn):
             entry["exudyn"] = {key: _median(theirs, key) for key in ("setup_s", "solve_s",
                                                                       "total_s")}
             entry["ratio"] = _ratio(ours, theirs, "setup_plus_solve_s", "total_s")
-        report["cold"][kind] = entry
+        report["cold"][prefix + kind] = entry
     for name, rows in samples.items():
         if "(process)" in name:
             report["process"][name] = _median(rows, "process_s")
     run = samples["ancf2d run --json (process)"]
     floor = samples["floor: numpy+numba+scipy.sparse+skfem (process)"]
     report["process_over_floor"] = _ratio(run, floor, "process_s")
+    if "other ancf2d run --json (process)" in samples:
+        report["other_process_over_floor"] = _ratio(
+            samples["other ancf2d run --json (process)"], floor, "process_s")
     if exudyn:
         report["process_ratio"] = _ratio(run, samples["Exudyn script (process)"], "process_s")
         ours = run[0]["tip"]["tip"]["displacement"]
@@ -227,6 +257,8 @@ def markdown(report):
     lines += [f"| {name.replace(' (process)', '')} | {s:.3f} |"
               for name, s in report["process"].items()]
     lines.append("")
+    if "other_process_over_floor" in report:
+        lines.append(f"other `ancf2d run` / floor: {report['other_process_over_floor']:.2f}; ")
     lines.append(f"`ancf2d run` / floor: {report['process_over_floor']:.2f}"
                  + (f"; `ancf2d run` / Exudyn script: {report['process_ratio']:.2f} (tips "
                     f"agree to {report['tip_difference_m']:.1e} m)"
