@@ -10,7 +10,8 @@ quad is split along its lower-left to upper-right diagonal).
 References
 ----------
 * Timoshenko beam, Eq. (25): δ_V = P L³/(3EI) + P L/(kGA), k = 5/6: 0.005039 m.
-* Plane stress: docs/paper_notes.md quotes 0.005030 m for this clamped strip (parabolic end traction).
+* Plane stress: docs/paper_notes.md quotes 0.005030 m for this clamped strip (parabolic end
+  traction).
   The study also computes the converged plane-stress value of *this* model (the same clamp and
   corner forces) from 2432 meshes refined along and across, extrapolated by Richardson with the
   observed order, and states its estimated error.

@@ -5,7 +5,7 @@ A :class:`Candidate` is one element family with its refinement sequences (packag
 aspect at most the family's ``base_aspect`` (the element registry), the beam by n = 2 2^k,
 time steps halved (or ``rtol`` divided by ten). A :class:`Spec` is one model to run, a
 :class:`Run` the solved model, a :class:`Level` one estimated level of a candidate's mesh
-sequence. :func:`solve_probe` runs one model.
+sequence. :func:`solve_probe` runs one model (through :func:`ancf2d.problem.problem_from_scene`).
 """
 
 from __future__ import annotations
@@ -189,30 +189,11 @@ class Candidate:
 
 
 def solve_probe(scene, probe):
-    """Solve a validated scene; return (probe displacement (samples, 2), DOF, solver time).
-
-    Statics go through :func:`ancf2d.run.run_scene`. Dynamics build the problem as
-    :func:`ancf2d.run.run_dynamic` does but evaluate only the one probe, at every sample
-    (:meth:`ancf2d.model.Model.displacements`, its shape matrices cached).
-    """
+    """Solve a validated scene; return (probe displacement (samples, 2), DOF, solver time)."""
     import numpy as np
 
-    if scene.analysis.type != "dynamic":
-        from ..run import run_scene
+    from ..problem import problem_from_scene
 
-        results = run_scene(scene)
-        value = np.array([results["probes"][probe]["displacement"]], float)
-        return value, results["dofs"], results["stats"]["wall_time_s"]
-    from ..build import build_dynamic
-    from ..solvers.dynamic import DynamicProblem
-
-    model, _constraints, elimination, gravity, other, (names, points) = build_dynamic(scene)
-    a = scene.analysis
-    problem = DynamicProblem(model, elimination, gravity, other, integrator=a.integrator,
-                             t_end=a.t_end, dt=a.dt, rho_inf=a.rho_inf, rtol=a.rtol,
-                             atol=a.atol, damping=a.damping, output_dt=a.output_dt,
-                             max_newton=a.max_iterations, newton_tolerance=a.tolerance)
-    trajectory = problem.solve()
-    point = points[names.index(probe)]
-    value = np.array([model.displacements(u, point)[0] for u in trajectory.displacement])
-    return value, int(model.n), problem.stats.wall_time_s
+    result = problem_from_scene(scene).solve()
+    value = np.atleast_2d(result.probes[probe].displacement)
+    return value, result.dofs, result.stats["wall_time_s"]
