@@ -86,7 +86,7 @@ class SequenceEstimate:
     orders : list
         Observed order of every triple ending at each level (``None`` for the first two).
     trusted : bool
-        Whether the estimates pass every check (see the module docstring).
+        Whether the estimates pass every check (see the package docstring).
     reasons : list of str
         Why not, or notes.
     """

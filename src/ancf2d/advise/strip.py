@@ -27,7 +27,7 @@ def beam_code() -> str:
 
 
 def beam_mapping(raw: dict):
-    """The beam scene of a slender strip, by the strip rule (module docstring).
+    """The beam scene of a slender strip, by the strip rule (package docstring, "Candidates").
 
     Parameters
     ----------
