@@ -62,6 +62,7 @@ from pathlib import Path
 import numpy as np
 
 from ancf2d import advise as adv
+from ancf2d.elements import get_element
 from ancf2d.errors import SolverError
 from ancf2d.results import write_json_atomic
 from ancf2d.scene import load_scene, validate_scene
@@ -140,7 +141,8 @@ def reference(name, raw, quick):
             values.append(adv.solve_probe(validate_scene(data), probe)[0])
         except SolverError as error:
             return None, None, f"{element} {nx}x{ny} failed: {error}"
-    est = adv.analyse_sequence(values, 2.0, adv.ORDER_BAND[element], adv.NOISE[analysis["type"]])
+    est = adv.analyse_sequence(values, 2.0, get_element(element).order_band,
+                               adv.NOISE[analysis["type"]])
     text = (f"{element} {', '.join(f'{a}x{b}' for a, b in meshes)}"
             f"{f' at dt = {step:g} s' if step else ''}: {est.method}"
             f"{f', order {est.order:.2f}' if est.order is not None else ''}")
@@ -254,8 +256,9 @@ def remark(name, row):
         elif name == "pendulum":
             parts.append(f"{chosen['element']} is the cheapest trusted family here")
     if paper is None and label is not None:
+        aspect = get_element(element).base_aspect
         parts.append(f"the paper's {element} {label} is not among advise's meshes (its "
-                     f"sequence starts from cells of aspect <= {adv.BASE_ASPECT[element]:g})")
+                     f"sequence starts from cells of aspect <= {aspect:g})")
     if paper is not None and paper["estimated_error"] is not None:
         e = paper["estimated_error"]
         verdict = "above" if e > row["tol"] else "within"
