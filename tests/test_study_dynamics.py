@@ -70,7 +70,7 @@ def test_pendulum_golden_point_a(pendulum):
 
 
 def test_pendulum_direct_run_matches_the_scene_contract(pendulum):
-    """The study integrates through build_dynamic/DynamicProblem: same as ancf2d.run."""
+    """The study integrates through problem_from_scene: same as ancf2d.run."""
     model_i = pendulum[0]["cases"]["damped"]["models"]["I"]["series"]
     results = run_scene(load_scene(STUDIES / "scenes" / "pendulum.toml",
                                    ["analysis.t_end=0.3"]))
