@@ -16,8 +16,9 @@ the axial work with 5 and the bending work with 3. The column "Δ matched" repea
 solve with Exudyn's split quadrature (built here from ancf2d's own kernel and law, 5 + 3 or
 4 + 2 points) and shows that the two codes then agree to the solver tolerance.
 
-**Dynamics.** The pendulum of docs/paper_notes.md (L = 0.5 m, h = 0.1 m, b = 0.01 m, E = 2e5 Pa,
-ν = 0.3, ρ = 7800 kg/m³: EA = 200 N, EI = 0.1667 N m², ρbh = 7.8 kg/m) as a 1222 beam, pinned
+**Dynamics.** The flexible pendulum of docs/paper_notes.md (L = 0.5 m, h = 0.1 m, b = 0.01 m,
+E = 2e5 Pa, ν = 0.3, ρ = 7800 kg/m³: EA = 200 N, EI = 0.1667 N m², ρbh = 7.8 kg/m) as a 1222
+beam, pinned
 at x = 0 (position held, slope free), released horizontal from rest under gravity (-9.81 y),
 generalized-α with the same ρ∞ (``--rho-inf``, 0.9) and Newton tolerance (``--dyn-tolerance``,
 1e-8 relative) in both codes, t = 0 … 1 s, for the ``--cases`` N:DT (default 16:1e-3, then
