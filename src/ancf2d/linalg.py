@@ -141,6 +141,23 @@ def solve_storage(kind, key, storage, band_rows, order, rhs):
     return x
 
 
+def negative_pivot_count(kind, key, storage, band_rows):
+    """Negative pivots of a matrix factorised by :func:`factorize_storage`: the number of its
+    negative eigenvalues (Sylvester's law of inertia; the factorisations do not pivot off the
+    diagonal). For SuperLU the diagonal pivoting is checked (row and column permutations
+    equal); where SuperLU had to pivot off the diagonal, the count is taken from the
+    eigenvalues of the dense matrix instead.
+    """
+    if kind == BANDED:
+        return int(np.count_nonzero(storage.reshape((band_rows, -1))[0] < 0.0))
+    slot = _SPARSE_SLOTS[key]
+    lu = slot.lu
+    if np.array_equal(lu.perm_r, lu.perm_c):
+        return int(np.count_nonzero(lu.U.diagonal() < 0.0))
+    matrix = sp.csr_matrix((storage, slot.indices, slot.indptr), shape=(slot.size, slot.size))
+    return int(np.count_nonzero(np.linalg.eigvalsh(matrix.toarray()) < 0.0))
+
+
 class Factorization:
     """A factorised reduced matrix of a :class:`ReducedPattern`; ``solve(rhs)``.
 
@@ -167,6 +184,13 @@ class Factorization:
         p = self.pattern
         return solve_storage(p.kind_code, self.key, self.storage, p.band_rows, p.order,
                              np.ascontiguousarray(rhs, dtype=float))
+
+    def negative_pivots(self):
+        """Number of negative eigenvalues of the factorised matrix (its inertia, by Sylvester's
+        law): the negative entries of D of the band LDLᵀ, or of the diagonal of SuperLU's U in
+        symmetric mode (diagonal pivots, so P A Pᵀ = L U with U = D Lᵀ)."""
+        return negative_pivot_count(self.pattern.kind_code, self.key, self.storage,
+                                    self.pattern.band_rows)
 
 
 @njit(cache=True)

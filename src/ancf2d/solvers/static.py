@@ -29,6 +29,8 @@ from .convergence import is_at_roundoff, vector_norm
 
 EPSILON = float(np.finfo(float).eps)
 CONVERGED, FAILED = 0, 1
+CONTROLS = ("load", "arc-length", "auto")
+LINE_SEARCH = False  # the default of StaticProblem(line_search=...)
 
 
 @njit(cache=True)
@@ -62,13 +64,20 @@ def newton(kernel, reduction, linear, external, load_factor, z, settings):
     """Newton iterations at a fixed load factor, in one compiled call; ``z`` is updated.
 
     ``settings``: ‖Tᵀ Q_e‖ (N), tolerance, increment tolerance (m), body size (m), maximum
-    iterations. Returns (status, iterations, relative residual).
+    iterations, line search (1: on, 0: off). Returns (status, iterations, relative residual).
+
+    The line search backtracks along the Newton correction d while the full step does not
+    decrease the residual: z - α d with α from the minimum of the quadratic through
+    ‖r(z)‖², its slope -2‖r(z)‖² (d is Newton's) and ‖r(z - α d)‖², kept within
+    [0.1 α, 0.5 α], until ‖r‖ ≤ (1 - 1e-4 α) ‖r(z)‖ (Armijo) or eight tries; then the
+    smallest step is taken. A residual at its round-off floor is not searched.
     """
     d, w, elements, law, parameters, scatter, tangent, magnitude = kernel
     displacement, force = reduction[4], reduction[5]
     kind, key, band_rows, order, op_indptr, op_indices, op_data, storage = linear
     scale, tolerance, increment_tolerance, extent = settings[:4]
     max_iterations = int(settings[4])
+    line_search = settings.shape[0] > 5 and settings[5] != 0.0
     none = np.zeros(1)
     residual = np.empty(z.shape[0])
     norm, floor = _residual_and_floor(kernel, reduction, external, load_factor, z, residual)
@@ -97,6 +106,20 @@ def newton(kernel, reduction, linear, external, load_factor, z, settings):
         norm, floor = _residual_and_floor(kernel, reduction, external, load_factor, z,
                                           residual)
         norm /= scale
+        if line_search and previous > max(tolerance, floor / scale):
+            alpha = 1.0
+            for _ in range(8):
+                if np.isfinite(norm) and norm <= (1.0 - 1e-4 * alpha) * previous:
+                    break
+                ratio = norm / previous if np.isfinite(norm) else 1e10
+                trial = min(max(alpha / (ratio * ratio - 1.0 + 2.0 * alpha), 0.1), 0.5) * alpha
+                for i in range(z.shape[0]):
+                    z[i] += (alpha - trial) * correction[i]
+                alpha = trial
+                norm, floor = _residual_and_floor(kernel, reduction, external, load_factor,
+                                                  z, residual)
+                norm /= scale
+            step *= alpha
         if not np.isfinite(norm):
             return FAILED, iteration, norm
         growth = growth + 1 if norm > previous else 0
@@ -121,10 +144,31 @@ class StaticStats:
     cutbacks: int = 0
     wall_time_s: float = 0.0
     history: list = field(default_factory=list)  # (load factor, iterations, relative residual)
+    arc_length_steps: int = 0  # converged steps of the arc-length continuation
+    control: str = "load"  # how the path was followed: "load", "arc-length" or "load+arc-length"
+    negative_eigenvalues: int = 0  # of the reduced tangent at the answer
+    stability_changes: list = field(default_factory=list)  # (load factor, count before, after)
 
     def as_dict(self):
         return {"newton_iterations": self.newton_iterations, "load_steps": self.load_steps,
-                "cutbacks": self.cutbacks, "wall_time_s": self.wall_time_s}
+                "cutbacks": self.cutbacks, "wall_time_s": self.wall_time_s,
+                "arc_length_steps": self.arc_length_steps, "control": self.control,
+                "negative_eigenvalues": self.negative_eigenvalues,
+                "stable": self.negative_eigenvalues == 0}
+
+
+@dataclass
+class PathPoint:
+    """One converged state of the equilibrium path.
+
+    ``negative_eigenvalues`` counts the negative eigenvalues of the reduced tangent Tᵀ K T
+    (from the pivots of its last factorisation: for load control that of the last Newton
+    iteration, one update before the converged state; for arc-length at the state itself).
+    """
+
+    load_factor: float
+    negative_eigenvalues: int
+    z: np.ndarray
 
 
 class StaticProblem:
@@ -146,10 +190,28 @@ class StaticProblem:
         Newton iterations per load step before the step is cut back.
     min_step : float
         Smallest load increment, as a fraction of the initial increment, before giving up.
+    line_search : bool
+        Backtrack along the Newton correction while it does not decrease the residual
+        (:func:`newton`).
+    control : {"load", "arc-length", "auto"}
+        Follow the path by load steps, by arc-length continuation
+        (:mod:`ancf2d.solvers.continuation`), or by load steps switching to arc-length where
+        a load step fails at the smallest increment.
+    max_arc_steps : int
+        Arc-length steps allowed before giving up.
+
+    After :meth:`solve`, ``path`` holds a :class:`PathPoint` for every converged step.
     """
 
     def __init__(self, model, elimination, external_force, load_steps=10, tolerance=1e-10,
-                 max_iterations=25, min_step=1e-4, increment_tolerance=None):
+                 max_iterations=25, min_step=1e-4, increment_tolerance=None,
+                 line_search=LINE_SEARCH, control="load", max_arc_steps=500):
+        if control not in CONTROLS:
+            raise ValueError(f"control = {control!r}: must be one of {', '.join(CONTROLS)}")
+        self.line_search = bool(line_search)
+        self.control = control
+        self.max_arc_steps = int(max_arc_steps)
+        self.path = []
         self.model = model
         self.elimination = elimination
         self.external_force = np.asarray(external_force, float)
@@ -178,6 +240,18 @@ class StaticProblem:
         The residual is evaluated after every update (a force-only pass), so a converged
         iterate costs no extra tangent.
         """
+        self._prepare()
+        settings = np.array([np.linalg.norm(reduced_load), self.tolerance,
+                             self.increment_tolerance, self._extent, self.max_iterations,
+                             float(self.line_search)])
+        z = np.array(z, dtype=float)
+        status, iterations, norm = newton(*self._arrays, self.external_force, load_factor, z,
+                                          settings)
+        self.stats.newton_iterations += iterations
+        return z, iterations, norm, status == CONVERGED
+
+    def _prepare(self):
+        """Build the compiled loops' arrays once."""
         kernel, pattern = self.model.kernel, self._pattern
         if self._arrays is None:
             (t_indptr, t_indices, t_data, offset), displacement, force = \
@@ -189,13 +263,15 @@ class StaticProblem:
                 (t_indptr, t_indices, t_data, offset, displacement, force),
                 (pattern.kind_code, self._factors.key, pattern.band_rows, pattern.order,
                  *pattern.operator_arrays(), storage))
-        settings = np.array([np.linalg.norm(reduced_load), self.tolerance,
-                             self.increment_tolerance, self._extent, self.max_iterations])
-        z = np.array(z, dtype=float)
-        status, iterations, norm = newton(*self._arrays, self.external_force, load_factor, z,
-                                          settings)
-        self.stats.newton_iterations += iterations
-        return z, iterations, norm, status == CONVERGED
+        return self._arrays
+
+    def _record(self, z, load_factor, negative):
+        """Append a converged state to ``path`` and note a change of the stability count."""
+        if self.path and self.path[-1].negative_eigenvalues != negative:
+            self.stats.stability_changes.append(
+                (float(load_factor), self.path[-1].negative_eigenvalues, int(negative)))
+        self.path.append(PathPoint(float(load_factor), int(negative), np.array(z)))
+        self.stats.negative_eigenvalues = int(negative)
 
     def solve(self, initial=None):
         """Run the load stepping from ``initial`` (default: undeformed).
@@ -215,9 +291,12 @@ class StaticProblem:
         elim = self.elimination
         z = elim.restrict(np.zeros(self.model.n) if initial is None else initial)
         reduced_load = elim.reduce_vector(self.external_force)
+        self.path = []
         if not np.any(reduced_load):
             self.stats.wall_time_s = time.perf_counter() - start
             return elim.expand(z)
+        if self.control == "arc-length":
+            return self._arc_length(z, 0.0, reduced_load, 1.0 / self.load_steps, start)
         nominal = 1.0 / self.load_steps
         step = nominal
         load = 0.0
@@ -229,6 +308,7 @@ class StaticProblem:
                 z, load = trial, load + step
                 self.stats.load_steps += 1
                 self.stats.history.append((load, iterations, float(norm)))
+                self._record(z, load, self._factors.negative_pivots())
                 easy = easy + 1 if iterations <= 6 else 0
                 if easy >= 2 and step < nominal:
                     step, easy = min(2.0 * step, nominal), 0
@@ -237,10 +317,52 @@ class StaticProblem:
             step *= 0.5
             easy = 0
             if step < self.min_step * nominal:
+                if self.control == "auto":
+                    self.stats.control = "load+arc-length"
+                    return self._arc_length(z, load, reduced_load, 2 * step, start)
                 self.stats.wall_time_s = time.perf_counter() - start
                 raise SolverError(
                     f"Newton failed at load factor {load + 2 * step:.6g} even with a load "
                     f"increment of {2 * step:.3g}; last converged load factor {load:.6g} "
-                    f"after {self.stats.load_steps} load steps")
+                    f"after {self.stats.load_steps} load steps; {self.diagnosis(z)}")
         self.stats.wall_time_s = time.perf_counter() - start
         return elim.expand(z)
+
+    def _arc_length(self, z, load, reduced_load, increment, start):
+        from .continuation import arc_length
+
+        if self.stats.control == "load":
+            self.stats.control = "arc-length"
+        try:
+            z = arc_length(self, z, load, reduced_load, increment)
+        finally:
+            self.stats.wall_time_s = time.perf_counter() - start
+        return self.elimination.expand(z)
+
+    def diagnosis(self, z):
+        """What the state z shows, for a failure message: the smallest det F (or beam stretch)
+        and the negative eigenvalues of the reduced tangent, with what to try."""
+        u = self.elimination.expand(z)
+        what = "beam stretch |r'|" if self.model.is_beam else "det F"
+        text = f"there the smallest {what} is {smallest_jacobian(self.model, u):.3g}"
+        from .continuation import factorize_tangent
+
+        arrays = self._prepare()
+        if factorize_tangent(*arrays, z):
+            negative = self._factors.negative_pivots()
+            text += (f" and the tangent has {negative} negative eigenvalue"
+                     f"{'' if negative == 1 else 's'}")
+        else:
+            text += " and the tangent is singular"
+        return (text + ": a limit point or bifurcation of the load path (or a material "
+                "instability) stops load control; try analysis.control = \"arc-length\" or "
+                "\"auto\", or analysis.type = \"relaxation\"")
+
+
+def smallest_jacobian(model, u):
+    """Smallest det F (plane) or stretch |r'| (beam) over the quadrature points at the
+    displacement u: <= 0 means an element turned inside out (or a beam folded onto itself)."""
+    h = model.kernel.gradients(u)
+    if model.is_beam:
+        return float(np.min(np.hypot(1.0 + h[..., 0, 0], h[..., 0, 1])))
+    return float(np.min((1.0 + h[..., 0, 0]) * (1.0 + h[..., 1, 1]) - h[..., 0, 1] * h[..., 1, 0]))
