@@ -60,17 +60,26 @@ def _residual_and_floor(kernel, reduction, external, load_factor, z, residual):
 
 
 @njit(cache=True)
+def _dot(a, b):
+    s = 0.0
+    for i in range(a.shape[0]):
+        s += a[i] * b[i]
+    return s
+
+
+@njit(cache=True)
 def newton(kernel, reduction, linear, external, load_factor, z, settings):
     """Newton iterations at a fixed load factor, in one compiled call; ``z`` is updated.
 
     ``settings``: ‖Tᵀ Q_e‖ (N), tolerance, increment tolerance (m), body size (m), maximum
     iterations, line search (1: on, 0: off). Returns (status, iterations, relative residual).
 
-    The line search backtracks along the Newton correction d while the full step does not
-    decrease the residual: z - α d with α from the minimum of the quadratic through
-    ‖r(z)‖², its slope -2‖r(z)‖² (d is Newton's) and ‖r(z - α d)‖², kept within
-    [0.1 α, 0.5 α], until ‖r‖ ≤ (1 - 1e-4 α) ‖r(z)‖ (Armijo) or eight tries; then the
-    smallest step is taken. A residual at its round-off floor is not searched.
+    The line search (Crisfield, Non-linear Finite Element Analysis of Solids and Structures,
+    vol. 1, 1991, Sec. 9.5) looks along the Newton correction d for the minimum of the total
+    potential Π(z - α d), whose slope is -dᵀ r(z - α d): where the tangent is definite
+    (dᵀ r(z) > 0) and the full step overshoots (dᵀ r(z - d) < -0.8 dᵀ r(z)), α is cut by
+    regula falsi on dᵀ r, within [0.1 α, 0.9 α], up to eight times. Near the solution the full
+    step is kept (dᵀ r(z - d) is of second order), so Newton's quadratic convergence stays.
     """
     d, w, elements, law, parameters, scatter, tangent, magnitude = kernel
     displacement, force = reduction[4], reduction[5]
@@ -98,6 +107,7 @@ def newton(kernel, reduction, linear, external, load_factor, z, settings):
             return FAILED, iteration - 1, norm  # a singular tangent
         correction = solve_storage(kind, key, storage, band_rows, order, residual)
         step = vector_norm(correction)
+        slope = _dot(correction, residual)  # -dΠ/dα at α = 0: > 0 where K is definite
         if not np.isfinite(step):
             return FAILED, iteration - 1, norm
         for i in range(z.shape[0]):
@@ -106,19 +116,24 @@ def newton(kernel, reduction, linear, external, load_factor, z, settings):
         norm, floor = _residual_and_floor(kernel, reduction, external, load_factor, z,
                                           residual)
         norm /= scale
-        if line_search and previous > max(tolerance, floor / scale):
+        if line_search and slope > 0.0:
+            # energy line search: the total potential Π along z - α d has the slope
+            # -dᵀ r(z - α d); where the full step overshoots its minimum (dᵀ r turns
+            # negative beyond -η dᵀ r(z), η = 0.8) α is cut by regula falsi on dᵀ r
             alpha = 1.0
+            after = _dot(correction, residual) if np.isfinite(norm) else -np.inf
             for _ in range(8):
-                if np.isfinite(norm) and norm <= (1.0 - 1e-4 * alpha) * previous:
+                if after >= -0.8 * slope:
                     break
-                ratio = norm / previous if np.isfinite(norm) else 1e10
-                trial = min(max(alpha / (ratio * ratio - 1.0 + 2.0 * alpha), 0.1), 0.5) * alpha
+                trial = alpha * slope / (slope - after) if np.isfinite(after) else 0.5 * alpha
+                trial = min(max(trial, 0.1 * alpha), 0.9 * alpha)
                 for i in range(z.shape[0]):
                     z[i] += (alpha - trial) * correction[i]
                 alpha = trial
                 norm, floor = _residual_and_floor(kernel, reduction, external, load_factor,
                                                   z, residual)
                 norm /= scale
+                after = _dot(correction, residual) if np.isfinite(norm) else -np.inf
             step *= alpha
         if not np.isfinite(norm):
             return FAILED, iteration, norm
