@@ -102,7 +102,7 @@ class _Tangent:
 
 def _corrector(tangent, problem, z0, load0, z, load, arc):
     """Corrector iterations of one arc-length step from the predicted (z, λ); returns
-    (z, λ, iterations) or None when the step fails."""
+    (z, λ, iterations, relative residual) or None when the step fails."""
     previous = np.inf
     growth = 0
     for iteration in range(1, problem.max_iterations + 1):
@@ -136,7 +136,7 @@ def _corrector(tangent, problem, z0, load0, z, load, arc):
         r, norm, floor = tangent.residual(z, load)
         if (norm <= max(problem.tolerance, floor) and step <= problem.increment_tolerance) \
                 or is_at_roundoff(step, norm, z, problem._extent, problem.tolerance):
-            return z, load, iteration
+            return z, load, iteration, norm
     return None
 
 
@@ -208,9 +208,9 @@ def arc_length(problem, z, load, reduced_load, increment):
         result = _corrector(tangent, problem, z, load, z + dl * direction, load + dl, arc)
         final = None
         if result is not None and result[1] >= 1.0 > load:
-            zs, ls, _ = result
+            zs, ls = result[:2]
             guess = z + (1.0 - load) / (ls - load) * (zs - z)
-            trial, _, _, ok = problem._newton(guess, 1.0, reduced_load)
+            trial, _, final_norm, ok = problem._newton(guess, 1.0, reduced_load)
             final = trial if ok else None
             if final is None:
                 result = None
@@ -222,18 +222,19 @@ def arc_length(problem, z, load, reduced_load, increment):
                     f"arc-length continuation failed even with an arc length of {2 * arc:.3g} "
                     f"({2 * arc / first:.3g} of the first); last converged load factor "
                     f"{load:.6g} after {problem.stats.arc_length_steps} arc-length steps; "
-                    f"{problem.diagnosis(z)}")
+                    f"{problem.diagnosis(z)}", load_factor=load,
+                    displacement=problem.elimination.expand(z))
             if not tangent.factorize(z):  # the failed corrector left other factors
                 raise SolverError(f"arc-length: the tangent is singular at load factor "
                                   f"{load:.6g}")
             continue
-        zs, ls, iterations = result
+        zs, ls, iterations, norm = result
         if final is not None:
-            zs, ls = final, 1.0
+            zs, ls, norm = final, 1.0, final_norm
         previous = zs - z
         z, load = zs, ls
         problem.stats.arc_length_steps += 1
-        problem.stats.history.append((load, iterations, 0.0))
+        problem.stats.history.append((load, iterations, float(norm)))
         if not tangent.factorize(z):
             raise SolverError(f"arc-length: the tangent is singular at the converged load "
                               f"factor {load:.6g}")
@@ -243,4 +244,5 @@ def arc_length(problem, z, load, reduced_load, increment):
         arc *= min(max(np.sqrt(TARGET_ITERATIONS / max(iterations, 1)), 1.0 / GROWTH), GROWTH)
         arc = min(arc, MAX_GROWTH * first)
     raise SolverError(f"arc-length continuation did not reach load factor 1 within "
-                      f"{problem.max_arc_steps} steps; last converged load factor {load:.6g}")
+                      f"{problem.max_arc_steps} steps; last converged load factor {load:.6g}",
+                      load_factor=load, displacement=problem.elimination.expand(z))

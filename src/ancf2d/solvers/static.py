@@ -164,9 +164,15 @@ class StaticStats:
     negative_eigenvalues: int = 0  # of the reduced tangent at the answer
     stability_changes: list = field(default_factory=list)  # (load factor, count before, after)
 
+    @property
+    def relative_residual(self):
+        """‖Tᵀ(Q - λQ_e)‖ / ‖Tᵀ Q_e‖ of the last converged step (0 without a load)."""
+        return float(self.history[-1][2]) if self.history else 0.0
+
     def as_dict(self):
         return {"newton_iterations": self.newton_iterations, "load_steps": self.load_steps,
                 "cutbacks": self.cutbacks, "wall_time_s": self.wall_time_s,
+                "relative_residual": self.relative_residual,
                 "arc_length_steps": self.arc_length_steps, "control": self.control,
                 "negative_eigenvalues": self.negative_eigenvalues,
                 "stable": self.negative_eigenvalues == 0}
@@ -239,6 +245,7 @@ class StaticProblem:
         self.increment_tolerance = (increment_tolerance if increment_tolerance is not None
                                     else max(np.sqrt(self.tolerance), 1e-12) * extent)
         self.stats = StaticStats()
+        self.load_factor = 0.0  # the last converged load factor
         self._pattern = model.kernel.reduced_pattern(elimination)
         self._arrays = None
 
@@ -286,6 +293,7 @@ class StaticProblem:
             self.stats.stability_changes.append(
                 (float(load_factor), self.path[-1].negative_eigenvalues, int(negative)))
         self.path.append(PathPoint(float(load_factor), int(negative), np.array(z)))
+        self.load_factor = float(load_factor)
         self.stats.negative_eigenvalues = int(negative)
 
     def solve(self, initial=None):
@@ -321,6 +329,7 @@ class StaticProblem:
             trial, iterations, norm, ok = self._newton(z, load + step, reduced_load)
             if ok:
                 z, load = trial, load + step
+                self.load_factor = load
                 self.stats.load_steps += 1
                 self.stats.history.append((load, iterations, float(norm)))
                 self._record(z, load, self._factors.negative_pivots())
@@ -339,7 +348,8 @@ class StaticProblem:
                 raise SolverError(
                     f"Newton failed at load factor {load + 2 * step:.6g} even with a load "
                     f"increment of {2 * step:.3g}; last converged load factor {load:.6g} "
-                    f"after {self.stats.load_steps} load steps; {self.diagnosis(z)}")
+                    f"after {self.stats.load_steps} load steps; {self.diagnosis(z)}",
+                    load_factor=load, displacement=elim.expand(z))
         self.stats.wall_time_s = time.perf_counter() - start
         return elim.expand(z)
 
