@@ -99,6 +99,12 @@ def _summary(results):
             ux, uy = probe["displacement"][-1]
             lines.append(f"{name:<12} {probe['t'][-1]:8.4g} {ux:14.8g} {uy:14.8g}")
         return "\n".join(lines)
+    if results["analysis"] == "buckling":
+        lines.append(head + f"{stats['modes']} critical load factors, "
+                     f"{stats['wall_time_s']:.3f} s")
+        for index, factor in enumerate(results["buckling"]["load_factors"], 1):
+            lines.append(f"mode {index}: critical load factor {factor:.10g}")
+        return "\n".join(lines)
     if results["analysis"] == "relaxation":
         lines.append(head + f"{stats['pseudo_time_steps']} pseudo-time steps, period "
                      f"{stats['period_s']:.4g} s, {stats['wall_time_s']:.3f} s")
@@ -106,6 +112,11 @@ def _summary(results):
         lines.append(head + f"{stats['load_steps']} load steps, {stats['newton_iterations']} "
                      f"Newton iterations, {stats['cutbacks']} cut-backs, "
                      f"{stats['wall_time_s']:.3f} s")
+        if stats.get("arc_length_steps"):
+            lines.append(f"{stats['control']}: {stats['arc_length_steps']} arc-length steps")
+        if stats.get("stable") is False:
+            lines.append(f"unstable: the tangent has {stats['negative_eigenvalues']} negative "
+                         "eigenvalue(s) at this equilibrium")
     if results["probes"]:
         lines.append(f"{'probe':<12} {'x':>12} {'y':>12} {'ux':>14} {'uy':>14}")
         for name, probe in results["probes"].items():

@@ -114,7 +114,15 @@ def _static(model, elimination, loads, analysis, progress):
     from .solvers.static import StaticProblem
 
     return StaticProblem(model, elimination, loads[0], load_steps=analysis.load_steps,
-                         tolerance=analysis.tolerance, max_iterations=analysis.max_iterations)
+                         tolerance=analysis.tolerance, max_iterations=analysis.max_iterations,
+                         control=analysis.control, line_search=analysis.line_search,
+                         max_arc_steps=analysis.max_arc_steps)
+
+
+def _buckling(model, elimination, loads, analysis, progress):
+    from .solvers.buckling import BucklingProblem
+
+    return BucklingProblem(model, elimination, loads[0], modes=analysis.modes)
 
 
 def _relaxation(model, elimination, loads, analysis, progress):
@@ -140,7 +148,7 @@ def _dynamic(model, elimination, loads, analysis, progress):
 #: ``analysis.type`` -> (builder of its solver, whether the supports must hold every rigid
 #: motion). Dynamics allow mechanisms (the ellipsograph has one rigid degree of freedom).
 _SOLVERS = {"static": (_static, True), "relaxation": (_relaxation, True),
-            "dynamic": (_dynamic, False)}
+            "dynamic": (_dynamic, False), "buckling": (_buckling, True)}
 
 
 class Problem:
@@ -165,7 +173,7 @@ class Problem:
     probe_names : list of str
     probe_points : ndarray, shape (nprobes, 2)
         Material points of the probes, m.
-    solver : StaticProblem, RelaxationProblem or DynamicProblem
+    solver : StaticProblem, RelaxationProblem, DynamicProblem or BucklingProblem
         The solver object of ``analysis.type`` (:mod:`ancf2d.solvers`), for those who want to
         drive it themselves.
     setup_s : float
@@ -184,7 +192,7 @@ class Problem:
 
     @property
     def analysis(self) -> str:
-        """``"static"``, ``"relaxation"`` or ``"dynamic"``."""
+        """``"static"``, ``"relaxation"``, ``"dynamic"`` or ``"buckling"``."""
         return self.scene.analysis.type
 
     @property

@@ -6,8 +6,21 @@
      "mesh": {"cells": int, "nodes": int},
      "probes": {name: {"reference": [x, y], "position": [x, y], "displacement": [ux, uy]}},
      "stats": {"newton_iterations": k, "load_steps": m, "cutbacks": c, "wall_time_s": t,
-               "relative_residual": r, "setup_s": s},
+               "relative_residual": r, "setup_s": s, "arc_length_steps": a,
+               "control": "load" | "arc-length" | "load+arc-length",
+               "negative_eigenvalues": n, "stable": bool},
+     "path": {"load_factor": [...], "negative_eigenvalues": [...], "stable": [...],
+              "probes": {name: [[ux, uy], ...]},
+              "changes": [{"load_factor": l, "from": n0, "to": n1}, ...]},
      "ancf2d_version": "0.1.0", "scene": {...}}
+
+``path`` has one entry per converged step (load or arc-length); ``negative_eigenvalues``
+counts the negative eigenvalues of the reduced tangent there (0: stable), ``changes`` where
+the count changed (a limit point or bifurcation passed); ``stats.stable`` is false when the
+answer itself is unstable. Buckling results (``"analysis": "buckling"``) have
+``"buckling": {"load_factors": [...], "probes": {name: [[ux, uy] per mode]}}`` (the modes
+scaled to a largest nodal displacement component of +1 m), stats ``{"modes", "wall_time_s",
+"setup_s"}``, and probes displaced by the lowest mode scaled to a tenth of the body's size.
 
 Relaxation results (``"analysis": "relaxation"``) have the same layout; their stats are
 ``{"pseudo_time_steps", "period_s", "newton_iterations", "wall_time_s", "relative_residual",
@@ -106,6 +119,16 @@ class Result:
         False for the partial result kept by a :class:`~ancf2d.errors.SolverError`.
     message : str
         The failure's message for a partial result, else ``""``.
+    path : dict or None
+        Statics: the equilibrium path, one entry per converged step: ``load_factor`` (n,),
+        ``negative_eigenvalues`` (n,) of the reduced tangent, ``stable`` (n,) bool,
+        ``probes`` {name: (n, 2) displacements, m}, ``changes`` [(load factor, count before,
+        count after)] where the count changed (a limit point or a bifurcation passed).
+    buckling : dict or None
+        Buckling: ``load_factors`` (k,) and ``modes`` (k, n): the mode shapes u, scaled to a
+        largest nodal displacement component of +1 m, and ``probes`` {name: (k, 2)}, the
+        probes' displacements in each mode. ``displacement`` is then the lowest mode scaled
+        to a largest nodal displacement of a tenth of the body's size (what --vtk/--png draw).
     """
 
     scene: Any
@@ -120,6 +143,8 @@ class Result:
     load_factor: float = 1.0
     completed: bool = True
     message: str = ""
+    path: dict | None = None
+    buckling: dict | None = None
 
     # -- construction ------------------------------------------------------------------------
     @classmethod
@@ -152,9 +177,23 @@ class Result:
         else:
             displacement = np.asarray(state, float)
             moved = model.displacements(displacement, points) if names else np.zeros((0, 2))
+            buckling = getattr(problem.solver, "buckling", None)
+            if buckling is not None:
+                size = float(np.ptp(model.mesh.p)) if model.mesh.p.size else 1.0
+                displacement = 0.1 * size * buckling.modes[0]
+                moved = model.displacements(displacement, points) if names else np.zeros((0, 2))
             probes = {name: ProbeResult(points[i].copy(), moved[i], points[i] + moved[i])
                       for i, name in enumerate(names)}
             result = cls(problem.scene, model, problem.analysis, displacement, probes, stats)
+            result.path = _path(problem)
+            if buckling is not None:
+                small = 1e-6  # the probes' displacements linearised (beams: the director)
+                result.buckling = {
+                    "load_factors": np.asarray(buckling.load_factors, float),
+                    "modes": np.asarray(buckling.modes, float),
+                    "probes": {name: np.array([model.displacements(small * mode, points)[i]
+                                               / small for mode in buckling.modes])
+                               for i, name in enumerate(names)}}
         result.stats["setup_s"] = problem.setup_s
         if error is not None:
             result.completed = False
@@ -222,6 +261,20 @@ class Result:
         out["probes"] = probes
         if self.is_transient:
             out["energy"] = {key: _numbers(values) for key, values in self.energy.items()}
+        if self.path is not None:
+            path = self.path
+            out["path"] = {
+                "load_factor": _numbers(path["load_factor"]),
+                "negative_eigenvalues": [int(v) for v in path["negative_eigenvalues"]],
+                "stable": [bool(v) for v in path["stable"]],
+                "probes": {name: _numbers(values) for name, values in path["probes"].items()},
+                "changes": [{"load_factor": _number(at), "from": int(before), "to": int(after)}
+                            for at, before, after in path["changes"]]}
+        if self.buckling is not None:
+            out["buckling"] = {
+                "load_factors": _numbers(self.buckling["load_factors"]),
+                "probes": {name: _numbers(values)
+                           for name, values in self.buckling["probes"].items()}}
         stats = {key: (_number(value) if isinstance(value, float) else value)
                  for key, value in self.stats.items()}
         out["stats"] = stats
@@ -249,6 +302,21 @@ class Result:
         status = "" if self.completed else f", failed at load factor {self.load_factor:g}"
         return (f"Result({self.analysis}, element {self.element}, {self.dofs} DOF, probes "
                 f"{list(self.probes)}{status})")
+
+
+def _path(problem):
+    """The equilibrium path of a static solver (``path`` of a Result), or None."""
+    points = getattr(problem.solver, "path", None)
+    if not points:
+        return None
+    model, names, probes = problem.model, problem.probe_names, problem.probe_points
+    states = np.array([problem.elimination.expand(point.z) for point in points])
+    moved = model.displacements(states, probes) if names else None
+    counts = np.array([point.negative_eigenvalues for point in points], int)
+    return {"load_factor": np.array([point.load_factor for point in points]),
+            "negative_eigenvalues": counts, "stable": counts == 0,
+            "probes": {name: moved[:, i] for i, name in enumerate(names)},
+            "changes": list(problem.stats.stability_changes)}
 
 
 def solve(scene, progress=None) -> Result:

@@ -353,6 +353,12 @@ def _convert_vec2(value: Any, ctx: _Context) -> tuple[tuple[float, float], list[
     return (x, y), [x, y]
 
 
+def _convert_bool(value: Any, ctx: _Context) -> tuple[bool, bool]:
+    if not isinstance(value, bool):
+        raise _Invalid("must be true or false")
+    return value, value
+
+
 def _convert_file(value: Any, ctx: _Context) -> tuple[Path, str]:
     if not isinstance(value, str) or not value:
         raise _Invalid("must be a file name (a string)")
@@ -366,6 +372,7 @@ def _convert_file(value: Any, ctx: _Context) -> tuple[Path, str]:
 
 
 INT = Type("int", _convert_int)
+BOOL = Type("bool", _convert_bool)
 FLOAT = Type("float", _convert_float)
 STR = Type("str", _convert_str)  # non-empty
 TEXT = Type("text", _convert_text)  # any string, "" included
@@ -799,8 +806,29 @@ ANALYSIS_TYPES: dict[str, Table] = {
             "max_iterations": Key(
                 INT, default=25, range=_AT_LEAST_ONE, doc="Newton iterations allowed per load step"
             ),
+            "control": Key(
+                STR,
+                default="load",
+                choices=("load", "arc-length", "auto"),
+                doc="load steps, arc-length continuation, or load steps switching to "
+                "arc-length where a load step fails",
+            ),
+            "line_search": Key(
+                BOOL, default=False, doc="energy line search on the Newton correction"
+            ),
+            "max_arc_steps": Key(
+                INT, default=500, range=_AT_LEAST_ONE, doc="arc-length steps allowed"
+            ),
         },
         doc="quasi-static, load-incremented Newton solution",
+    ),
+    "buckling": Table(
+        {
+            "modes": Key(
+                INT, default=1, range=_AT_LEAST_ONE, doc="number of critical load factors"
+            ),
+        },
+        doc="linear buckling: critical load factors of the loads and their mode shapes",
     ),
     "relaxation": Table(
         {

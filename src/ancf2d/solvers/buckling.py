@@ -128,3 +128,41 @@ def linear_buckling(model, elimination, external_force, modes=1, dense_limit=200
         scale = flat[np.argmax(np.abs(flat))]
         shapes.append(u / scale)
     return Buckling(factors, np.array(shapes), time.perf_counter() - start)
+
+
+@dataclass
+class BucklingStats:
+    """Counters of a buckling analysis."""
+
+    modes: int = 0
+    wall_time_s: float = 0.0
+
+    def as_dict(self):
+        return {"modes": self.modes, "wall_time_s": self.wall_time_s}
+
+
+class BucklingProblem:
+    """Linear buckling of a scene's loads, with the solver protocol of the static problems:
+    :meth:`solve` returns the displacement of the reference state (u = g) and leaves the
+    :class:`Buckling` in ``buckling``.
+
+    Parameters
+    ----------
+    model, elimination, external_force
+        As for :func:`linear_buckling`.
+    modes : int
+        Number of critical load factors.
+    """
+
+    def __init__(self, model, elimination, external_force, modes=1):
+        self.model, self.elimination = model, elimination
+        self.external_force = np.asarray(external_force, float)
+        self.modes = int(modes)
+        self.stats = BucklingStats()
+        self.buckling = None
+
+    def solve(self):
+        self.buckling = linear_buckling(self.model, self.elimination, self.external_force,
+                                        modes=self.modes)
+        self.stats = BucklingStats(len(self.buckling.load_factors), self.buckling.wall_time_s)
+        return self.elimination.expand(np.zeros(self.elimination.T.shape[1]))

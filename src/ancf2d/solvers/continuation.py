@@ -22,7 +22,8 @@ of Solids and Structures, vol. 1, Wiley 1991, Sec. 9.3). Each step is
   iterations fail the step;
 * a failed step is retried with half the arc length; a converged one adapts the next arc
   length to the effort, Δl ← Δl √(5 / iterations), within [Δl/2, 2 Δl] and up to 8 times
-  the first Δl.
+  the first Δl or the largest increment of the path so far (where "auto" switches after
+  load steps cut back to a tiny increment).
 
 The first arc length is the length of the last converged increment: of the last load step
 where "auto" switches from load control, or of a first load step of Δλ₀ = 1/``load_steps``,
@@ -199,6 +200,8 @@ def arc_length(problem, z, load, reduced_load, increment):
             problem._record(z, load, problem._factors.negative_pivots())
         z, load, previous = _first_step(problem, tangent, z, load, increment)
     arc = first = float(np.linalg.norm(previous))
+    largest = max([first] + [float(np.linalg.norm(b.z - a.z))
+                             for a, b in zip(problem.path, problem.path[1:])])
     if not tangent.factorize(z):
         raise SolverError(f"arc-length: the tangent is singular at load factor {load:.6g}")
     for _ in range(problem.max_arc_steps):
@@ -242,7 +245,7 @@ def arc_length(problem, z, load, reduced_load, increment):
         if final is not None:
             return z
         arc *= min(max(np.sqrt(TARGET_ITERATIONS / max(iterations, 1)), 1.0 / GROWTH), GROWTH)
-        arc = min(arc, MAX_GROWTH * first)
+        arc = min(arc, MAX_GROWTH * largest)
     raise SolverError(f"arc-length continuation did not reach load factor 1 within "
                       f"{problem.max_arc_steps} steps; last converged load factor {load:.6g}",
                       load_factor=load, displacement=problem.elimination.expand(z))
