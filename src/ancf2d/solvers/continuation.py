@@ -21,9 +21,8 @@ of Solids and Structures, vol. 1, Wiley 1991, Sec. 9.3). Each step is
   Complex roots, a singular tangent, a growing or non-finite residual or too many
   iterations fail the step;
 * a failed step is retried with half the arc length; a converged one adapts the next arc
-  length to the effort, Δl ← Δl √(5 / iterations), within [Δl/2, 2 Δl] and up to 8 times
-  the first Δl or the largest increment of the path so far (where "auto" switches after
-  load steps cut back to a tiny increment).
+  length to the effort, Δl ← Δl √(5 / iterations), within [Δl/2, 2 Δl] (no upper bound:
+  past a buckling load the displacement per unit load grows by orders of magnitude).
 
 The first arc length is the length of the last converged increment: of the last load step
 where "auto" switches from load control, or of a first load step of Δλ₀ = 1/``load_steps``,
@@ -47,7 +46,7 @@ from ..linalg import factorize_storage, solve_storage
 from .convergence import is_at_roundoff
 from .static import _residual_and_floor
 
-GROWTH, TARGET_ITERATIONS, MAX_GROWTH = 2.0, 5, 8.0
+GROWTH, TARGET_ITERATIONS = 2.0, 5
 
 
 @njit(cache=True)
@@ -200,8 +199,6 @@ def arc_length(problem, z, load, reduced_load, increment):
             problem._record(z, load, problem._factors.negative_pivots())
         z, load, previous = _first_step(problem, tangent, z, load, increment)
     arc = first = float(np.linalg.norm(previous))
-    largest = max([first] + [float(np.linalg.norm(b.z - a.z))
-                             for a, b in zip(problem.path, problem.path[1:])])
     if not tangent.factorize(z):
         raise SolverError(f"arc-length: the tangent is singular at load factor {load:.6g}")
     for _ in range(problem.max_arc_steps):
@@ -245,7 +242,6 @@ def arc_length(problem, z, load, reduced_load, increment):
         if final is not None:
             return z
         arc *= min(max(np.sqrt(TARGET_ITERATIONS / max(iterations, 1)), 1.0 / GROWTH), GROWTH)
-        arc = min(arc, MAX_GROWTH * largest)
     raise SolverError(f"arc-length continuation did not reach load factor 1 within "
                       f"{problem.max_arc_steps} steps; last converged load factor {load:.6g}",
                       load_factor=load, displacement=problem.elimination.expand(z))
