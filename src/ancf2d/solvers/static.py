@@ -183,8 +183,9 @@ class PathPoint:
     """One converged state of the equilibrium path.
 
     ``negative_eigenvalues`` counts the negative eigenvalues of the reduced tangent Tᵀ K T
-    (from the pivots of its last factorisation: for load control that of the last Newton
-    iteration, one update before the converged state; for arc-length at the state itself).
+    (from the pivots of a factorisation: for load control that of the last Newton iteration,
+    one update before the converged state, or at the state itself after a one-iteration
+    step and at λ = 1; for arc-length at the state itself).
     """
 
     load_factor: float
@@ -287,6 +288,18 @@ class StaticProblem:
                  *pattern.operator_arrays(), storage))
         return self._arrays
 
+    def _inertia(self, z, iterations, load):
+        """Negative eigenvalues of the tangent after a converged load step: from Newton's last
+        factorisation (at the iterate before the last update) after two or more iterations;
+        factorised at the converged state itself after one iteration (the last factorisation
+        was then at the previous state) and at the answer (λ = 1)."""
+        if iterations <= 1 or load >= 1.0 - 1e-14:
+            from .continuation import factorize_tangent
+
+            if not factorize_tangent(*self._prepare(), z):
+                return self._pattern.size  # singular: reported as not stable
+        return self._factors.negative_pivots()
+
     def _record(self, z, load_factor, negative):
         """Append a converged state to ``path`` and note a change of the stability count."""
         if self.path and self.path[-1].negative_eigenvalues != negative:
@@ -332,7 +345,7 @@ class StaticProblem:
                 self.load_factor = load
                 self.stats.load_steps += 1
                 self.stats.history.append((load, iterations, float(norm)))
-                self._record(z, load, self._factors.negative_pivots())
+                self._record(z, load, self._inertia(z, iterations, load))
                 easy = easy + 1 if iterations <= 6 else 0
                 if easy >= 2 and step < nominal:
                     step, easy = min(2.0 * step, nominal), 0
