@@ -75,6 +75,7 @@ import numpy as np
 from scipy.integrate import solve_ivp
 
 from ancf2d import SolverError, load_scene, problem_from_scene
+from ancf2d.kinematics import deformation_jacobian
 from ancf2d.results import write_json_atomic
 
 HERE = Path(__file__).resolve().parent
@@ -130,7 +131,7 @@ def simulate(element, nx, ny, damping, t_end, dt, output_dt):
     centroids = model.mesh.p[:, model.mesh.t].mean(axis=1).T
     for u in trajectory.displacement:  # det F at the quadrature points, where W is evaluated
         h = model.kernel.gradients(u)  # h[e, q, i, c] = ∂u_c/∂x_i
-        det = (1.0 + h[..., 0, 0]) * (1.0 + h[..., 1, 1]) - h[..., 0, 1] * h[..., 1, 0]
+        det = deformation_jacobian(h[..., 0, 0], h[..., 0, 1], h[..., 1, 0], h[..., 1, 1])
         cell = int(np.argmin(det.min(axis=1)))
         min_det.append(float(det[cell].min()))
         worst.append(centroids[cell])
