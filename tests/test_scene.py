@@ -120,6 +120,9 @@ def test_valid_scene_round_trips(tmp_path):
         "load_steps": 5,
         "tolerance": 1e-8,
         "max_iterations": 30,
+        "control": "load",  # the defaults of the keys added by issue 13
+        "line_search": False,
+        "max_arc_steps": 500,
     }
     assert dict(scene.probes) == {"tip": (0.5, 0.025)}
 
@@ -153,6 +156,9 @@ def test_defaults(tmp_path):
         "load_steps": 10,
         "tolerance": 1e-10,
         "max_iterations": 25,
+        "control": "load",
+        "line_search": False,
+        "max_arc_steps": 500,
     }
     assert scene.mesh.rectangle.length == 1.0 and isinstance(scene.mesh.rectangle.length, float)
     assert "density" not in scene.raw["material"]

@@ -302,8 +302,11 @@ def test_buckling_through_the_command_line(tmp_path, capfd):
     assert out["analysis"] == "buckling" and len(out["buckling"]["load_factors"]) == 2
     assert out["buckling"]["load_factors"][0] == pytest.approx(euler_load(0.001), rel=1e-5)
     assert out["buckling"]["probes"]["tip"][0][1] == pytest.approx(1.0)
-    assert main(["run", str(path)]) == 0
-    assert "mode 2: critical load factor" in capfd.readouterr().out
+    assert main(["run", str(path), "--vtk", str(tmp_path / "vtk")]) == 0
+    out = capfd.readouterr().out
+    assert "mode 2: critical load factor" in out and "(2 modes)" in out
+    assert sorted(p.name for p in (tmp_path / "vtk").iterdir()) == [
+        "column.pvd", "column_0000.vtu", "column_0001.vtu"]
 
 
 def test_path_in_the_results_json_of_an_auto_run(tmp_path, capfd):

@@ -150,7 +150,10 @@ def _run(args):
     state = result.trajectory if result.is_transient else result.displacement
     if args.output:
         write_json_atomic(args.output, results)
-    written = _write_outputs(args, scene, model, state) if wants_output else []
+    frames = result.mode_frames()  # buckling: every mode into --vtk
+    if frames is not None and len(frames.t) == 1:
+        frames = None
+    written = _write_outputs(args, scene, model, state, frames) if wants_output else []
     if args.json:
         json.dump(results, sys.stdout, indent=2)
         sys.stdout.write("\n")
@@ -188,8 +191,9 @@ def _check_output_args(args, scene):
                 raise InputError(f"{flag}: {purpose} need {module} (pip install {module})")
 
 
-def _write_outputs(args, scene, model, state):
-    """Write --vtk, --png, --gif; returns one line per file for the summary."""
+def _write_outputs(args, scene, model, state, frames=None):
+    """Write --vtk, --png, --gif; returns one line per file for the summary. ``frames``
+    (buckling with several modes) goes to --vtk instead of ``state``, one frame per mode."""
     from pathlib import Path
 
     from .errors import InputError
@@ -202,9 +206,13 @@ def _write_outputs(args, scene, model, state):
         if args.vtk:
             from .output.vtk import write_vtk
 
-            path = write_vtk(args.vtk, model, state, name=name, subdivide=args.subdivide)
-            frames = f" ({len(state.displacement)} frames)" if dynamic else ""
-            lines.append(f"vtk: {path}{frames}")
+            if frames is not None:
+                path = write_vtk(args.vtk, model, frames, name=name, subdivide=args.subdivide)
+                lines.append(f"vtk: {path} ({len(frames.t)} modes)")
+            else:
+                path = write_vtk(args.vtk, model, state, name=name, subdivide=args.subdivide)
+                count = f" ({len(state.displacement)} frames)" if dynamic else ""
+                lines.append(f"vtk: {path}{count}")
         if args.png or args.gif:
             from .output import render
 

@@ -284,6 +284,20 @@ class Result:
         out["scene"] = self.scene.raw
         return out
 
+    def mode_frames(self):
+        """Buckling: the mode shapes as frames for ``--vtk`` (``t`` the mode number 1 … k,
+        ``displacement`` each mode scaled like ``displacement``, to a largest nodal
+        displacement of a tenth of the body's size); None for other analyses."""
+        if self.buckling is None:
+            return None
+        from types import SimpleNamespace
+
+        mesh = self.model.mesh
+        size = float(np.ptp(mesh.p)) if mesh.p.size else 1.0
+        modes = self.buckling["modes"]
+        return SimpleNamespace(t=list(range(1, len(modes) + 1)),
+                               displacement=[0.1 * size * mode for mode in modes])
+
     def to_pyvista(self, subdivide=4, sample=-1):
         """The subdivided curved mesh that ``--vtk`` writes, as a ``pyvista.UnstructuredGrid``.
 

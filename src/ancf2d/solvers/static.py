@@ -400,7 +400,10 @@ class StaticProblem:
 def smallest_jacobian(model, u):
     """Smallest det F (plane) or stretch |r'| (beam) over the quadrature points at the
     displacement u: <= 0 means an element turned inside out (or a beam folded onto itself)."""
+    from ..kinematics import beam_axis, deformation_jacobian
+
     h = model.kernel.gradients(u)
+    rows = (h[..., 0, 0], h[..., 0, 1], h[..., 1, 0], h[..., 1, 1])
     if model.is_beam:
-        return float(np.min(np.hypot(1.0 + h[..., 0, 0], h[..., 0, 1])))
-    return float(np.min((1.0 + h[..., 0, 0]) * (1.0 + h[..., 1, 1]) - h[..., 0, 1] * h[..., 1, 0]))
+        return float(np.min(beam_axis(*rows)[1]))
+    return float(np.min(deformation_jacobian(*rows)))
