@@ -123,7 +123,7 @@ def buckling_loads(quick):
     euler = euler_critical_load(CE, B * h**3 / 12, CL)
     shear = 5.0 / 6.0 * CE / (2 * (1 + NU)) * B * h
     engesser = engesser_critical_load(euler, shear)
-    levels = ((16, 1), (32, 2)) if quick else ((16, 1), (32, 2), (64, 4), (128, 8))
+    levels = ((8, 1), (16, 1)) if quick else ((16, 1), (32, 2), (64, 4), (128, 8))
     for element in ("2432", "2332"):
         rows = []
         for nx, ny in levels:
