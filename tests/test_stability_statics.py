@@ -166,6 +166,12 @@ def test_imperfect_column_follows_the_buckled_branch():
     assert result.stats["stable"]
     assert uy / CL == pytest.approx(exact.deflection_over_L, abs=2e-4)
     assert -ux / CL == pytest.approx(exact.shortening_over_L, abs=2e-4)
+    # load control stays near the straight state: past P_cr that is the unstable
+    # complementary branch (bent slightly against the imperfection), and it is reported so
+    loaded = problem_from_scene(column("1222", 16, h, ratio * pcr, 1e-3 * pcr,
+                                       load_steps=10)).solve()
+    assert loaded.probes["tip"].displacement[1] < 0.0
+    assert loaded.stats["stable"] is False and loaded.stats["negative_eigenvalues"] == 1
 
 
 def test_post_buckling_path_follows_the_elastica_past_twice_the_critical_load():

@@ -31,6 +31,10 @@ The format (SI units)::
     load_steps = 10                     # int >= 1, default 10
     tolerance = 1e-10                   # 0 < tolerance < 1, default 1e-10
     max_iterations = 25                 # int >= 1, default 25
+    control = "load"                    # "load" | "arc-length" | "auto", default "load"
+    line_search = false                 # bool, default false
+    max_arc_steps = 500                 # int >= 1, default 500
+    # or type = "buckling", modes = 1   # int >= 1: lowest critical load factors
     [probes]                            # optional: name (an identifier) -> [x, y]
     tip = [0.5, 0.025]
 
@@ -41,6 +45,7 @@ Type rules
 * Integers (``nx``, ``ny``, ``n``, ``load_steps``, ``max_iterations``) must be TOML integers:
   booleans and floats are rejected, *including integral floats such as* ``4.0``.
 * Floats accept integers and are normalised to ``float``.
+* Booleans (``line_search``) must be TOML ``true`` or ``false``.
 * 2-vectors are arrays of exactly two numbers, normalised to a tuple of two floats.
 * Every number must be finite: ``nan`` and ``inf`` are rejected.
 * The element code may be the string ``"2432"`` or the integer ``2432`` (what ``--set
@@ -187,7 +192,8 @@ class Scene:
         ``(float, float)``.
     analysis : Section
         ``type`` (``"static"``) and that type's keys; static: ``load_steps``, ``tolerance``,
-        ``max_iterations``.
+        ``max_iterations``, ``control``, ``line_search``, ``max_arc_steps``; buckling:
+        ``modes``.
     probes : Section
         Probe name -> (x, y); empty if the scene has none.
     raw : dict

@@ -14,6 +14,15 @@ Newton increment is at the round-off of the coordinates (1e3 ε of their norm) i
 its residual is below √tolerance: in slender bodies the strains are formed from rotations much
 larger than themselves, and the residual stalls above the floor while the state no longer
 changes.
+
+``line_search`` adds an energy line search to the Newton update (off by default: measured, it
+costs 2 to 4 times the iterations on the paper's benchmarks). ``control = "arc-length"``
+follows the path by arc-length continuation instead of load steps, ``"auto"`` switches to it
+where a load step fails (:mod:`ancf2d.solvers.continuation`; load control cannot pass a limit
+point). Every converged step is recorded in ``path`` with the number of negative eigenvalues
+of the reduced tangent (its inertia, from the pivots of the factorisations), so that an
+unstable equilibrium is reported as such (``stats.stable``). A failure says what the last
+converged state showed: its smallest det F and the inertia of its tangent (docs/statics.md).
 """
 
 import time
