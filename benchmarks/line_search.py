@@ -21,10 +21,8 @@ import json
 import time
 from pathlib import Path
 
-from ancf2d.build import build_static
-from ancf2d.errors import SolverError
+from ancf2d import SolverError, problem_from_scene
 from ancf2d.scene import validate_scene
-from ancf2d.solvers.static import StaticProblem
 
 L, H, B, E, NU = 0.5, 0.05, 0.01, 2.0e6, 0.3
 EI = E * B * H**3 / 12
@@ -53,11 +51,11 @@ CASES = ([("1222", n, 1, 10, s) for s in (10, 1) for n in (4, 8, 16, 32, 64)]
 
 
 def measure(case, line_search, repeat):
-    model, elimination, force, _ = build_static(scene(*case))
+    """Best solver time of ``repeat`` fresh problems (built outside the timing)."""
+    case_scene = scene(*case).replace("analysis.line_search", line_search)
     best, stats = float("inf"), None
     for _ in range(repeat):
-        problem = StaticProblem(model, elimination, force, load_steps=case[4],
-                                line_search=line_search)
+        problem = problem_from_scene(case_scene).solver
         start = time.perf_counter()
         try:
             problem.solve()
