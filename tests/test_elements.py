@@ -138,16 +138,24 @@ ACM_MONOMIALS = [(0, 0), (1, 0), (0, 1), (2, 0), (1, 1), (0, 2),
                  (3, 0), (2, 1), (1, 2), (0, 3), (3, 1), (1, 3)]
 
 
-@pytest.mark.parametrize("distort", [0.0, 0.25], ids=["rectangles", "distorted"])
 @pytest.mark.parametrize("pq", ACM_MONOMIALS, ids=[f"x{p}y{q}" for p, q in ACM_MONOMIALS])
-def test_acm_reproduces_its_monomials(meshes, distort, pq):
-    mesh = meshes.quad_strip(2.0, 1.0, 3, 2, distort=distort)
+def test_acm_reproduces_its_monomials_on_rectangles(meshes, pq):
+    mesh = meshes.quad_strip(2.0, 1.0, 3, 2)
     assert reproduction_error(mesh, ElementQuadACM(), monomial(*pq)) < 1e-11
 
 
+def test_acm_reproduces_linear_fields_on_distorted_quads(meshes):
+    """On general quads the mapped space holds the bilinear-in-(ξ, η) fields: x, y, 1 exact;
+    x² is not (its ξ²η² part is missing; see tests/test_acm_quad.py for the rest)."""
+    mesh = meshes.quad_strip(2.0, 1.0, 3, 2, distort=0.25)
+    for pq in [(0, 0), (1, 0), (0, 1)]:
+        assert reproduction_error(mesh, ElementQuadACM(), monomial(*pq)) < 1e-13, pq
+    assert reproduction_error(mesh, ElementQuadACM(), monomial(2, 0)) > 1e-4
+
+
 def test_acm_reproduces_monomials_far_from_origin(meshes):
-    """Small distorted quads far from the origin: the scaled monomials keep it exact."""
-    base = meshes.quad_strip(2.0, 1.0, 3, 2, distort=0.25)
+    """Small rectangles far from the origin: only corner differences enter, so exact."""
+    base = meshes.quad_strip(2.0, 1.0, 3, 2)
     mesh = skfem.MeshQuad1(base.p * 1e-3 + np.array([[10.0], [5.0]]), base.t)
     centre = (10.001, 5.0005)
     for p, q in ACM_MONOMIALS:

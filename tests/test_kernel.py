@@ -225,7 +225,7 @@ def nominal_stress(F):
 
 
 PATCH_CASES = [("2432", "rectangles"), ("2432", "nonuniform-rectangles"),
-               ("2412", "rectangles"), ("2412", "distorted-quads"),
+               ("2432", "distorted-quads"), ("2412", "rectangles"), ("2412", "distorted-quads"),
                ("2332", "right-triangles"), ("2332", "scalene-triangles"),
                ("2312", "right-triangles"), ("2312", "scalene-triangles")]
 PATCH_IDS = [f"{code}-{mesh}" for code, mesh in PATCH_CASES]
@@ -251,18 +251,6 @@ def test_homogeneous_deformation_patch(code, mesh_name):
     assert model.kernel.energy(u) == pytest.approx(expected, rel=1e-12)
 
 
-def test_acm_fails_constant_stress_patch_on_distorted_quads():
-    """The 12-monomial ACM space is nonconforming on quadrilaterals with skew edges (see the
-    acm_quad docstring): the traces along a shared skew edge are quartics that the edge's DOF
-    do not determine, so a constant stress leaves unbalanced interior forces. This is a property
-    of the element, not of the kernel: it passes on rectangles and parallelograms (above and
-    below). If this starts to pass, the element was made conforming and the patch cases above
-    should include 2432 on distorted quads."""
-    model = model_for("2432", "distorted-quads")
-    force = model.kernel.force(homogeneous(model, PATCH_F))
-    assert np.abs(force[interior_coordinates(model)]).max() > 1e-3 * np.abs(force).max()
-
-
 def test_acm_passes_constant_stress_patch_on_parallelograms():
     base = quad_strip(LENGTH, HEIGHT, 3, 2)
     p = base.p.copy()
@@ -285,8 +273,9 @@ def uniaxial_stretch(traction):
 
 
 SOLVED_PATCH_CASES = [("2432", "rectangles"), ("2432", "nonuniform-rectangles"),
-                      ("2412", "rectangles"), ("2412", "distorted-quads"),
-                      ("2332", "scalene-triangles"), ("2312", "scalene-triangles")]
+                      ("2432", "distorted-quads"), ("2412", "rectangles"),
+                      ("2412", "distorted-quads"), ("2332", "scalene-triangles"),
+                      ("2312", "scalene-triangles")]
 
 
 @pytest.mark.parametrize(("code", "mesh_name"), SOLVED_PATCH_CASES,

@@ -49,7 +49,9 @@ import skfem
 from ancf2d.errors import InputError
 
 __all__ = [
+    "cell_defects",
     "cell_kind",
+    "check_cells",
     "create_line",
     "create_rectangle",
     "generate_strip",
@@ -109,8 +111,112 @@ def _corner_crosses(p: np.ndarray, t: np.ndarray) -> np.ndarray:
     return ax * by - ay * bx
 
 
+def _relative_cells(p: np.ndarray, t: np.ndarray):
+    """Each cell's corners relative to its first corner, scaled by the cell's size.
+
+    Returns the scaled corners (2, nverts, ncells) and the tolerance (ncells,) below which a
+    scaled area or corner cross product is zero: ``_RTOL`` plus the round-off that the
+    absolute coordinates carry relative to the cell's size (a cell far from the origin knows
+    its shape only to eps |x| / size). Cells whose corners all coincide get an infinite
+    tolerance. Working relative to the cell keeps valid meshes far from the origin valid.
+    """
+    corners = p[:, t]
+    offsets = corners - corners[:, :1]
+    size = np.max(np.abs(offsets), axis=(0, 1))
+    scale = np.where(size > 0.0, size, 1.0)
+    noise = np.finfo(float).eps * np.max(np.abs(corners), axis=(0, 1)) / scale
+    tol = np.where(size > 0.0, _RTOL + 16.0 * noise, np.inf)
+    return offsets / scale, tol
+
+
+def _scaled_areas(scaled: np.ndarray) -> np.ndarray:
+    """Signed areas of the cells given by their (scaled) corners (2, nverts, ncells)."""
+    index = np.arange(scaled[0].size).reshape(scaled[0].shape)
+    return _signed_areas(scaled.reshape(2, -1), index)
+
+
+def cell_defects(mesh) -> tuple[int, str] | None:
+    """The first unusable cell of a planar mesh and why, or ``None``.
+
+    * **degenerate**: zero area (or all corners in one point);
+    * **not convex** (quads): the Jacobian determinant of the cell's bilinear map changes sign
+      or vanishes on the cell. For a bilinear map it is extreme at the corners, where it is a
+      quarter of the cross product (edge to the next corner) x (edge to the previous one), so
+      the four corner values must all have one strict sign: this rejects non-convex,
+      self-intersecting ("bow-tie") cells and cells with three corners on a line;
+    * **inverted**: the cell is folded over a neighbour, i.e. the two cells of an interior
+      edge lie on the same side of it (their centroids do), so the map runs backwards there
+      relative to the rest of the mesh.
+
+    The numbering direction itself is free (scikit-fem's ``MeshQuad1.init_tensor`` numbers
+    its cells clockwise; :func:`load_mesh` makes them counter-clockwise): a cell whose corners
+    run clockwise is a mirror numbering of a valid cell, not an inverted one. All tests are
+    made in each cell's own scaled coordinates (:func:`_relative_cells`), so valid meshes far
+    from the origin stay valid.
+
+    Parameters
+    ----------
+    mesh : skfem.MeshTri1 or skfem.MeshQuad1
+        A planar mesh, m.
+
+    Returns
+    -------
+    (int, str) or None
+        The cell index and a reason with ``{}`` where the index goes.
+    """
+    p, t = mesh.p, mesh.t
+    scaled, tol = _relative_cells(p, t)
+    areas = _scaled_areas(scaled)
+    kind = "triangle" if t.shape[0] == 3 else "quad"
+    zero = np.abs(areas) <= tol
+    if np.any(zero):
+        return int(np.flatnonzero(zero)[0]), f"{kind} cell {{}} is degenerate (zero area)"
+    if kind == "quad":
+        crosses = _corner_crosses(scaled.reshape(2, -1), np.arange(t.size).reshape(t.shape))
+        crosses = crosses * np.sign(areas)  # as if numbered counter-clockwise
+        bad = np.any(crosses <= tol, axis=0)
+        if np.any(bad):
+            cell = int(np.flatnonzero(bad)[0])
+            corner = int(np.argmin(crosses[:, cell]))
+            return cell, (f"quad cell {{}} is not convex (or is degenerate or self-intersecting):"
+                          f" the Jacobian determinant of its bilinear map is "
+                          f"{0.25 * crosses[corner, cell]:.3g} of its size² at corner {corner}")
+    # folded cells: both cells of an interior facet on the same side of it
+    interior = np.flatnonzero(mesh.f2t[1] >= 0)
+    if interior.size:
+        a, b = mesh.f2t[:, interior]
+        start = p[:, mesh.facets[0, interior]]
+        edge = p[:, mesh.facets[1, interior]] - start
+        length2 = np.sum(edge**2, axis=0)
+
+        def side(cells):  # > 0: the cell's centroid is left of the facet's direction
+            rel = (p[:, t[:, cells]] - start[:, None]).mean(axis=1)
+            return (edge[0] * rel[1] - edge[1] * rel[0]) / length2
+
+        folded = side(a) * side(b) >= 0.0
+        if np.any(folded):
+            f = int(np.flatnonzero(folded)[0])
+            first, second = sorted((int(a[f]), int(b[f])))
+            return second, (f"{kind} cell {{}} is inverted: it is folded over cell {first} "
+                            "(both lie on the same side of their shared edge)")
+    return None
+
+
+def check_cells(mesh, where: str = "mesh") -> None:
+    """Raise :class:`InputError` naming the first unusable cell of a planar mesh.
+
+    See :func:`cell_defects`; line meshes are not checked here.
+    """
+    if mesh.p.shape[0] != 2:
+        return
+    defect = cell_defects(mesh)
+    if defect is not None:
+        cell, reason = defect
+        raise InputError(f"{where}: {reason.format(cell)}")
+
+
 def _assert_ccw(mesh) -> None:
-    areas = _signed_areas(mesh.p, mesh.t)
+    areas = _scaled_areas(_relative_cells(mesh.p, mesh.t)[0])
     assert np.all(areas > 0.0), "internal error: a cell is not counter-clockwise"
 
 
@@ -460,20 +566,18 @@ def load_mesh(path):
                     f"{zmax:.3g})"
                 )
         p = p[:, :2].T.copy()
-        areas = _signed_areas(p, t)
-        if np.any(np.abs(areas) <= tol * extent):
-            bad = int(np.flatnonzero(np.abs(areas) <= tol * extent)[0])
+        scaled, cell_tol = _relative_cells(p, t)
+        areas = _scaled_areas(scaled)
+        if np.any(np.abs(areas) <= cell_tol):
+            bad = int(np.flatnonzero(np.abs(areas) <= cell_tol)[0])
             raise InputError(f"{path}: {main_type} cell {bad} has zero area")
         cw = areas < 0.0
         t[:, cw] = t[::-1, cw]  # reverse the vertex cycle of clockwise cells
         if main_type == "quad":
-            crosses = _corner_crosses(p, t)
-            if np.any(crosses <= 0.0):
-                bad = int(np.flatnonzero(np.any(crosses <= 0.0, axis=0))[0])
-                raise InputError(f"{path}: quad cell {bad} is not convex (or self-intersecting)")
             mesh = skfem.MeshQuad1(p, t)
         else:
             mesh = skfem.MeshTri1(p, t, sort_t=False)
+        check_cells(mesh, where=str(path))
         _assert_ccw(mesh)
     else:
         others = np.max(np.abs(p[:, 1:])) if p.shape[1] > 1 else 0.0

@@ -20,6 +20,7 @@ from .elements.registry import ElementFamily
 from .errors import InputError
 from .kernel import ElasticKernel
 from .laws import PlaneStressStVenantKirchhoff, ThinBeam
+from .mesh import check_cells
 
 _J = np.array([[0.0, -1.0], [1.0, 0.0]])
 
@@ -75,6 +76,8 @@ class Model:
         if self.is_beam and not section_height:
             raise InputError("mesh.line.height: the 1222 beam needs its section height")
         self.section_height = section_height
+        if not self.is_beam:
+            check_cells(mesh)  # inverted, non-convex or degenerate cells: an input error
         self.element = family.make_scalar()  # a fresh instance per basis
         self.basis = CellBasis(mesh, self.element, intorder=family.intorder)
         self.n_scalar = self.basis.N
