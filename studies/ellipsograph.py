@@ -134,8 +134,12 @@ def first_flexible_frequency(run):
     model, elimination = run["model"], run["elimination"]
     stiffness = elimination.reduce_matrix(model.kernel.tangent(np.zeros(model.n))).toarray()
     mass = elimination.reduce_matrix(model.mass_matrix).toarray()
-    omega2 = la.eigh(stiffness, mass, eigvals_only=True, subset_by_index=[0, 1])
-    return math.sqrt(max(omega2[1], 0.0)) / (2 * math.pi)
+    _, modes = la.eigh(stiffness, mass, subset_by_index=[0, 1])
+    # the Rayleigh quotient of the computed mode: its error is second order in the mode's,
+    # where eigh's eigenvalue carries ~2e-8 of round-off next to the mechanism's zero
+    mode = modes[:, 1]
+    omega2 = (mode @ stiffness @ mode) / (mode @ mass @ mode)
+    return math.sqrt(max(omega2, 0.0)) / (2 * math.pi)
 
 
 def beam_frequencies():

@@ -672,6 +672,7 @@ def generate_strip(
     structured=True,
     mesh_size=None,
     msh_version=4.1,
+    refinements=0,
 ):
     """Mesh the strip ``[0, length] x [0, height]`` with Gmsh and write a ``.msh`` file.
 
@@ -692,6 +693,9 @@ def generate_strip(
       subdivision pass. (Gmsh's quad algorithm 8 is not used: on a rectangle it produces a
       regular grid.) The full-quad algorithm fails when a side of the strip would get a
       single element (``mesh_size`` larger than about the height).
+    * ``refinements=k``: the mesh is then refined k times by splitting every cell into four
+      (Gmsh's uniform refinement: edge midpoints and cell centres), a nested sequence whose
+      cells tend to parallelograms (quads) under refinement.
 
     Gmsh is started (without reading its configuration files) and finalized here; if the
     caller already initialized Gmsh, a temporary model is used and removed instead, but the
@@ -715,6 +719,8 @@ def generate_strip(
         structured meshes.
     msh_version : {4.1, 2.2}
         MSH file format version.
+    refinements : int, optional
+        Number of uniform refinements after meshing (default 0).
 
     Returns
     -------
@@ -745,6 +751,9 @@ def generate_strip(
     ):
         raise InputError(f"msh_version must be 2.2 or 4.1, got {msh_version!r}")
     msh_version = 2.2 if abs(float(msh_version) - 2.2) < 1e-9 else 4.1
+    if isinstance(refinements, bool) or not isinstance(refinements, numbers.Integral) \
+            or not 0 <= refinements <= 8:
+        raise InputError(f"refinements must be an integer from 0 to 8, got {refinements!r}")
     if path.suffix.lower() != ".msh":
         raise InputError(f"{path}: a Gmsh mesh file name must end in .msh")
     if not path.parent.is_dir():
@@ -767,6 +776,8 @@ def generate_strip(
                 f"{path}: Gmsh cannot mesh the strip ({cells}, structured={structured}, "
                 f"mesh_size={mesh_size:g}): {_first_line(exc)}"
             ) from None
+        for _ in range(int(refinements)):
+            gmsh.model.mesh.refine()
         _check_generated(gmsh, cells, path)
         gmsh.option.setNumber("Mesh.MshFileVersion", msh_version)
         gmsh.write(str(tmp))
