@@ -15,7 +15,7 @@ Measured with the mapped element (recorded in README.md and in studies/table1):
   ≤ 1e-12 relative;
 * the small cantilever on Gmsh unstructured quads refined by splitting (76 ... 4864 cells):
   see ``test_convergence_on_nested_gmsh_quads`` for the errors and orders;
-* the mass matrix on Gmsh's unstructured quads: total mass to 1e-15, smallest/largest
+* the mass matrix on Gmsh's unstructured quads: total mass exact, smallest/largest
   eigenvalue see ``test_mass_matrix_on_gmsh_quads``.
 """
 
@@ -477,10 +477,13 @@ def test_convergence_on_nested_gmsh_quads(tmp_path):
     """The small cantilever on one Gmsh unstructured quad mesh (mesh size H/2, 76 cells) and
     three uniform refinements of it (304, 1216, 4864 cells).
 
-    Measured: errors against v∞ = 0.005029176 m of 1.18e-3, 4.45e-4, 1.62e-4, 5.9e-5 relative,
-    orders 1.41, 1.46, 1.46: the clamped-free corners' 2 λ₁ = 1.52 (as 2432 on rectangles,
-    1.39 ... 1.42, tests/test_convergence.py); Richardson on the last three meets v∞ within
-    3e-6 relative, the limit of 2432 on rectangles and of 2332 on triangles."""
+    Measured: errors against v∞ = 0.005029176 m of 1.86e-3, 5.51e-4, 2.01e-4, 7.54e-5
+    relative, orders 1.76, 1.46, 1.41: the clamped-free corners' rate (2 λ₁ = 1.52
+    asymptotically; 2432 on rectangles shows 1.68, 1.39, 1.36, 1.40, tests/test_convergence.py);
+    Richardson with the observed order on the last three is 5.4e-6 below v∞ (the observed order
+    is below the asymptotic one, so it under-extrapolates, as on rectangles): the limit of 2432
+    on rectangles and of 2332 on triangles (studies/table1_small_cantilever.py). The former
+    2432 converged from above (3.7 %, 0.78 %, 0.14 % too flexible on the first three)."""
     values = []
     for k in range(4):
         path = generate_strip(tmp_path / f"q{k}.msh", L, H, 20, 2, cells="quad",
@@ -490,17 +493,25 @@ def test_convergence_on_nested_gmsh_quads(tmp_path):
     orders = [math.log2(a / b) for a, b in zip(errors, errors[1:], strict=False)]
     print("errors", errors, "orders", orders)
     assert all(e > 0 for e in errors)  # from below, as a conforming displacement method
-    for order in orders:
-        assert 1.25 < order < 1.7, orders
+    assert 1.5 < orders[0] < 2.0, orders  # pre-asymptotic, as on rectangles (1.68)
+    for order in orders[1:]:
+        assert 1.3 < order < 1.6, orders
     d1, d2 = values[2] - values[1], values[3] - values[2]
     extrapolated = values[3] + d2 / (d1 / d2 - 1.0)
+    print("Richardson", extrapolated, extrapolated / CONVERGED_P003 - 1)
     assert extrapolated == pytest.approx(CONVERGED_P003, rel=1e-5)
     assert errors[-1] < 1e-4
 
 
 def test_mass_matrix_on_gmsh_quads():
-    """Total mass exact, M positive definite: smallest/largest eigenvalue measured 2.6e-5
-    (2e-15 with the former element: numerically singular)."""
+    """Total mass exact, M positive definite. Smallest/largest eigenvalue of the scalar mass
+    matrix measured 2.7e-8 (2e-15 with the former element: numerically singular); that is the
+    units' h² between position and slope coordinates: with the slope coordinates scaled by the
+    mesh size h = 0.0125 m it is 1.7e-4 (2432 on 40 x 4 rectangles: 4.7e-8 and 2.9e-4; 2332 on
+    the Gmsh triangles: 6.3e-8 and 3.9e-4)."""
+    import scipy.sparse as sp
+    import scipy.sparse.linalg as spla
+
     mesh = load_mesh(MESHES / "cantilever_quads_unstructured.msh")
     model = Model(mesh, get_element("2432"), Material(E_MOD, NU, B, 7800.0))
     expected = 7800.0 * B * L * H
@@ -509,10 +520,20 @@ def test_mass_matrix_on_gmsh_quads():
     for k in (0, 1):
         assert modes[:, k] @ (model.mass_matrix @ modes[:, k]) == pytest.approx(expected,
                                                                                 rel=1e-13)
-    eig = np.linalg.eigvalsh(model.scalar_mass.toarray())
-    ratio = eig.min() / eig.max()
-    print("smallest/largest eigenvalue of the mass matrix", ratio)
+
+    def extreme_ratio(matrix):
+        largest = spla.eigsh(matrix, k=1, which="LA", return_eigenvectors=False)[0]
+        smallest = spla.eigsh(matrix, k=1, sigma=0, which="LM", return_eigenvectors=False)[0]
+        return smallest / largest
+
+    mass = model.scalar_mass.tocsc()
+    ratio = extreme_ratio(mass)
+    scale = np.ones(mass.shape[0])
+    scale[model.basis.nodal_dofs[1:].ravel()] = 1.0 / 0.0125
+    scaled = extreme_ratio((sp.diags(scale) @ mass @ sp.diags(scale)).tocsc())
+    print("smallest/largest eigenvalue of the mass matrix", ratio, "slopes scaled by h", scaled)
     assert ratio > 1e-8
+    assert scaled > 1e-5
 
 
 # -- unusable cells --------------------------------------------------------------------------

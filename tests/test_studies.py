@@ -48,6 +48,11 @@ def test_table1_converged_reference_near_notes(table1):
     converged = table1[0]["converged_plane_stress"]
     # corner forces instead of a parabolic traction: the converged values agree to ~0.1 %
     assert converged["value"] == pytest.approx(0.005030, rel=2e-3)
+    # quick levels (8, 1) ... (32, 4) only: within 0.05 % of the full run's 0.0050292 m, and the
+    # band covers the difference between its two extrapolations
+    assert converged["value"] == pytest.approx(0.0050292, rel=5e-4)
+    assert converged["error_band"] == pytest.approx(
+        abs(converged["richardson"] - converged["corner_fit"]), rel=1e-12)
 
 
 def test_run_all_gathers_figures(tmp_path):
@@ -57,3 +62,24 @@ def test_run_all_gathers_figures(tmp_path):
     figures = sorted(p.name for p in (tmp_path / "figures").glob("*.png"))
     assert figures == sorted(p.name for p in (tmp_path / "work_precision_dynamics").glob("*.png"))
     assert figures and all((tmp_path / "figures" / f).stat().st_size > 10_000 for f in figures)
+
+
+def test_table1_gmsh_sequences_converge_from_below(table1):
+    """2432 on rectangles, 2432 on Gmsh unstructured quads and 2332 on Gmsh unstructured
+    triangles, each refined by splitting: monotone from below towards the converged value.
+    (The Gmsh meshes depend on Gmsh's version, so the bands are physical, not golden: quick
+    run, 2432 on 76 and 304 Gmsh quads 0.0050198 and 0.0050264 m, 0.186 % and 0.055 % below
+    the converged 0.0050292 m of the full run.)"""
+    converged = 0.0050292  # m, the full run (README.md)
+    sequences = {s["model"]: s for s in table1[0]["gmsh"]}
+    assert set(sequences) == {"2432 rectangles", "2432 Gmsh unstructured quads",
+                              "2332 Gmsh unstructured triangles"}
+    for name, sequence in sequences.items():
+        values = [r["delta_V"] for r in sequence["rows"]]
+        assert len(values) == 2
+        assert values[0] < values[1] < converged, name
+        assert (converged - values[1]) / converged < 0.002, name
+    quads = sequences["2432 Gmsh unstructured quads"]["rows"]
+    assert [r["cells"] for r in quads] == [76, 304]
+    assert 0.0015 < (converged - quads[0]["delta_V"]) / converged < 0.0025
+    assert "## Against the number of cells" in (table1[1] / "table1.md").read_text()

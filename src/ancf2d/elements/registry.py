@@ -11,7 +11,8 @@ Quadrature (scikit-fem ``intorder`` = the polynomial degree integrated exactly):
 ========  ==================  ========================================================
 code      scalar element      quadrature
 ========  ==================  ========================================================
-2432      Adini / ACM quad    4 x 4 Gauss (intorder 7): mass and small-strain stiffness exact
+2432      Adini / ACM quad    4 x 4 Gauss (intorder 7): mass exact, small-strain stiffness
+                              exact on parallelograms (rational in ξ, η otherwise)
 2332      Specht triangle     12-point rule of degree 6: mass and small-strain stiffness exact
 2412      bilinear quad       2 x 2 Gauss (intorder 3): mass and small-strain stiffness exact
 2312      linear triangle     3-point rule of degree 2: mass exact, strain is constant
