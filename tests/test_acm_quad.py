@@ -1,18 +1,22 @@
 """Element 2432 on any convex quadrilateral (issue 11): the Adini / ACM space on the reference
 square with local slope coordinates.
 
-Every test here failed on the former 2432 (12 global monomials, inverted cell by cell), which
-was right only on axis-parallel rectangles: singular on a square rotated by 45° (nodality off by
-~9), nonconforming across skew edges (patch tests off by 5e-3 ... 5e-2), not frame invariant
-(8 x 1 at 30°: 2.8e-3), and Newton failed on Gmsh's unstructured quads.
+Run against the former 2432 (12 global monomials, inverted cell by cell; right only on
+axis-parallel rectangles) every test here fails wherever that element was wrong: nodality and
+reproduction on rotated (22.5°, 45°) rectangles and squares, kites, random and Gmsh cells;
+conformity; every patch test; frame invariance of all four cantilevers; the mass matrix; the
+convergence on Gmsh quads (too flexible by 3.7 %, 0.78 %, 0.14 %); the cell checks. (The
+rectangle cases, and the parallelograms' cubics where the old space held them, pass on both.)
 
 Measured with the mapped element (recorded in README.md and in studies/table1):
 
 * nodality and derivatives to round-off on every shape below, including Gmsh's cells;
-* jumps across interior edges ≤ 1e-15 relative;
-* nonlinear patch tests through the scene contract: ≤ 1e-12 relative;
+* jumps across interior edges: 9e-17 (random quads) and 1.6e-16 (Gmsh strip) relative;
+* nonlinear patch tests through the scene contract: 2.4e-14 (parallelogram, general F),
+  1.1e-14 (parallelogram, skew-loaded ends), 4e-16 (trapezoids), 1.1e-15 (random quads),
+  7e-16 (Gmsh strip), relative;
 * frame invariance of the cantilevers (p = 0.03 and p = 10, 8 x 1 and 32 x 4, 10° ... 90°):
-  ≤ 1e-12 relative;
+  ≤ 1.3e-15 relative;
 * the small cantilever on Gmsh unstructured quads refined by splitting (76 ... 4864 cells):
   see ``test_convergence_on_nested_gmsh_quads`` for the errors and orders;
 * the mass matrix on Gmsh's unstructured quads: total mass exact, smallest/largest
@@ -450,7 +454,7 @@ def cantilever(tmp_path, nx, ny, angle, p_load):
     loads = [{"at": list(R @ [L, y]), "force": list(R @ [0.0, -force / 2])} for y in (0.0, H)]
     got = solve(tmp_path, f"c{nx}x{ny}-{angle}-{p_load}", path, [{"on": "left", "fix": "clamp"}],
                 loads, {"tip": R @ [L, H / 2], "top": R @ [L / 2, H]},
-                steps=max(1, math.ceil(p_load)))
+                steps=max(1, math.ceil(p_load / 3)))
     return {k: R.T @ v for k, v in got.items()}
 
 
@@ -458,6 +462,8 @@ def cantilever(tmp_path, nx, ny, angle, p_load):
 @pytest.mark.parametrize("nx, ny", [(8, 1), (32, 4)])
 def test_frame_invariance_of_the_cantilevers(tmp_path, nx, ny, p_load):
     reference = cantilever(tmp_path, nx, ny, 0, p_load)
+    if p_load == 10.0:  # large deflection (the elastica: δ_V = 0.81 L)
+        assert -reference["tip"][1] > 0.7 * L
     for angle in (10, 30, 45, 90):
         got = cantilever(tmp_path, nx, ny, angle, p_load)
         for name, value in got.items():
@@ -471,6 +477,17 @@ def small_cantilever_tip(tmp_path, path, element="2432"):
     got = solve(tmp_path, Path(path).stem + element, path, [{"on": "left", "fix": "clamp"}],
                 loads, {"tip": [L, H / 2]}, element=element, tolerance=1e-10)
     return -got["tip"][1]
+
+
+def numbered_along_x(path):
+    """The same mesh with its nodes numbered along the strip (Gmsh's numbering of refined
+    meshes makes the sparse factorisation about twice as slow; the answer is the same)."""
+    mesh = load_mesh(path)
+    order = np.argsort(mesh.p[0] + 1e-3 * mesh.p[1], kind="stable")
+    new = np.empty_like(order)
+    new[order] = np.arange(order.size)
+    sides = {name: new[mesh.facets[:, facets]] for name, facets in mesh.boundaries.items()}
+    return write_mesh(Path(path).with_suffix(".x.msh"), mesh.p[:, order], new[mesh.t], sides)
 
 
 def test_convergence_on_nested_gmsh_quads(tmp_path):
@@ -488,7 +505,7 @@ def test_convergence_on_nested_gmsh_quads(tmp_path):
     for k in range(4):
         path = generate_strip(tmp_path / f"q{k}.msh", L, H, 20, 2, cells="quad",
                               structured=False, mesh_size=H / 2, refinements=k)
-        values.append(small_cantilever_tip(tmp_path, path))
+        values.append(small_cantilever_tip(tmp_path, numbered_along_x(path)))
     errors = [(CONVERGED_P003 - v) / CONVERGED_P003 for v in values]
     orders = [math.log2(a / b) for a, b in zip(errors, errors[1:], strict=False)]
     print("errors", errors, "orders", orders)
