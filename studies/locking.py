@@ -31,22 +31,24 @@ Part 2, distortion (2432 only). The paper's strip (s = 10) with square cells
 * ``random``: every interior node moved by uniform random fractions of ±a/2 of the cell size in x
   and y (a = 0.5, fixed seed), fresh at every level.
 
-2432's space is the 12 monomials in global x, y. On a rectangle the trace along an edge is a
-cubic fixed by that edge's DOF (conforming); on an edge that is not axis-parallel the trace
-(x³y, xy³ along a slanted line are quartic) is not, so 2432 is **nonconforming** on general
-quads and fails the constant-stress patch test there (exact on parallelograms, where the jumps
-cancel). What that does to the cantilever (full run, δ_V over the converged value of the body):
+2432 is the Adini / ACM space on each cell's bilinear map of the reference square, with the
+slopes along the cell's own edge directions as local coordinates (``ancf2d.elements.acm_quad``):
+conforming on any convex quad, exact in the patch test, a contained global polynomial degree
+of three on parallelograms and one on general quads. What that does to the cantilever (full
+run, δ_V over the converged value of the body):
 
-* parallelograms converge to their body's value like rectangles do (0.9932 → 0.99989 from
-  20 x 2 to 320 x 32; rectangles 0.9986 → 0.99997);
-* trapezoids are too flexible, by 24 % on 20 x 2 and still 4.9 % on 320 x 32: the error falls
-  only by a factor of about 1.5 per refinement (order about 0.5, against 1.35 on rectangles);
-* random quads are about 1 % too flexible at every level (1.0068, 1.0088, 1.0130, 1.0120,
-  1.0111): no convergence in this range;
-* at one mesh (40 x 4) the error grows with the distortion, roughly like a² (trapezoids
-  +0.6 % at a = 0.1, +16 % at a = 0.5; random quads +0.05 % at a = 0.2, +0.9 % at a = 0.5).
+* every mesh converges monotonically from below, as a conforming displacement method must:
+  rectangles 0.99859 → 0.99997 and parallelograms 0.99171 → 0.99986 from 20 x 2 to 320 x 32
+  (the parallelogram body against 2332 on the same cells split into triangles);
+* trapezoids (all of one shape at every level, a = 0.5) 0.99341 → 0.99994, orders 1.5 … 1.8;
+  random quads (fresh at every level, a = 0.5) 0.99851 → 0.99997, as fast as rectangles
+  (orders 1.3 … 1.5, the clamp corners' rate). The former 2432 (12 global monomials,
+  nonconforming on skew edges) was 24 % → 4.9 % too flexible on the trapezoids and stalled
+  about 1 % too flexible on the random quads;
+* at one mesh (40 x 4) distortion costs little: trapezoids 0.99953 (a = 0) → 0.99773
+  (a = 0.5) → 0.99587 (a = 0.6), random quads 0.99953 → 0.99941.
 
-So use 2432 on rectangles or parallelograms, and 2332 on unstructured meshes.
+So 2432 may be used on any convex quad mesh, structured or not.
 
 Usage: ``python studies/locking.py [--quick] [--out DIR]``; writes ``locking.json``,
 ``locking.md`` and ``locking.png`` into DIR (default ``results/``).

@@ -141,18 +141,18 @@ def test_locking_slope_elements_do_not_lock(locking):
 def test_locking_distortion(locking):
     d = locking[0]["distortion"]
     rows = {row["kind"]: row["ratio"] for row in d["rows"]}
-    # rectangles and parallelograms converge to their body's value (the parallelogram body's
-    # reference comes from 2332, an independent conforming element)
-    for kind in ("rectangle", "parallelogram"):
-        errors = [abs(r - 1.0) for r in rows[kind]]
-        assert errors[0] > errors[1] > errors[2], kind
+    # every mesh converges monotonically from below to its body's value (2432 is conforming on
+    # any convex quad; the parallelogram body's reference comes from 2332, an independent
+    # conforming element): quick run 80 x 8 at 1.2e-4, 7.7e-4, 6.5e-4, 1.6e-4 below
+    for kind in ("rectangle", "parallelogram", "trapezoid", "random"):
+        errors = [1.0 - r for r in rows[kind]]
+        assert errors[0] > errors[1] > errors[2] > 0, kind
         assert errors[-1] < 1e-3, kind
-    # trapezoids and random quads: too flexible (2432 is nonconforming there); trapezoids
-    # converge slowly (order ~0.5), random quads do not converge in this range (the full run
-    # stays ~1.1 % too flexible up to 320 x 32)
-    assert rows["trapezoid"][0] > rows["trapezoid"][1] > rows["trapezoid"][2] > 1.05
-    assert min(rows["random"]) > 1.005
-    assert rows["random"][-1] > rows["random"][0]
+    # the former, nonconforming 2432 was too flexible here (trapezoids > 1.05, random > 1.005)
+    assert rows["trapezoid"][0] == pytest.approx(0.99347, abs=5e-5)
+    assert rows["random"][0] == pytest.approx(0.99857, abs=5e-5)
+    # at 40 x 4 distortion makes the mesh a little stiffer (a = 0, 0.25, 0.5: trapezoids
+    # 0.99959, 0.99954, 0.99779; random 0.99959, 0.99959, 0.99953)
     for row in d["sweep"]["rows"]:
         assert row["ratio"][0] == pytest.approx(rows["rectangle"][1], rel=1e-12)
-        assert row["ratio"][0] < row["ratio"][1] < row["ratio"][2], row["kind"]
+        assert row["ratio"][0] > row["ratio"][1] > row["ratio"][2] > 0.997, row["kind"]
