@@ -56,6 +56,7 @@ import numpy as np
 import scipy.sparse.linalg as spla
 
 from ..errors import InputError, SolverError
+from ..kinematics import beam_axis, deformation_jacobian
 from ..linalg import Factorization
 from .central_difference import advance as advance_central_difference
 from .generalized_alpha import (
@@ -218,10 +219,10 @@ class DynamicProblem:
         element turned inside out (or a beam folded onto itself), and the run has lost its
         physical meaning."""
         h = self.model.kernel.gradients(u)
+        rows = (h[..., 0, 0], h[..., 0, 1], h[..., 1, 0], h[..., 1, 1])
         if self.model.is_beam:
-            return float(np.min(np.hypot(1.0 + h[..., 0, 0], h[..., 0, 1])))
-        return float(np.min((1.0 + h[..., 0, 0]) * (1.0 + h[..., 1, 1])
-                            - h[..., 0, 1] * h[..., 1, 0]))
+            return float(np.min(beam_axis(*rows)[1]))
+        return float(np.min(deformation_jacobian(*rows)))
 
     def _dissipated_over(self, dense, t0, t1):
         """∫ α vᵀ M_r v dt over [t0, t1] of a dense output y(t) = (z, v), by Simpson's rule."""
@@ -248,7 +249,8 @@ class DynamicProblem:
         critical = self.critical_step()
         raise SolverError(f"{self.integrator} is unstable at t = {t:.6g} s: {what}; step "
                           f"dt = {self.dt:g} s, estimated stable step 2/omega_max = "
-                          f"{critical:.3g} s; last converged time {self.trajectory.t[-1]:.6g} s")
+                          f"{critical:.3g} s; last converged time {self.trajectory.t[-1]:.6g} s",
+                          time=t)
 
     def _extent(self):
         """Size of the body, m."""
@@ -356,7 +358,7 @@ class DynamicProblem:
             what = ("Newton did not converge" if status == NOT_CONVERGED
                     else "the effective tangent is singular")
             raise SolverError(f"generalized-alpha: {what} at t = {t + h:.6g} s (dt = {h:g} s);"
-                              f" last converged time {t:.6g} s")
+                              f" last converged time {t:.6g} s", time=t + h)
 
         self._drive(advance_alpha, arrays, z, v, failure)
 
