@@ -615,7 +615,6 @@ def test_folded_cell_in_a_file_is_exit_2(tmp_path, capsys):
 @pytest.mark.parametrize("offset, nx", [(3e6, 16), (7e6, 4)])
 def test_valid_strips_far_from_the_origin_are_accepted(tmp_path, offset, nx):
     """Issue 15: the zero-area test in absolute coordinates rejected these valid strips."""
-    mesh = create_rectangle(L, H, nx, 1, cells="quad")
     for cells in ("quad", "tri"):
         mesh = create_rectangle(L, H, nx, 1, cells=cells)
         points = np.column_stack([mesh.p.T + offset, np.zeros(mesh.p.shape[1])])
