@@ -105,6 +105,12 @@ def _summary(results):
             ux, uy = probe["displacement"][-1]
             lines.append(f"{name:<12} {probe['t'][-1]:8.4g} {ux:14.8g} {uy:14.8g}")
         return "\n".join(lines)
+    if results["analysis"] == "buckling":
+        lines.append(head + f"{stats['modes']} critical load factors, "
+                     f"{stats['wall_time_s']:.3f} s")
+        for index, factor in enumerate(results["buckling"]["load_factors"], 1):
+            lines.append(f"mode {index}: critical load factor {factor:.10g}")
+        return "\n".join(lines)
     if results["analysis"] == "relaxation":
         lines.append(head + f"{stats['pseudo_time_steps']} pseudo-time steps, period "
                      f"{stats['period_s']:.4g} s, {stats['wall_time_s']:.3f} s")
@@ -112,6 +118,11 @@ def _summary(results):
         lines.append(head + f"{stats['load_steps']} load steps, {stats['newton_iterations']} "
                      f"Newton iterations, {stats['cutbacks']} cut-backs, "
                      f"{stats['wall_time_s']:.3f} s")
+        if stats.get("arc_length_steps"):
+            lines.append(f"{stats['control']}: {stats['arc_length_steps']} arc-length steps")
+        if stats.get("stable") is False:
+            lines.append(f"unstable: the tangent has {stats['negative_eigenvalues']} negative "
+                         "eigenvalue(s) at this equilibrium")
     if results["probes"]:
         lines.append(f"{'probe':<12} {'x':>12} {'y':>12} {'ux':>14} {'uy':>14}")
         for name, probe in results["probes"].items():
@@ -134,8 +145,9 @@ def _run(args):
     if wants_output:
         _check_output_args(args, scene)
     analysis = scene.analysis.type
-    total, label = ((scene.analysis.t_end, "t") if analysis == "dynamic" else
-                    (1.0, "load factor" if analysis == "static" else "relaxation"))
+    total, label = {"dynamic": (getattr(scene.analysis, "t_end", 0.0), "t"),
+                    "static": (1.0, "load factor"),
+                    "relaxation": (1.0, "relaxation")}.get(analysis, (0.0, ""))
     bar = ProgressBar(total, label=label, enabled=None if not args.json else False)
     try:
         result = solve(scene, progress=bar)
@@ -145,7 +157,10 @@ def _run(args):
     state = result.trajectory if result.is_transient else result.displacement
     if args.output:
         write_json_atomic(args.output, results)
-    written = _write_outputs(args, scene, model, state) if wants_output else []
+    frames = result.mode_frames()  # buckling: every mode into --vtk
+    if frames is not None and len(frames.t) == 1:
+        frames = None
+    written = _write_outputs(args, scene, model, state, frames) if wants_output else []
     if args.json:
         json.dump(results, sys.stdout, indent=2)
         sys.stdout.write("\n")
@@ -183,8 +198,9 @@ def _check_output_args(args, scene):
                 raise InputError(f"{flag}: {purpose} need {module} (pip install {module})")
 
 
-def _write_outputs(args, scene, model, state):
-    """Write --vtk, --png, --gif; returns one line per file for the summary."""
+def _write_outputs(args, scene, model, state, frames=None):
+    """Write --vtk, --png, --gif; returns one line per file for the summary. ``frames``
+    (buckling with several modes) goes to --vtk instead of ``state``, one frame per mode."""
     from pathlib import Path
 
     from .errors import InputError
@@ -197,9 +213,13 @@ def _write_outputs(args, scene, model, state):
         if args.vtk:
             from .output.vtk import write_vtk
 
-            path = write_vtk(args.vtk, model, state, name=name, subdivide=args.subdivide)
-            frames = f" ({len(state.displacement)} frames)" if dynamic else ""
-            lines.append(f"vtk: {path}{frames}")
+            if frames is not None:
+                path = write_vtk(args.vtk, model, frames, name=name, subdivide=args.subdivide)
+                lines.append(f"vtk: {path} ({len(frames.t)} modes)")
+            else:
+                path = write_vtk(args.vtk, model, state, name=name, subdivide=args.subdivide)
+                count = f" ({len(state.displacement)} frames)" if dynamic else ""
+                lines.append(f"vtk: {path}{count}")
         if args.png or args.gif:
             from .output import render
 
