@@ -28,7 +28,7 @@ import tempfile
 import numba
 from numba.core import event
 
-_NOTICE = ("ancf2d: compiling the solver, first run only (about a minute; "
+_NOTICE = ("ancf2d: compiling the solver, first run only (some 20 s; "
            "'ancf2d warmup' does it ahead) ...")
 
 
