@@ -5,6 +5,9 @@
 
 ``ancf2d advise SCENE.toml --tol REL [--probe NAME] [--json] [--write OUT.toml] ...``
 
+``ancf2d sweep SCENE.toml --vary KEY=V1,V2,... [--zip] [--out DIR] [--json] [--workers N]``
+``[--scheduler ADDRESS] [--dashboard]`` (see :mod:`ancf2d.sweeps`)
+
 Exit status: 0 success; 2 bad input (one line ``error: ...`` on stderr naming the key, value or
 file); 3 the solver failed (the message says what was last converged). Heavy modules are
 imported only when a command needs them, so that ``ancf2d --help`` starts at once.
@@ -73,6 +76,13 @@ def _parser():
         "advise", help="find the cheapest model that meets an accuracy target",
         description="Refine every element family that fits the scene, estimate each level's "
                     "error from the sequence, and report the cheapest trusted model."))
+    from .sweeps import add_arguments as add_sweep_arguments
+
+    add_sweep_arguments(commands.add_parser(
+        "sweep", help="solve many variants of a scene on dask (a local or existing cluster)",
+        description="Run every combination of the varied scene keys as a case on "
+                    "dask.distributed; --out keeps each case's results and the table, and a "
+                    "rerun runs only the missing cases."))
     commands.add_parser("elements", help="list the element families")
     return parser
 
@@ -223,6 +233,10 @@ def main(argv=None):
             from .advise import run_advise
 
             return run_advise(args)
+        elif args.command == "sweep":
+            from .sweeps import run_sweep
+
+            return run_sweep(args)
         elif args.command == "elements":
             _elements()
     except InputError as error:

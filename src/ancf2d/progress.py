@@ -50,3 +50,52 @@ class ProgressBar:
         if self.enabled:
             self.stream.write("\n")
             self.stream.flush()
+
+
+class CountBar:
+    """Progress of a count of tasks (sweep cases): done / total, failures, ETA.
+
+    Shown only when ``stream`` is a terminal (or ``enabled``); called as ``bar(done, failed)``.
+
+    Parameters
+    ----------
+    total : int
+        Number of tasks.
+    label : str
+        Shown before the bar.
+    enabled : bool, optional
+        Force on or off; by default on only when ``stream`` is a terminal.
+    stream : file, optional
+        Defaults to ``sys.stderr``.
+    """
+
+    def __init__(self, total, label="", enabled=None, stream=None, width=30):
+        self.stream = stream or sys.stderr
+        self.enabled = (self.stream.isatty() if enabled is None else enabled) and total > 0
+        self.total, self.label, self.width = int(total), label, width
+        self._start = time.perf_counter()
+        self._first = None  # (time, done) when counting began: cases taken from disk are free
+
+    def __call__(self, done, failed=0):
+        """Report ``done`` finished tasks of which ``failed`` failed."""
+        if not self.enabled:
+            return
+        now = time.perf_counter()
+        if self._first is None:
+            self._first = (now, done)
+        fraction = min(max(done / self.total, 0.0), 1.0)
+        filled = int(round(fraction * self.width))
+        bar = "#" * filled + "-" * (self.width - filled)
+        begun, base = self._first
+        rate = (done - base) / (now - begun) if done > base and now > begun else 0.0
+        eta = f"ETA {(self.total - done) / rate:.0f} s" if rate > 0 and done < self.total \
+            else f"{now - self._start:.1f} s"
+        failures = f", {failed} failed" if failed else ""
+        self.stream.write(f"\r{self.label} [{bar}] {done}/{self.total}{failures}, {eta}   ")
+        self.stream.flush()
+
+    def close(self):
+        """End the bar's line."""
+        if self.enabled:
+            self.stream.write("\n")
+            self.stream.flush()

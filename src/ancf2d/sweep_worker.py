@@ -1,0 +1,95 @@
+"""What runs on the workers of a sweep (:mod:`ancf2d.sweeps`): the warm-up and one case.
+
+Kept apart from :mod:`ancf2d.sweeps` so that ``ancf2d --help`` does not import distributed.
+"""
+
+import hashlib
+import json
+import time
+
+from distributed.diagnostics.plugin import WorkerPlugin
+
+from .errors import InputError, SolverError
+from .sweeps import STATUS_INPUT, STATUS_OK, STATUS_SOLVER
+
+
+def _tiny(raw: dict) -> dict:
+    """A copy of a case's scene shrunk to one or two cells and a few steps (for warm-up)."""
+    import copy
+
+    raw = copy.deepcopy(raw)
+    mesh = raw["mesh"]
+    if "rectangle" in mesh:
+        mesh["rectangle"].update(nx=1, ny=1)
+    elif "line" in mesh:
+        mesh["line"]["n"] = 1
+    a = raw["analysis"]
+    if a.get("type") == "dynamic":
+        a["t_end"] = min(a["t_end"], 3 * a.get("dt", a["t_end"]))
+        if "output_dt" in a:
+            a["output_dt"] = min(a["output_dt"], a["t_end"])
+    elif "load_steps" in a:
+        a["load_steps"] = 1
+    return raw
+
+
+def warm_up(scenes) -> int:
+    """Solve a tiny copy of each ``(raw scene, path)`` once: imports and compiled kernels.
+
+    Best effort: a tiny copy that is invalid or fails is skipped. Returns how many ran.
+    """
+    from .run import run_scene
+    from .scene import validate_scene
+
+    ran = 0
+    for raw, path in scenes:
+        try:
+            run_scene(validate_scene(_tiny(raw), path))
+            ran += 1
+        except (InputError, SolverError):
+            pass
+    return ran
+
+
+class WarmUp(WorkerPlugin):
+    """Worker plugin: import ancf2d and run :func:`warm_up` once on every (new) worker.
+
+    Parameters
+    ----------
+    scenes : list of (dict, str or None)
+        One ``(Scene.raw, path)`` per element family and analysis of the sweep.
+    """
+
+    def __init__(self, scenes):
+        self.scenes = scenes
+        self.name = "ancf2d-warm-up-" + hashlib.sha256(
+            json.dumps(scenes, sort_keys=True, default=str).encode()).hexdigest()[:16]
+
+    def setup(self, worker):
+        warm_up(self.scenes)
+
+
+def run_case(raw: dict, path: str | None, version: str) -> dict:
+    """Solve one case on a worker: ``{"status", "message", "wall_time_s", "results"}``.
+
+    ``results`` is the results dictionary (``None`` unless the status is ``ok``);
+    ``wall_time_s`` the case's whole time on the worker (validation, build, solve), s.
+    An :class:`InputError` (found while building) or a :class:`SolverError` is a status, not
+    an exception; ``version`` must be the worker's ancf2d version (the hash depends on it).
+    """
+    from . import __version__
+    from .run import run_scene
+    from .scene import validate_scene
+
+    start = time.perf_counter()
+    results, status, message = None, STATUS_OK, ""
+    try:
+        if version != __version__:
+            raise InputError(f"the worker runs ancf2d {__version__}, the client {version}")
+        results = run_scene(validate_scene(raw, path))
+    except InputError as error:
+        status, message = STATUS_INPUT, str(error)
+    except SolverError as error:
+        status, message = STATUS_SOLVER, str(error)
+    return {"status": status, "message": message, "results": results,
+            "wall_time_s": time.perf_counter() - start}

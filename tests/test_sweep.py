@@ -1,0 +1,305 @@
+"""``ancf2d sweep`` and :func:`ancf2d.sweep` on dask.distributed, all on 127.0.0.1.
+
+The numbers of a sweep must be those of ``ancf2d run --json`` of each case, bit for bit; a
+sweep killed (client or worker) must lose at most the cases in flight and finish identically
+when rerun; bad cases must stop it before any work. Cases are small (0.1 s each) so that the
+whole file takes a few tens of seconds on two cores.
+"""
+
+import contextlib
+import csv
+import io
+import json
+import os
+import signal
+import subprocess
+import sys
+import threading
+import time
+from pathlib import Path
+
+import pytest
+
+from ancf2d import sweeps
+from ancf2d.cli import main
+
+distributed = pytest.importorskip("distributed")
+
+ROOT = Path(__file__).resolve().parents[1]
+SMALL = ROOT / "studies" / "scenes" / "small_cantilever.toml"
+ELASTICA = ROOT / "studies" / "scenes" / "elastica.toml"
+FAST = ["--vary", "mesh.rectangle.nx=1,2,4,8", "--vary", 'mesh.element="2432","2332"']
+#: The elastica at p = 10 (10 load steps, ~60 Newton iterations): about 0.1 ... 0.3 s a case.
+SLOW = ["--vary", "mesh.rectangle.nx=2,4,8,16", "--vary", 'mesh.element="2432","2332"']
+TIMING = ("wall_time_s", "solver_time_s")
+TIMEOUT = 60
+
+
+def _cases(vary):
+    """The (key, value) overrides of every case of ``--vary`` arguments, in sweep order."""
+    pairs = dict(sweeps.parse_vary(text) for text in vary[1::2])
+    return [list(values.items()) for values in sweeps.expand(pairs)]
+
+
+def _run_json(scene, overrides):
+    """What ``ancf2d run --json`` prints for a case, parsed."""
+    args = ["run", str(scene), "--json"]
+    for key, value in overrides:
+        args += ["--set", f"{key}={json.dumps(value)}"]
+    with contextlib.redirect_stdout(io.StringIO()) as stdout:
+        assert main(args) == 0
+    return json.loads(stdout.getvalue())
+
+
+def _without_times(results):
+    return {**results, "stats": {k: v for k, v in results["stats"].items()
+                                 if k != "wall_time_s"}}
+
+
+def _case_files(out):
+    return {p.name: p for p in Path(out).glob("*.json")}
+
+
+def _read_csv(path):
+    with open(path, newline="") as stream:
+        return list(csv.DictReader(stream))
+
+
+def _untimed(rows):
+    return [{k: v for k, v in row.items() if k not in TIMING} for row in rows]
+
+
+@pytest.fixture(scope="module")
+def reference_runs():
+    """``ancf2d run --json`` of every fast and slow case (in-process)."""
+    return {"fast": [_run_json(SMALL, c) for c in _cases(FAST)],
+            "slow": [_run_json(ELASTICA, c) for c in _cases(SLOW)]}
+
+
+@pytest.fixture(scope="module")
+def client():
+    """A LocalCluster of two worker processes, one thread each, on 127.0.0.1."""
+    cluster = sweeps.local_cluster(workers=2)
+    with distributed.Client(cluster) as c:
+        yield c
+    cluster.close()
+
+
+def _no_cluster(*args, **kwargs):
+    raise AssertionError("a cluster was started")
+
+
+def _check_against(rows, files, reference):
+    """Every ok row and case file carries exactly the numbers of ``ancf2d run --json``."""
+    assert len(rows) == len(reference)
+    for row, expected in zip(rows, reference, strict=True):
+        assert row["status"] == "ok", row["message"]
+        stored = json.loads(files[f"{row['hash']}.json"].read_text())
+        assert stored.pop("sweep")["hash"] == row["hash"]
+        assert _without_times(stored) == _without_times(expected)
+        for name, probe in expected["probes"].items():
+            ux, uy = probe["displacement"]
+            assert float(row[f"{name}.ux"]) == ux and float(row[f"{name}.uy"]) == uy
+        assert int(row["newton_iterations"]) == expected["stats"]["newton_iterations"]
+
+
+def test_local_cluster_sweep_equals_run_of_each_case(tmp_path, capsys, client, reference_runs):
+    # the command line on the module's 2-worker LocalCluster (its own LocalCluster is the
+    # resume test's)
+    out = tmp_path / "out"
+    assert main(["sweep", str(SMALL), *FAST, "--scheduler", client.scheduler.address,
+                 "--out", str(out), "--json"]) == 0
+    captured = capsys.readouterr()
+    table = json.loads(captured.out)
+    assert [r["case"] for r in table] == list(range(8))
+    assert [(r["mesh.rectangle.nx"], r["mesh.element"]) for r in table] == \
+        [(nx, e) for nx in (1, 2, 4, 8) for e in ("2432", "2332")]
+    files = _case_files(out)
+    assert len(files) == 8 and (out / "sweep.csv").exists()
+    _check_against(table, files, reference_runs["fast"])
+    # the CSV holds the same numbers, to the last digit
+    _check_against(_read_csv(out / "sweep.csv"), files, reference_runs["fast"])
+    assert captured.err == ""  # no bar when stderr is not a terminal
+
+
+def test_python_sweep_returns_table_and_results(tmp_path, client, reference_runs):
+    vary = dict(sweeps.parse_vary(text) for text in FAST[1::2])
+    table, results = sweeps.sweep(SMALL, vary, client=client, out=tmp_path)
+    rows = table if isinstance(table, list) else table.to_dict("records")
+    _check_against(rows, _case_files(tmp_path), reference_runs["fast"])
+    assert [_without_times(r) for r in results] == \
+        [_without_times(r) for r in reference_runs["fast"]]
+
+
+def test_resume_after_killing_the_client(tmp_path, capsys, monkeypatch, reference_runs):
+    out = tmp_path / "out"
+    arguments = ["sweep", str(ELASTICA), *SLOW, "--workers", "1", "--out", str(out)]
+    command = [sys.executable, "-m", "ancf2d.cli", *arguments]
+    process = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
+                               start_new_session=True)
+    deadline = time.monotonic() + TIMEOUT
+    while len(_case_files(out)) < 2 and time.monotonic() < deadline \
+            and process.poll() is None:
+        time.sleep(0.005)
+    os.killpg(process.pid, signal.SIGKILL)  # the client and its cluster, at once
+    process.wait()
+    before = {name: (p.stat().st_ino, p.stat().st_mtime_ns) for name, p in
+              _case_files(out).items()}
+    assert 2 <= len(before) < 8, "the sweep was not killed in the middle"
+    assert not (out / "sweep.csv").exists()
+    done = subprocess.run(command, capture_output=True, text=True, timeout=TIMEOUT)
+    assert done.returncode == 0, done.stderr
+    assert f"{len(before)} of 8 cases taken from" in done.stderr
+    files = _case_files(out)
+    assert len(files) == 8
+    for name, stamp in before.items():  # untouched: only the missing cases ran
+        assert (files[name].stat().st_ino, files[name].stat().st_mtime_ns) == stamp
+    rows = _read_csv(out / "sweep.csv")
+    _check_against(rows, files, reference_runs["slow"])
+    # a third run takes everything from disk, starts no cluster, writes the same table
+    monkeypatch.setattr(sweeps, "local_cluster", _no_cluster)
+    assert main(arguments) == 0
+    assert "8 of 8 cases taken" in capsys.readouterr().err
+    assert _read_csv(out / "sweep.csv") == rows
+
+
+def test_a_worker_killed_mid_case_loses_nothing(tmp_path, client, reference_runs):
+    vary = dict(sweeps.parse_vary(text) for text in SLOW[1::2])
+    pids = client.run(os.getpid)
+    outcome = {}
+
+    def work():
+        outcome["table"], outcome["results"] = sweeps.sweep(ELASTICA, vary, client=client,
+                                                            out=tmp_path)
+
+    thread = threading.Thread(target=work)
+    thread.start()
+    deadline = time.monotonic() + TIMEOUT
+    victim = None
+    while victim is None and time.monotonic() < deadline:
+        busy = [w for w, tasks in client.processing().items()
+                if any(str(t).startswith("ancf2d-case-") for t in tasks)]
+        if busy and len(_case_files(tmp_path)) >= 1:
+            victim = busy[0]
+        time.sleep(0.005)
+    assert victim is not None
+    os.kill(pids[victim], signal.SIGKILL)
+    thread.join(TIMEOUT)
+    assert not thread.is_alive()
+    assert pids[victim] not in client.run(os.getpid).values()  # it really died
+    table = outcome["table"]
+    rows = table if isinstance(table, list) else table.to_dict("records")
+    _check_against(rows, _case_files(tmp_path), reference_runs["slow"])
+
+
+def test_existing_scheduler_and_a_solver_failure_row(tmp_path, capsys, reference_runs):
+    file = tmp_path / "scheduler.json"
+    dask = [sys.executable, "-m", "dask"]
+    scheduler = subprocess.Popen([*dask, "scheduler", "--host", "127.0.0.1", "--port", "0",
+                                  "--no-dashboard", "--scheduler-file", str(file)],
+                                 stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    worker = None
+    try:
+        deadline = time.monotonic() + TIMEOUT
+        while not file.exists() and time.monotonic() < deadline:
+            time.sleep(0.05)
+        address = json.loads(file.read_text())["address"]
+        assert address.startswith("tcp://127.0.0.1:")
+        worker = subprocess.Popen([*dask, "worker", address, "--nthreads", "1", "--host",
+                                   "127.0.0.1", "--no-dashboard", "--no-nanny"],
+                                  stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+        # case 0 is the first fast case; case 1 diverges (one Newton iteration per step)
+        status = main(["sweep", str(SMALL), "--scheduler", address, "--json", "--zip",
+                       "--vary", "mesh.rectangle.nx=1,1", "--vary", 'mesh.element="2432","2432"',
+                       "--vary", "analysis.max_iterations=25,1",
+                       "--set", "load.0.force=[0, -0.0125]"])
+        captured = capsys.readouterr()
+        assert status == 3
+        assert captured.err.strip().splitlines()[-1] == \
+            "error: 1 failed in the solver of 2 cases (see the table's message column)"
+        ok, failed = json.loads(captured.out)
+        assert ok["status"] == "ok" and ok["message"] == ""
+        assert ok["tip.ux"] == reference_runs["fast"][0]["probes"]["tip"]["displacement"][0]
+        assert ok["tip.uy"] == reference_runs["fast"][0]["probes"]["tip"]["displacement"][1]
+        assert failed["status"] == "solver-failure"
+        assert failed["message"].startswith("Newton failed")
+        assert failed["tip.ux"] is None and failed["newton_iterations"] is None
+    finally:
+        for process in (worker, scheduler):
+            if process is not None:
+                process.terminate()
+                process.wait(TIMEOUT)
+
+
+@pytest.mark.parametrize("vary, message", [
+    (["--vary", "mesh.rectangle.nz=1,2"],
+     "error: case 0 (mesh.rectangle.nz=1): unknown key 'mesh.rectangle.nz'"),
+    (["--vary", "mesh.rectangle.nx=4,0"], "error: case 1 (mesh.rectangle.nx=0): "
+                                          "mesh.rectangle.nx = 0: must be >= 1"),
+    (["--zip", "--vary", "mesh.rectangle.nx=1,2", "--vary", "mesh.element=2432"],
+     "error: zip: the varied keys need equally many values (mesh.rectangle.nx has 2, "
+     "mesh.element has 1)"),
+    (["--vary", "mesh.rectangle.nx"], "error: --vary 'mesh.rectangle.nx': expected "
+                                      "KEY=V1,V2,... with a dotted KEY, e.g. "
+                                      "mesh.rectangle.nx=1,2,4"),
+])
+def test_bad_cases_exit_2_before_any_work(tmp_path, capsys, monkeypatch, vary, message):
+    monkeypatch.setattr(sweeps, "local_cluster", _no_cluster)
+    out = tmp_path / "out"
+    assert main(["sweep", str(SMALL), *vary, "--out", str(out)]) == 2
+    captured = capsys.readouterr()
+    assert captured.out == ""
+    assert captured.err.splitlines() == [message]
+    assert not out.exists()
+
+
+def test_parse_vary():
+    assert sweeps.parse_vary("mesh.rectangle.nx=1,2,4") == ("mesh.rectangle.nx", [1, 2, 4])
+    assert sweeps.parse_vary('mesh.element="2432","2332"') == ("mesh.element",
+                                                               ["2432", "2332"])
+    assert sweeps.parse_vary("load.0.force=[0,-1],[0, -2.5]") == ("load.0.force",
+                                                                 [[0, -1], [0, -2.5]])
+    assert sweeps.parse_vary(" support.0.fix = clamp, pin") == ("support.0.fix",
+                                                               ["clamp", "pin"])
+
+
+def test_expand_product_and_zip():
+    vary = {"a": [1, 2], "b": ["x", "y", "z"]}
+    assert sweeps.expand(vary) == [{"a": a, "b": b} for a in (1, 2) for b in "xyz"]
+    assert sweeps.expand({"a": [1, 2], "b": [3, 4]}, zip=True) == [{"a": 1, "b": 3},
+                                                                   {"a": 2, "b": 4}]
+    assert sweeps.expand({}) == [{}]
+
+
+def test_sweep_file(tmp_path):
+    (tmp_path / "scene.toml").write_text(SMALL.read_text())
+    file = tmp_path / "sweep.toml"
+    file.write_text('scene = "scene.toml"\nzip = true\n[vary]\n'
+                    'mesh.rectangle.nx = [1, 2]\n"mesh.element" = ["2432", "2332"]\n')
+    spec = sweeps.read_sweep_spec(file)
+    assert spec.scene == tmp_path / "scene.toml" and spec.zip
+    assert spec.vary == {"mesh.rectangle.nx": [1, 2], "mesh.element": ["2432", "2332"]}
+    cases = sweeps.plan(spec.scene, spec.vary, spec.zip)
+    assert [c.values for c in cases] == [{"mesh.rectangle.nx": 1, "mesh.element": "2432"},
+                                         {"mesh.rectangle.nx": 2, "mesh.element": "2332"}]
+    assert sweeps.read_sweep_spec(SMALL) == sweeps.SweepSpec(SMALL, {}, False)
+    file.write_text('scene = "scene.toml"\nvary = { "mesh.rectangle.nx" = 2 }\n')
+    with pytest.raises(sweeps.InputError, match=r"vary\.mesh\.rectangle\.nx: expected a "
+                                                r"non-empty list"):
+        sweeps.read_sweep_spec(file)
+    file.write_text('scene = "scene.toml"\nzips = true\n')
+    with pytest.raises(sweeps.InputError, match="unknown key 'zips'"):
+        sweeps.read_sweep_spec(file)
+
+
+def test_case_hash_is_the_validated_scene_and_version(monkeypatch):
+    one, same, other = sweeps.plan(SMALL, {"mesh.rectangle.nx": [4, 4, 5]})
+    assert one.hash == same.hash != other.hash
+    # an integer and a float that validate to the same scene are the same case
+    (as_float,) = sweeps.plan(SMALL, {"material.E": [2.0e6]})
+    (as_int,) = sweeps.plan(SMALL, {"material.E": [2000000]})
+    assert as_float.hash == as_int.hash
+    import ancf2d
+
+    monkeypatch.setattr(ancf2d, "__version__", "0.0.0-test")
+    assert sweeps.case_hash(one.scene) != one.hash
