@@ -5,3 +5,5 @@ Built on scikit-fem. The elements carry their dncm codes as public names:
 """
 
 __version__ = "0.1.0"
+
+from .sweeps import sweep  # noqa: E402  (light: dask is imported when a sweep runs)
