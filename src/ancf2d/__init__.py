@@ -6,4 +6,4 @@ Built on scikit-fem. The elements carry their dncm codes as public names:
 
 __version__ = "0.1.0"
 
-from .sweeps import sweep  # noqa: E402  (light: dask is imported when a sweep runs)
+from .sweeps import sweep  # noqa: E402, F401  (light: dask is imported when a sweep runs)

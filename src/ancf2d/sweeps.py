@@ -366,7 +366,7 @@ def execute(cases: list[Case], client, out=None, progress=None) -> tuple[list[di
     Each outcome is written to ``out`` (atomically) as soon as it arrives. ``progress``, if
     given, is called with ``(done, failed)`` after each case.
     """
-    from distributed import as_completed
+    from distributed import KilledWorker, as_completed
 
     from . import __version__
     from .results import write_json_atomic
@@ -400,10 +400,15 @@ def execute(cases: list[Case], client, out=None, progress=None) -> tuple[list[di
                          [__version__] * len(first), key=keys, retries=0)
     done = skipped
     for future in as_completed(futures):
-        outcome = future.result()
+        try:
+            outcome, keep = future.result(), True
+        except KilledWorker as error:  # the case itself killed workers (memory?): not kept,
+            outcome, keep = {"status": STATUS_SOLVER, "results": None, "wall_time_s": None,
+                             "message": f"the case killed its worker repeatedly ({error})"}, \
+                False  # so that a rerun tries again
         for case in by_key[future.key]:
             outcomes[case.index] = outcome
-            if out is not None:
+            if out is not None and keep:
                 write_json_atomic(_record_file(out, case), _case_file(case, outcome))
             done += 1
             failed += outcome["status"] != STATUS_OK
