@@ -5,8 +5,7 @@ import json
 import pytest
 from _studies import load_study
 
-from ancf2d.run import run_scene
-from ancf2d.scene import load_scene
+from ancf2d import load_scene, solve
 
 distributed = pytest.importorskip("distributed")
 
@@ -42,7 +41,7 @@ def test_sweep_values_are_those_of_a_direct_run(study):
         p = 50
         case = load_scene(scene, [*overrides, ("load.0.traction", module.traction(p)),
                                   ("analysis.load_steps", module.load_steps(p))])
-        ux, uy = run_scene(case)["probes"]["tip"]["displacement"]
+        ux, uy = solve(case).to_json()["probes"]["tip"]["displacement"]
         model = results["models"][index]
         assert model["model"] == label
         at = model["p"].index(p)

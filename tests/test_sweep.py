@@ -31,7 +31,7 @@ ELASTICA = ROOT / "studies" / "scenes" / "elastica.toml"
 FAST = ["--vary", "mesh.rectangle.nx=1,2,4,8", "--vary", 'mesh.element="2432","2332"']
 #: The elastica at p = 10 (10 load steps, ~60 Newton iterations): about 0.1 ... 0.3 s a case.
 SLOW = ["--vary", "mesh.rectangle.nx=2,4,8,16", "--vary", 'mesh.element="2432","2332"']
-TIMING = ("wall_time_s", "solver_time_s")
+TIMING = ("wall_time_s", "solver_time_s", "setup_s")
 TIMEOUT = 60
 
 
@@ -53,7 +53,7 @@ def _run_json(scene, overrides):
 
 def _without_times(results):
     return {**results, "stats": {k: v for k, v in results["stats"].items()
-                                 if k != "wall_time_s"}}
+                                 if k not in TIMING}}
 
 
 def _case_files(out):

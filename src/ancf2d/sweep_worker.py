@@ -38,13 +38,13 @@ def warm_up(scenes) -> int:
 
     Best effort: a tiny copy that is invalid or fails is skipped. Returns how many ran.
     """
-    from .run import run_scene
-    from .scene import validate_scene
+    from .result import solve
+    from .scene import Scene
 
     ran = 0
     for raw, path in scenes:
         try:
-            run_scene(validate_scene(_tiny(raw), path))
+            solve(Scene.from_dict(_tiny(raw), path))
             ran += 1
         except (InputError, SolverError):
             pass
@@ -78,15 +78,15 @@ def run_case(raw: dict, path: str | None, version: str) -> dict:
     an exception; ``version`` must be the worker's ancf2d version (the hash depends on it).
     """
     from . import __version__
-    from .run import run_scene
-    from .scene import validate_scene
+    from .result import solve
+    from .scene import Scene
 
     start = time.perf_counter()
     results, status, message = None, STATUS_OK, ""
     try:
         if version != __version__:
             raise InputError(f"the worker runs ancf2d {__version__}, the client {version}")
-        results = run_scene(validate_scene(raw, path))
+        results = solve(Scene.from_dict(raw, path)).to_json()
     except InputError as error:
         status, message = STATUS_INPUT, str(error)
     except SolverError as error:

@@ -239,15 +239,11 @@ class Case:
 
 
 def _with_overrides(scene, pairs):
-    """A validated copy of ``scene`` with ``(dotted key, value)`` pairs applied."""
-    import copy
-
-    from .scene import apply_override, validate_scene
-
-    data = copy.deepcopy(scene.raw)
-    for key, value in pairs:
-        apply_override(data, key, value)
-    return validate_scene(data, scene.path)
+    """A validated copy of ``scene`` with ``(dotted key, value)`` pairs set, in order, as by
+    ``--set`` (:meth:`ancf2d.scene.Scene.replace`: a key that selects a variant drops the keys
+    the new variant does not take)."""
+    pairs = list(pairs)
+    return scene.replace(dict(pairs)) if pairs else scene
 
 
 def plan(scene, vary: dict[str, list], zip: bool = False, overrides=()) -> list[Case]:
@@ -284,6 +280,11 @@ def plan(scene, vary: dict[str, list], zip: bool = False, overrides=()) -> list[
             raise InputError(f"case {index} ({text}): {error}") from None
         cases.append(Case(index, values, case_scene, case_hash(case_scene)))
     return cases
+
+
+def notes(cases: list[Case]) -> list[str]:
+    """What setting the varied keys dropped (:attr:`ancf2d.scene.Scene.notes`), each once."""
+    return list(dict.fromkeys(note for case in cases for note in case.scene.notes))
 
 
 def _pair(override):
@@ -710,6 +711,8 @@ def run_sweep(args, stdout=None, stderr=None) -> int:
         vary.pop(key, None)
         vary[key] = values
     cases = plan(spec.scene, vary, spec.zip or args.zip, args.set)
+    for note in notes(cases):
+        print(f"note: {note}", file=stderr)
     out = check_out_dir(args.out) if args.out else None
     if args.dashboard:
         if args.scheduler:
