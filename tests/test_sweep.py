@@ -208,22 +208,27 @@ def test_existing_scheduler_and_a_solver_failure_row(tmp_path, capsys, reference
         worker = subprocess.Popen([*dask, "worker", address, "--nthreads", "1", "--host",
                                    "127.0.0.1", "--no-dashboard", "--no-nanny"],
                                   stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-        # case 0 is the first fast case; case 1 diverges (one Newton iteration per step)
+        # case 0 is the first fast case; case 1 diverges (one Newton iteration per step);
+        # case 2 validates but its probe lies outside the body (found when it is built)
         status = main(["sweep", str(SMALL), "--scheduler", address, "--json", "--zip",
-                       "--vary", "mesh.rectangle.nx=1,1", "--vary", 'mesh.element="2432","2432"',
-                       "--vary", "analysis.max_iterations=25,1",
+                       "--vary", "mesh.rectangle.nx=1,1,1",
+                       "--vary", "analysis.max_iterations=25,1,25",
+                       "--vary", "probes.tip=[0.5, 0.025],[0.5, 0.025],[0.9, 0.025]",
                        "--set", "load.0.force=[0, -0.0125]"])
         captured = capsys.readouterr()
         assert status == 3
         assert captured.err.strip().splitlines()[-1] == \
-            "error: 1 failed in the solver of 2 cases (see the table's message column)"
-        ok, failed = json.loads(captured.out)
+            "error: 1 failed in the solver and 1 failed on their input of 3 cases (see the " \
+            "table's message column)"
+        ok, failed, bad = json.loads(captured.out)
         assert ok["status"] == "ok" and ok["message"] == ""
         assert ok["tip.ux"] == reference_runs["fast"][0]["probes"]["tip"]["displacement"][0]
         assert ok["tip.uy"] == reference_runs["fast"][0]["probes"]["tip"]["displacement"][1]
         assert failed["status"] == "solver-failure"
         assert failed["message"].startswith("Newton failed")
         assert failed["tip.ux"] is None and failed["newton_iterations"] is None
+        assert bad["status"] == "input-error"
+        assert bad["message"] == "probes.tip = [0.9, 0.025]: the point lies outside the body"
     finally:
         for process in (worker, scheduler):
             if process is not None:
@@ -251,6 +256,16 @@ def test_bad_cases_exit_2_before_any_work(tmp_path, capsys, monkeypatch, vary, m
     assert captured.out == ""
     assert captured.err.splitlines() == [message]
     assert not out.exists()
+
+
+def test_dashboard_needs_bokeh(tmp_path, capsys, monkeypatch):
+    import importlib.util
+
+    if importlib.util.find_spec("bokeh") is not None:
+        pytest.skip("bokeh is installed")
+    monkeypatch.setattr(sweeps, "local_cluster", _no_cluster)
+    assert main(["sweep", str(SMALL), "--dashboard"]) == 2
+    assert capsys.readouterr().err == "error: --dashboard needs bokeh (pip install 'bokeh>=3.1')\n"
 
 
 def test_parse_vary():
