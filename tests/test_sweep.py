@@ -318,3 +318,26 @@ def test_case_hash_is_the_validated_scene_and_version(monkeypatch):
 
     monkeypatch.setattr(ancf2d, "__version__", "0.0.0-test")
     assert sweeps.case_hash(one.scene) != one.hash
+
+
+def test_advise_on_workers_takes_the_serial_decisions(client):
+    import numpy as np
+
+    from ancf2d import load_scene
+    from ancf2d.advise import advise
+
+    scene = load_scene(SMALL)
+    serial = advise(scene, 1e-2, elements=["2432", "1222"])
+    with distributed.get_task_stream(client) as stream:
+        parallel = advise(scene, 1e-2, elements=["2432", "1222"], client=client)
+    on_workers = [t for t in stream.data if str(t["key"]).startswith("measure_run-")]
+    assert len(on_workers) >= len(parallel.cache)  # every run of the search went out
+    # the same family; its level may differ where two levels cost the same time to noise
+    # (1222 n = 2 and n = 4 here: both 1e-4 s)
+    chosen = parallel.report()["chosen"]
+    assert chosen["element"] == serial.report()["chosen"]["element"]
+    assert chosen["estimated_error"] <= 1e-2
+    common = set(serial.cache) & set(parallel.cache)
+    assert len(common) >= 4
+    for key in common:  # a run on a worker gives the very numbers of a run here
+        assert np.array_equal(serial.cache[key].value, parallel.cache[key].value)

@@ -655,6 +655,30 @@ def solve_probe(scene, probe):
     return value, result.dofs, result.stats["wall_time_s"]
 
 
+def measure_run(solver, raw, path, probe):
+    """Solve one model and time it: what a run of the search costs, here or on a dask worker.
+
+    Returns ``{"value", "dofs", "timings", "elapsed_s", "failed"}``: a run that took less
+    than ``REPEAT_BELOW_S`` is solved twice (``timings`` has both solver times); a
+    :class:`~ancf2d.errors.SolverError` is ``failed`` (its message), not an exception.
+    """
+    from .scene import validate_scene
+
+    begin = time.perf_counter()
+    try:
+        scene = validate_scene(raw, path)
+        value, dofs, wall = solver(scene, probe)
+        elapsed = time.perf_counter() - begin
+        timings = [wall]
+        if elapsed < REPEAT_BELOW_S:  # cheap: time it twice, keep the best
+            timings.append(solver(scene, probe)[2])
+        return {"value": value, "dofs": int(dofs), "timings": timings, "elapsed_s": elapsed,
+                "failed": None}
+    except SolverError as error:
+        return {"value": None, "dofs": None, "timings": [], "failed": str(error),
+                "elapsed_s": time.perf_counter() - begin}
+
+
 # ------------------------------------------------------------------------------------------
 # The advisor
 # ------------------------------------------------------------------------------------------
@@ -682,7 +706,8 @@ class Advisor:
     """
 
     def __init__(self, scene, tol, probe=None, elements=None, max_dofs=DEFAULT_MAX_DOFS,
-                 max_time=DEFAULT_MAX_TIME, progress=None, solver=None, base_aspect=None):
+                 max_time=DEFAULT_MAX_TIME, progress=None, solver=None, base_aspect=None,
+                 client=None):
         if not (isinstance(tol, (int, float)) and 0.0 < tol < 1.0):
             raise InputError(f"--tol {tol!r}: must satisfy 0 < tol < 1")
         if max_dofs < 1:
@@ -722,6 +747,8 @@ class Advisor:
             raise InputError(f"--elements {','.join(elements)}: none of these families fits "
                              f"the scene ({'; '.join(self.notes)})")
         self.cache: dict[str, Run] = {}
+        self.client = client        # a distributed.Client: each round's runs go out together
+        self.in_flight: dict = {}   # spec key -> future of measure_run
         self.start = None
         self.reference = None
         self.reference_confirmed = False
@@ -756,28 +783,34 @@ class Advisor:
 
     # -- runs -----------------------------------------------------------------------------------
     def _execute(self, spec):
-        from .scene import validate_scene
-
         if spec.key in self.cache:
             return self.cache[spec.key]
-        run = Run(spec)
-        begin = time.perf_counter()
-        try:
-            scene = validate_scene(spec.raw, self.scene.path)
-            run.value, dofs, run.wall_time_s = self.solver(scene, self.probe)
-            spec.dofs = int(dofs)
-            run.timings.append(run.wall_time_s)
-            run.elapsed_s = time.perf_counter() - begin
-            if run.elapsed_s < REPEAT_BELOW_S:  # cheap: time it twice, keep the best
-                run.timings.append(self.solver(scene, self.probe)[2])
-                run.wall_time_s = min(run.timings)
-        except SolverError as error:
-            run.failed = str(error)
-            run.elapsed_s = time.perf_counter() - begin
+        future = self.in_flight.pop(spec.key, None)
+        if future is not None:
+            outcome = future.result()
+        else:
+            outcome = measure_run(self.solver, spec.raw, self.scene.path, self.probe)
+        run = Run(spec, elapsed_s=outcome["elapsed_s"], failed=outcome["failed"])
+        if outcome["failed"] is None:
+            run.value, spec.dofs = outcome["value"], outcome["dofs"]
+            run.timings = list(outcome["timings"])
+            run.wall_time_s = min(run.timings)
         self.cache[spec.key] = run
         if self.progress is not None:
             self.progress(self.elapsed(), f"{spec.element} {spec.mesh_label} {spec.step_label}")
         return run
+
+    def _submit(self, pending):
+        """With a client: send every candidate's next run that fits the time budget out at
+        once (the round); the serial choice below then takes them as they are needed."""
+        if self.client is None:
+            return
+        specs = [spec for (_, elapsed), _, _, spec in pending
+                 if spec.key not in self.cache and spec.key not in self.in_flight
+                 and self.elapsed() + elapsed <= self.max_time]
+        for spec in specs:
+            self.in_flight[spec.key] = self.client.submit(
+                measure_run, self.solver, spec.raw, self.scene.path, self.probe, pure=False)
 
     def _predict(self, candidate, spec):
         """(predicted solver time, predicted elapsed time) of a spec, from its sequence."""
@@ -1027,6 +1060,7 @@ class Advisor:
                     pending.append((self._predict(c, spec), order, c, spec))
             if not pending:
                 break
+            self._submit(pending)
             (wall, elapsed), _, c, spec = min(pending, key=lambda x: (x[0][0], x[1]))
             if self.elapsed() + elapsed > self.max_time:
                 c.stopped = c.status = f"--max-time {self.max_time:g} s reached"
@@ -1034,6 +1068,9 @@ class Advisor:
             run = self._execute(spec)
             (c.time_runs if spec.phase == "time" else c.space_runs).append(run)
             self.analyse()
+        for future in self.in_flight.values():  # runs the search did not need
+            future.cancel()
+        self.in_flight.clear()
         for _ in range(8):
             self._retime()
             self.analyse()
@@ -1042,9 +1079,15 @@ class Advisor:
         return self.best
 
     def _warm_up(self):
-        """Run a tiny model of every family once (imports, compiled kernels), untimed."""
+        """Run a tiny model of every family once (imports, compiled kernels), untimed; with a
+        client also on every worker (:class:`ancf2d.sweep_worker.WarmUp`)."""
         from .scene import validate_scene
 
+        if self.client is not None:
+            from .sweep_worker import WarmUp
+
+            path = None if self.scene.path is None else str(self.scene.path)
+            self.client.register_plugin(WarmUp([(c.base, path) for c in self.candidates]))
         for c in self.candidates:
             spec = c.spec("time", 0, 0) if self.dynamic else c.spec("space", 0)
             raw = spec.raw
@@ -1204,8 +1247,13 @@ class Advisor:
 
 
 def advise(scene, tol, probe=None, elements=None, max_dofs=DEFAULT_MAX_DOFS,
-           max_time=DEFAULT_MAX_TIME, progress=None, solver=None, base_aspect=None):
+           max_time=DEFAULT_MAX_TIME, progress=None, solver=None, base_aspect=None,
+           client=None):
     """Run the advice on a validated scene; return the :class:`Advisor` (searched).
+
+    ``client`` (a :class:`distributed.Client`): the next run of every candidate goes out to
+    its workers at once; the search takes the same decisions as without it (runs it does not
+    need are cancelled). A custom ``solver`` must then be picklable.
 
     ``advisor.report()`` is the JSON report, ``advisor.best`` the chosen level
     ``(candidate, index, run, estimate)`` or None, ``advisor.candidates`` the families with
@@ -1213,7 +1261,7 @@ def advise(scene, tol, probe=None, elements=None, max_dofs=DEFAULT_MAX_DOFS,
     """
     advisor = Advisor(scene, tol, probe=probe, elements=elements, max_dofs=max_dofs,
                       max_time=max_time, progress=progress, solver=solver,
-                      base_aspect=base_aspect)
+                      base_aspect=base_aspect, client=client)
     advisor.search()
     return advisor
 
@@ -1463,6 +1511,14 @@ def add_arguments(parser):
                         help="comma-separated families to consider, e.g. 2432,1222")
     parser.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                         help="override a scene key before advising (repeatable)")
+    where = parser.add_mutually_exclusive_group()
+    from .sweeps import positive_int
+
+    where.add_argument("--workers", type=positive_int, metavar="N",
+                       help="run each round's candidate runs together on a local dask cluster "
+                            "of N worker processes (see 'ancf2d sweep')")
+    where.add_argument("--scheduler", metavar="ADDRESS",
+                       help="run them on an existing dask cluster, e.g. tcp://10.0.0.5:8786")
     return parser
 
 
@@ -1482,9 +1538,13 @@ def run_advise(args, stdout=None):
         bar.label = f"advise {label:<24}"
         bar(elapsed)
 
+    from .sweeps import engine
+
     try:
-        advisor = advise(scene, args.tol, probe=args.probe, elements=args.elements,
-                         max_dofs=args.max_dofs, max_time=args.max_time, progress=progress)
+        with engine(getattr(args, "workers", None), getattr(args, "scheduler", None)) as client:
+            advisor = advise(scene, args.tol, probe=args.probe, elements=args.elements,
+                             max_dofs=args.max_dofs, max_time=args.max_time,
+                             progress=progress, client=client)
     finally:
         bar.close()
     report = advisor.report()

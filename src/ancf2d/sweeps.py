@@ -45,6 +45,7 @@ only the others, so a sweep killed at any point loses at most the cases in fligh
 
 from __future__ import annotations
 
+import contextlib
 import csv
 import hashlib
 import io
@@ -570,6 +571,29 @@ def connect(address, timeout=10):
         raise InputError(f"--scheduler {address}: cannot connect: {error}") from None
 
 
+@contextlib.contextmanager
+def engine(workers=None, scheduler=None):
+    """A dask client for ``--workers N`` (a LocalCluster of its own, closed at the end) or
+    ``--scheduler ADDRESS``; ``None`` when neither is given (run in this process)."""
+    if scheduler is None and workers is None:
+        yield None
+        return
+    from distributed import Client
+
+    cluster = None
+    if scheduler is not None:
+        client = connect(scheduler)
+    else:
+        cluster = local_cluster(workers)
+        client = Client(cluster)
+    try:
+        yield client
+    finally:
+        client.close()
+        if cluster is not None:
+            cluster.close()
+
+
 def check_dashboard():
     """An InputError if the dashboard's package (bokeh) is missing."""
     import importlib.util
@@ -662,7 +686,8 @@ def _run(cases, client, out, workers=None, dashboard=False, progress=None, annou
 # ------------------------------------------------------------------------------------------
 
 
-def _positive_int(text):
+def positive_int(text):
+    """argparse type: an integer >= 1."""
     import argparse
 
     try:
@@ -689,7 +714,7 @@ def add_arguments(parser):
                              "into DIR; a rerun runs only the cases missing there")
     parser.add_argument("--json", action="store_true", help="print the table as JSON")
     where = parser.add_mutually_exclusive_group()
-    where.add_argument("--workers", type=_positive_int, metavar="N",
+    where.add_argument("--workers", type=positive_int, metavar="N",
                        help="worker processes of the local cluster (default: one per core)")
     where.add_argument("--scheduler", metavar="ADDRESS",
                        help="run on an existing dask cluster, e.g. tcp://10.0.0.5:8786")
