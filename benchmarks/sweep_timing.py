@@ -14,7 +14,8 @@ per scene: the 1222 and 2432 cases have different base scenes), timing the whole
 cluster start-up and shut-down included. The numbers of both must agree to the last digit
 (checked). Results go to ``benchmarks/results/sweep_timing.json``.
 
-Usage: ``python benchmarks/sweep_timing.py [--set small|large|both] [--workers N]``.
+Usage: ``python benchmarks/sweep_timing.py [--set small|large|both] [--workers N]
+[--repeat R]``.
 """
 
 import argparse
@@ -92,6 +93,9 @@ def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--set", dest="which", default="both", choices=("small", "large", "both"))
     parser.add_argument("--workers", type=int, default=2)
+    parser.add_argument("--repeat", type=int, default=1,
+                        help="alternate loop and sweep this many times (the load of a shared "
+                             "machine drifts); each pair's ratio is reported")
     parser.add_argument("--out", type=Path,
                         default=ROOT / "benchmarks" / "results" / "sweep_timing.json")
     args = parser.parse_args(argv)
@@ -100,21 +104,25 @@ def main(argv=None):
     subprocess.run([*_ancf2d(), "run", str(PLANE), "--json"], capture_output=True, check=True)
     subprocess.run([*_ancf2d(), "run", str(BEAM), "--json"], capture_output=True, check=True)
     for name, sweeps in case_sets(args.which).items():
-        load_before = os.getloadavg()[0]
-        loop_s, loop_tips = run_loop(sweeps)
-        sweep_s, sweep_tips, busy = run_sweep(sweeps, args.workers)
-        if loop_tips != sweep_tips:
-            raise SystemExit(f"{name}: the sweep's numbers differ from ancf2d run's")
-        cases = len(loop_tips)
-        entry = {"cases": cases, "loop_s": loop_s, "sweep_s": sweep_s,
-                 "speed_up": loop_s / sweep_s, "per_case_loop_s": loop_s / cases,
-                 "case_wall_time_in_workers_s": busy / cases,
-                 "load_average_before": load_before, "load_average_after": os.getloadavg()[0]}
-        report["sets"][name] = entry
-        print(f"{name}: {cases} cases, loop {loop_s:.1f} s, sweep ({args.workers} workers) "
-              f"{sweep_s:.1f} s: speed-up {entry['speed_up']:.2f} (mean case in a worker "
-              f"{entry['case_wall_time_in_workers_s']:.3f} s; load average "
-              f"{load_before:.1f} -> {entry['load_average_after']:.1f})")
+        pairs = []
+        for _ in range(args.repeat):
+            load_before = os.getloadavg()[0]
+            loop_s, loop_tips = run_loop(sweeps)
+            sweep_s, sweep_tips, busy = run_sweep(sweeps, args.workers)
+            if loop_tips != sweep_tips:
+                raise SystemExit(f"{name}: the sweep's numbers differ from ancf2d run's")
+            cases = len(loop_tips)
+            entry = {"cases": cases, "loop_s": loop_s, "sweep_s": sweep_s,
+                     "speed_up": loop_s / sweep_s, "per_case_loop_s": loop_s / cases,
+                     "case_wall_time_in_workers_s": busy / cases,
+                     "load_average_before": load_before,
+                     "load_average_after": os.getloadavg()[0]}
+            pairs.append(entry)
+            print(f"{name}: {cases} cases, loop {loop_s:.1f} s, sweep ({args.workers} workers) "
+                  f"{sweep_s:.1f} s: speed-up {entry['speed_up']:.2f} (mean case in a worker "
+                  f"{entry['case_wall_time_in_workers_s']:.3f} s; load average "
+                  f"{load_before:.1f} -> {entry['load_average_after']:.1f})", flush=True)
+        report["sets"][name] = pairs
     args.out.parent.mkdir(parents=True, exist_ok=True)
     args.out.write_text(json.dumps(report, indent=2) + "\n")
 
