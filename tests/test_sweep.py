@@ -341,3 +341,31 @@ def test_advise_on_workers_takes_the_serial_decisions(client):
     assert len(common) >= 4
     for key in common:  # a run on a worker gives the very numbers of a run here
         assert np.array_equal(serial.cache[key].value, parallel.cache[key].value)
+
+
+def test_plan_of_a_scene_object_is_that_of_its_file():
+    from ancf2d import load_scene
+
+    vary = {"mesh.rectangle.nx": [2, 3]}
+    from_file = sweeps.plan(SMALL, vary, overrides=["analysis.load_steps=2"])
+    from_scene = sweeps.plan(load_scene(SMALL), vary, overrides=["analysis.load_steps=2"])
+    assert [c.hash for c in from_file] == [c.hash for c in from_scene]
+    assert from_file[1].scene.mesh.rectangle.nx == 3
+    assert from_file[1].scene.analysis.load_steps == 2
+
+
+def test_count_bar():
+    from ancf2d.progress import CountBar
+
+    stream = io.StringIO()
+    bar = CountBar(8, label="cases", enabled=True, stream=stream)
+    bar(2, 0)  # taken from disk: the rate starts here
+    time.sleep(0.01)
+    bar(4, 1)
+    bar.close()
+    lines = stream.getvalue().split("\r")
+    assert "2/8" in lines[1] and "failed" not in lines[1]
+    assert "4/8, 1 failed, ETA" in lines[2] and stream.getvalue().endswith("\n")
+    quiet = io.StringIO()  # not a terminal: silent by default
+    CountBar(8, stream=quiet)(3, 0)
+    assert quiet.getvalue() == ""
