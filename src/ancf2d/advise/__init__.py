@@ -1,7 +1,9 @@
 """Model advice: the cheapest element family, mesh and time step that meet an accuracy target.
 
 ``ancf2d advise SCENE.toml --tol REL [--probe NAME] [--json] [--write OUT.toml] [--chart PNG]
-[--max-dofs N] [--max-time S] [--elements LIST] [--set KEY=VALUE ...]``
+[--max-dofs N] [--max-time S] [--elements LIST] [--set KEY=VALUE ...] [--workers N |
+--scheduler ADDRESS]`` (with a dask engine each round's candidate runs go out together:
+:meth:`.search.Advisor._submit`)
 
 Given a scene and a relative accuracy target for one probe, this module solves the scene with
 several element families on refined meshes (and, for dynamics, refined time steps), estimates
