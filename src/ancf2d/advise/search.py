@@ -133,6 +133,7 @@ class Advisor:
         self.cache: dict[str, Run] = {}
         self.client = client        # a distributed.Client: each round's runs go out together
         self.in_flight: dict = {}   # spec key -> future of measure_run
+        self._threads = None        # worker threads of the client's cluster
         self.start = None
         self.reference = None
         self.reference_confirmed = False
@@ -185,16 +186,24 @@ class Advisor:
         return run
 
     def _submit(self, pending):
-        """With a client: send every candidate's next run that fits the time budget out at
-        once (the round); the serial choice below then takes them as they are needed."""
+        """With a client: keep every worker thread busy with the runs the search will most
+        likely take next: the pending runs (one per candidate: the round) cheapest first, at
+        most as many in flight as the cluster has threads, within the time budget. The serial
+        choice below then takes them as it needs them, so its decisions do not change."""
         if self.client is None:
             return
-        specs = [spec for (_, elapsed), _, _, spec in pending
-                 if spec.key not in self.cache and spec.key not in self.in_flight
-                 and self.elapsed() + elapsed <= self.max_time]
-        for spec in specs:
+        if self._threads is None:
+            self._threads = max(1, sum(self.client.nthreads().values()))
+        busy = sum(not future.done() for future in self.in_flight.values())
+        for (_, elapsed), _, _, spec in sorted(pending, key=lambda x: (x[0][0], x[1])):
+            if busy >= self._threads:
+                break
+            if spec.key in self.cache or spec.key in self.in_flight \
+                    or self.elapsed() + elapsed > self.max_time:
+                continue
             self.in_flight[spec.key] = self.client.submit(
                 measure_run, self.solver, spec.raw, self.scene.path, self.probe, pure=False)
+            busy += 1
 
     def _predict(self, candidate, spec):
         """(predicted solver time, predicted elapsed time) of a spec, from its sequence."""
