@@ -16,6 +16,7 @@ figure                                 study
 ``work_precision.png``                 ``work_precision.py`` (statics)
 ``work_precision_dynamics.png``        ``work_precision_dynamics.py``
 ``stability_cd.png``, ``..._cost.png`` ``stability.py``
+``stability_statics.png``              ``stability_statics.py``
 ``load_deflection.png``                ``load_deflection.py`` (a sweep)
 =====================================  =========================================
 
@@ -36,7 +37,8 @@ from pathlib import Path
 
 HERE = Path(__file__).resolve().parent
 STUDIES = ("table1_small_cantilever", "table2_elastica", "locking", "work_precision",
-           "pendulum", "ellipsograph", "stability", "work_precision_dynamics", "load_deflection")
+           "pendulum", "ellipsograph", "stability", "work_precision_dynamics",
+           "stability_statics", "load_deflection")
 
 
 def load_study(name):
