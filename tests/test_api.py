@@ -30,7 +30,7 @@ def readme_blocks():
 
 def test_the_public_api_is_explicit_and_complete():
     expected = {"InputError", "Problem", "Result", "Scene", "SolverError", "__version__",
-                "load_scene", "problem_from_scene", "solve"}
+                "load_scene", "problem_from_scene", "solve", "sweep"}
     assert set(ancf2d.__all__) == expected
     for name in ancf2d.__all__:
         assert getattr(ancf2d, name) is not None

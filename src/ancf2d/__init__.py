@@ -16,6 +16,7 @@ command line::
   ``to_pyvista()``);
 * :func:`problem_from_scene` -> :class:`Problem` (``solve()``, ``stats``, ``trajectory``,
   ``solver``) for those who drive the solver themselves;
+* :func:`sweep` -> (table, results): many variants of a scene on dask.distributed;
 * :class:`InputError` (bad input, exit 2 on the command line), :class:`SolverError` (a failed
   solve, exit 3; ``error.result`` keeps the last converged state).
 
@@ -34,6 +35,7 @@ __all__ = [
     "load_scene",
     "problem_from_scene",
     "solve",
+    "sweep",
 ]
 
 _HOMES = {
@@ -45,6 +47,7 @@ _HOMES = {
     "problem_from_scene": "problem",
     "Result": "result",
     "solve": "result",
+    "sweep": "sweeps",
 }
 
 
