@@ -35,7 +35,12 @@ def _banded_ldlt_factor(band_matrix):
     """LDLᵀ without pivoting of a symmetric matrix in lower band storage, in place.
 
     ``band_matrix[k, j] = A[j + k, j]`` (k = 0 … b) becomes L below and D on row 0. Returns
-    False when a pivot vanishes (the matrix is singular to working precision).
+    False when a pivot vanishes (the matrix is singular to working precision): when it has
+    lost all but 1e-14 of its own diagonal entry A_jj to cancellation. The test is relative to
+    each coordinate's own diagonal (and so unchanged by a diagonal scaling of the matrix,
+    like the factorisation itself) because coordinates of different kinds differ in stiffness
+    by orders of magnitude: positions (m) and slopes (1) by the element size squared, 1e-14
+    for a 0.1 µm element. Only a zero diagonal entry is measured against the largest one.
     """
     b = band_matrix.shape[0] - 1
     n = band_matrix.shape[1]
@@ -44,10 +49,11 @@ def _banded_ldlt_factor(band_matrix):
         scale = max(scale, abs(band_matrix[0, j]))
     for j in range(n):
         d = band_matrix[0, j]
+        own = abs(d) if d != 0.0 else scale
         for k in range(max(0, j - b), j):
             ljk = band_matrix[j - k, k]
             d -= ljk * ljk * band_matrix[0, k]
-        if abs(d) <= 1e-14 * scale:
+        if abs(d) <= 1e-14 * own:
             return False
         band_matrix[0, j] = d
         for i in range(j + 1, min(n, j + b + 1)):
@@ -226,7 +232,9 @@ class ReducedPattern:
             indptr.astype(np.int64), indices.astype(np.int64), T.indptr.astype(np.int64),
             T.indices.astype(np.int64), T.data.astype(float))
         graph = sp.csr_matrix((np.ones(len(rows)), (rows, cols)), shape=(m, m))
-        order = reverse_cuthill_mckee(graph, symmetric_mode=True)
+        # nothing free (every coordinate held): an empty matrix, banded and trivially factorised
+        order = (reverse_cuthill_mckee(graph, symmetric_mode=True) if m
+                 else np.zeros(0, np.int32))
         position = np.empty(m, np.int64)
         position[order] = np.arange(m)
         band = int(np.max(np.abs(position[rows] - position[cols]), initial=0))

@@ -23,11 +23,23 @@ COORDINATE_ROUNDOFF = 1e3 * np.finfo(float).eps
 
 @njit(cache=True)
 def vector_norm(x):
-    """Euclidean norm (compiled, for the compiled Newton loops)."""
+    """Euclidean norm, scaled by the largest entry so that tiny vectors (a load of 1e-170 N,
+    whose squares underflow to zero) and huge ones keep their norm; NaN and inf propagate.
+    Compiled, for the compiled Newton loops, and callable from Python."""
+    big = 0.0
+    for i in range(x.shape[0]):
+        a = abs(x[i])
+        if a > big:
+            big = a
+        elif a != a:
+            return a
+    if big == 0.0 or big == np.inf:
+        return big
     s = 0.0
     for i in range(x.shape[0]):
-        s += x[i] * x[i]
-    return np.sqrt(s)
+        r = x[i] / big
+        s += r * r
+    return big * np.sqrt(s)
 
 
 @njit(cache=True)

@@ -58,6 +58,7 @@ import scipy.sparse.linalg as spla
 from ..errors import InputError, SolverError
 from ..linalg import Factorization
 from .central_difference import advance as advance_central_difference
+from .convergence import vector_norm
 from .generalized_alpha import (
     CONVERGED,
     DISSIPATED,
@@ -348,7 +349,7 @@ class DynamicProblem:
              *pattern.operator_arrays(), storage),
             np.array([am, af, gamma, beta, self.damping, self.dt, self.t_end,
                       self.newton_tolerance, math.sqrt(self.newton_tolerance), self._extent(),
-                      max(np.linalg.norm(self.load), 1e-300), self.max_newton]),
+                      vector_norm(self.load) or 1.0, self.max_newton]),
             self.load, (z, v, a))
 
         def failure(status, t):

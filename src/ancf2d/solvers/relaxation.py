@@ -84,6 +84,8 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
 from ..errors import SolverError
+from .convergence import vector_norm
+from .linear import tiny_load_answer
 
 PERIOD_METHODS = ("eigen", "trial")
 
@@ -310,7 +312,7 @@ class RelaxationProblem:
         for _ in range(self.max_iterations):
             static = self._Tt @ kernel.force(elim.expand(z)) - self._reduced_load
             residual = mass @ (shift * (z - z0) - v0 / h) + static
-            norm = float(np.linalg.norm(residual))
+            norm = float(vector_norm(residual))
             if not math.isfinite(norm):
                 raise _StepFailed
             stagnation = stagnation + 1 if norm > 0.5 * previous else 0
@@ -349,8 +351,15 @@ class RelaxationProblem:
         stats, elim = self.stats, self.elimination
         z = elim.restrict(np.zeros(self.model.n))
         self.displacement = elim.expand(z)
-        scale = float(np.linalg.norm(self._reduced_load))
+        scale = float(vector_norm(self._reduced_load))
         if scale == 0.0:
+            stats.period_s = self.period
+            stats.relative_residual = 0.0
+            stats.wall_time_s = time.perf_counter() - start
+            return self.displacement
+        tiny = tiny_load_answer(self.model, elim, self.external_force)
+        if tiny is not None:  # the linear answer is exact to round-off: nothing to relax
+            self.displacement = tiny
             stats.period_s = self.period
             stats.relative_residual = 0.0
             stats.wall_time_s = time.perf_counter() - start
@@ -363,7 +372,7 @@ class RelaxationProblem:
         mass = self._reduced_mass()
         v = np.zeros_like(z)
         t, h, easy, moving = 0.0, nominal, 0, 0.0
-        relative = float(np.linalg.norm(self._Tt @ self.model.kernel.force(elim.expand(z))
+        relative = float(vector_norm(self._Tt @ self.model.kernel.force(elim.expand(z))
                                         - self._reduced_load)) / scale
         stats.relative_residual = relative
         while stats.pseudo_time_steps < self.max_steps:
@@ -388,8 +397,8 @@ class RelaxationProblem:
             z, v, t = z_new, v_new, t + h
             stats.pseudo_time_steps += 1
             self.displacement = elim.expand(z)
-            relative = float(np.linalg.norm(static)) / scale
-            moving = damping * float(np.linalg.norm(mass @ v)) / scale
+            relative = float(vector_norm(static)) / scale
+            moving = damping * float(vector_norm(mass @ v)) / scale
             stats.relative_residual, stats.pseudo_time_s = relative, t
             stats.history.append((t, relative, moving))
             if relative <= self.tolerance and moving <= self.tolerance:

@@ -26,6 +26,7 @@ from ..errors import SolverError
 from ..kernel import element_loop
 from ..linalg import Factorization, factorize_storage, solve_storage
 from .convergence import is_at_roundoff, vector_norm
+from .linear import tiny_load_answer
 
 EPSILON = float(np.finfo(float).eps)
 CONVERGED, FAILED = 0, 1
@@ -87,7 +88,11 @@ def newton(kernel, reduction, linear, external, load_factor, z, settings):
             storage[i] = s
         if not factorize_storage(kind, key, storage, band_rows):
             return FAILED, iteration - 1, norm  # a singular tangent
-        correction = solve_storage(kind, key, storage, band_rows, order, residual)
+        # solved for the residual scaled to unit norm, so that a tiny one (a load of 1e-320 N)
+        # does not lose its digits to subnormal arithmetic in the substitutions
+        size = vector_norm(residual)
+        correction = solve_storage(kind, key, storage, band_rows, order,
+                                   residual / size if size > 0.0 else residual) * size
         step = vector_norm(correction)
         if not np.isfinite(step):
             return FAILED, iteration - 1, norm
@@ -189,7 +194,7 @@ class StaticProblem:
                 (t_indptr, t_indices, t_data, offset, displacement, force),
                 (pattern.kind_code, self._factors.key, pattern.band_rows, pattern.order,
                  *pattern.operator_arrays(), storage))
-        settings = np.array([np.linalg.norm(reduced_load), self.tolerance,
+        settings = np.array([vector_norm(reduced_load), self.tolerance,
                              self.increment_tolerance, self._extent, self.max_iterations])
         z = np.array(z, dtype=float)
         status, iterations, norm = newton(*self._arrays, self.external_force, load_factor, z,
@@ -218,6 +223,13 @@ class StaticProblem:
         if not np.any(reduced_load):
             self.stats.wall_time_s = time.perf_counter() - start
             return elim.expand(z)
+        tiny = tiny_load_answer(self.model, elim, self.external_force) if initial is None \
+            else None
+        if tiny is not None:  # the linear answer is exact to round-off
+            self.stats.load_steps = 1
+            self.stats.history.append((1.0, 0, 0.0))
+            self.stats.wall_time_s = time.perf_counter() - start
+            return tiny
         nominal = 1.0 / self.load_steps
         step = nominal
         load = 0.0
