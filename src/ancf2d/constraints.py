@@ -6,10 +6,10 @@ component. The rows are collected in a sparse C; the right-hand side holds the u
 values, d = C e_ref, so supports keep what they touch where it was.
 
 :func:`eliminate` solves the constraints exactly (no penalty): it splits the coordinates into
-independent ones z and dependent ones (one per independent row of C, picked by a
-column-pivoted QR of the constrained columns) and returns e = T z + g, which satisfies C e = d
-for every z. Redundant rows (a corner node held by two boundaries) are detected and dropped;
-contradictory ones are an error.
+independent ones z and dependent ones (one per independent row of C: a held coordinate itself,
+or picked by a column-pivoted QR of each block of rows that share coordinates) and returns
+e = T z + g, which satisfies C e = d for every z. Redundant rows (a corner node held by two
+boundaries) are detected and dropped; contradictory ones are an error.
 """
 
 from dataclasses import dataclass
@@ -18,8 +18,11 @@ from functools import cached_property
 import numpy as np
 import scipy.linalg as la
 import scipy.sparse as sp
+from scipy.sparse.csgraph import connected_components
 
 from .errors import InputError
+
+_J = np.array([[0.0, -1.0], [1.0, 0.0]])
 
 
 @dataclass
@@ -201,6 +204,13 @@ class Elimination:
 def eliminate(C, d, n):
     """Eliminate the constraints C e = d exactly.
 
+    The rows are split into blocks that share no coordinate (the connected components of the
+    graph that links each row to the coordinates it involves), and each block is eliminated
+    on its own: a row that holds a single coordinate directly, any other block by a
+    column-pivoted QR of its dense rows and columns (a few coordinates of a node or a cell).
+    Time and memory are linear in the number of rows for supports made of such blocks, which
+    every support of a scene is; a block that couples many coordinates costs its dense QR.
+
     Parameters
     ----------
     C : sparse matrix, shape (m, n)
@@ -216,65 +226,242 @@ def eliminate(C, d, n):
     InputError
         If the constraints contradict each other.
     """
-    C = sp.csr_matrix(C)
+    C = sp.csr_matrix(C, dtype=float, copy=True)
+    C.eliminate_zeros()
     d = np.asarray(d, float)
     m = C.shape[0]
-    if m:  # equilibrate the rows so that the rank decision does not depend on their scale
-        row_scale = abs(C).max(axis=1).toarray().ravel()
-        row_scale[row_scale == 0] = 1.0
-        C = sp.diags(1.0 / row_scale) @ C
-        d = d / row_scale
-    C = sp.csc_matrix(C)
     if m == 0:
         eye = sp.identity(n, format="csr")
         return Elimination(eye, np.zeros(n), np.arange(n), np.array([], int), 0)
-    involved = np.flatnonzero(np.diff(C.indptr))
-    dense = C[:, involved].toarray()
-    q, r, piv = la.qr(dense, pivoting=True, mode="economic")
-    diag = np.abs(np.diag(r))
-    rank = int(np.sum(diag > 1e-10 * diag[0])) if len(diag) else 0
-    rhs = q[:, :rank].T @ d
-    residual = d - q[:, :rank] @ rhs
-    if np.linalg.norm(residual) > 1e-9 * max(1.0, np.linalg.norm(d)):
+    # equilibrate the rows so that the rank decision does not depend on their scale
+    row_scale = abs(C).max(axis=1).toarray().ravel()
+    row_scale[row_scale == 0] = 1.0
+    C = sp.csr_matrix(sp.diags(1.0 / row_scale) @ C)
+    d = d / row_scale
+    row_of = np.repeat(np.arange(m), np.diff(C.indptr))
+    # components of the bipartite graph rows (0 … m-1) - coordinates (m … m+n-1)
+    graph = sp.csr_matrix((np.ones(C.nnz), (row_of, m + C.indices)), shape=(m + n, m + n))
+    _, label = connected_components(graph, directed=False)
+    row_label = label[:m]
+    counts = np.bincount(row_label, minlength=label.max() + 1)
+    width = np.bincount(label[m + C.indices], minlength=label.max() + 1)
+    # selections: a component of one row holding one coordinate
+    single = (np.diff(C.indptr) == 1) & (counts[row_label] == 1) & (width[row_label] == 1)
+    rows = np.flatnonzero(single)
+    first = C.indptr[rows]
+    dependent = [C.indices[first]]
+    offset = [d[rows] / C.data[first]]
+    coupling_rows, coupling_cols, coupling_vals = [], [], []
+    residual2 = 0.0
+    order = np.argsort(row_label, kind="stable")
+    bounds = np.searchsorted(row_label[order], np.arange(len(counts) + 1))
+    for component in np.unique(row_label[~single]):
+        block_rows = order[bounds[component]:bounds[component + 1]]
+        block = C[block_rows]
+        involved = np.unique(block.indices)
+        if not involved.size:  # rows of zeros: redundant, or contradictory if d != 0
+            residual2 += float(d[block_rows] @ d[block_rows])
+            continue
+        dep, off, coupling, coupled, res2 = _eliminate_block(block[:, involved].toarray(),
+                                                             d[block_rows])
+        residual2 += res2
+        dependent.append(involved[dep])
+        offset.append(off)
+        i, j = np.nonzero(coupling)
+        coupling_rows.append(involved[dep][i])
+        coupling_cols.append(involved[coupled][j])
+        coupling_vals.append(coupling[i, j])
+    if np.sqrt(residual2) > 1e-9 * max(1.0, np.linalg.norm(d)):
         raise InputError("support: the supports contradict each other")
-    r11, r12 = r[:rank, :rank], r[:rank, rank:]
-    coupling = la.solve_triangular(r11, r12) if r12.size else np.zeros((rank, 0))
-    offset = la.solve_triangular(r11, rhs)
-    coupling[np.abs(coupling) < 1e-14 * max(1.0, np.abs(coupling).max(initial=0.0))] = 0.0
-    dependent = involved[piv[:rank]]
-    coupled = involved[piv[rank:]]
+    dependent = np.concatenate(dependent).astype(int)
+    offset = np.concatenate(offset)
     is_dependent = np.zeros(n, bool)
     is_dependent[dependent] = True
     independent = np.flatnonzero(~is_dependent)
     column_of = np.full(n, -1)
     column_of[independent] = np.arange(len(independent))
     # rows of T: identity on the independent coordinates, -R11⁻¹R12 on the dependent ones
-    dep_rows, dep_cols = np.nonzero(coupling)
-    rows = np.concatenate([independent, dependent[dep_rows]])
-    cols = np.concatenate([np.arange(len(independent)), column_of[coupled[dep_cols]]])
-    vals = np.concatenate([np.ones(len(independent)), -coupling[dep_rows, dep_cols]])
-    T = sp.csr_matrix((vals, (rows, cols)), shape=(n, len(independent)))
+    dep_rows = np.concatenate([np.zeros(0, int), *coupling_rows])
+    dep_cols = np.concatenate([np.zeros(0, int), *coupling_cols])
+    dep_vals = np.concatenate([np.zeros(0), *coupling_vals])
+    T = sp.csr_matrix((np.concatenate([np.ones(len(independent)), -dep_vals]),
+                       (np.concatenate([independent, dep_rows]),
+                        np.concatenate([np.arange(len(independent)), column_of[dep_cols]]))),
+                      shape=(n, len(independent)))
     g = np.zeros(n)
     g[dependent] = offset
-    return Elimination(T, g, independent, dependent, rank)
+    return Elimination(T, g, independent, dependent, len(dependent))
+
+
+def _eliminate_block(dense, d):
+    """Column-pivoted QR elimination of one block of (equilibrated) rows, in the block's
+    column numbering: (dependent columns, their offsets, the coupling R11⁻¹R12 (rank, k -
+    rank), the coupled columns, the squared residual of the right-hand side)."""
+    q, r, piv = la.qr(dense, pivoting=True, mode="economic")
+    diag = np.abs(np.diag(r))
+    rank = int(np.sum(diag > 1e-10 * diag[0])) if len(diag) else 0
+    rhs = q[:, :rank].T @ d
+    residual = d - q[:, :rank] @ rhs
+    r11, r12 = r[:rank, :rank], r[:rank, rank:]
+    coupling = la.solve_triangular(r11, r12) if r12.size else np.zeros((rank, 0))
+    offset = la.solve_triangular(r11, rhs)
+    coupling[np.abs(coupling) < 1e-14 * max(1.0, np.abs(coupling).max(initial=0.0))] = 0.0
+    return piv[:rank], offset, coupling, piv[rank:], float(residual @ residual)
 
 
 RIGID_NAMES = ("translation along x", "translation along y", "rotation")
 
 
-def check_restrained(model, C):
-    """Raise InputError if the constraints leave a rigid-body motion of the body free.
+def rigid_pieces(model):
+    """The parts of a mesh that move rigidly together: cell index arrays, one per piece.
 
-    A static solution needs every plane rigid motion (two translations, one rotation) to be
-    stopped by some constraint: the columns of C Φ (Φ the rigid modes) must have rank 3.
+    Two cells are joined rigidly when they share two vertices (an edge), or one vertex for the
+    elements with slope coordinates (2332, 2432, 1222: the shared gradient stops a relative
+    rotation). Cells of different pieces may still share single vertices of a position-only
+    element (2312, 2412): a hinge, which :func:`check_restrained` tests as such.
     """
-    modes = model.rigid_modes()
-    product = np.asarray(C @ modes) if C.shape[0] else np.zeros((1, 3))
-    _, s, vt = np.linalg.svd(product)
+    t = model.mesh.t
+    ncells = t.shape[1]
+    incidence = sp.csr_matrix((np.ones(t.size), (np.repeat(np.arange(ncells), t.shape[0]),
+                                                 t.T.ravel())),
+                              shape=(ncells, model.mesh.p.shape[1]))
+    shared = (incidence @ incidence.T).tocoo()
+    needed = 1 if "u_x" in model.element.dofnames else 2
+    joined = (shared.data >= needed) & (shared.row != shared.col)
+    graph = sp.csr_matrix((np.ones(int(joined.sum())), (shared.row[joined], shared.col[joined])),
+                          shape=(ncells, ncells))
+    count, label = connected_components(graph, directed=False)
+    order = np.argsort(label, kind="stable")
+    return np.split(order, np.cumsum(np.bincount(label, minlength=count))[:-1])
+
+
+def _piece_modes(model, cells, extent):
+    """Rigid motions of one piece in coordinates scaled by the body's size: (scalar dofs,
+    modes (ndofs, 2, 3), the modes' norms, the piece's centre) with positions divided by
+    ``extent`` and slopes as they are, so that the three motions (x, y, rotation about the
+    centre) weigh alike whatever the units, the scale and the distance from the origin; the
+    columns are scaled to unit norm."""
+    dofs = np.unique(model.basis.element_dofs[:, cells])
+    reference = model.reference.reshape(-1, 2)[dofs]
+    is_position = np.isin(dofs, model.basis.nodal_dofs[0])
+    modes = np.zeros((len(dofs), 2, 3))
+    modes[is_position, 0, 0] = 1.0
+    modes[is_position, 1, 1] = 1.0
+    about = reference.copy()
+    centre = about[is_position].mean(axis=0)
+    about[is_position] = (about[is_position] - centre) / extent
+    modes[:, :, 2] = about @ _J.T  # J (x - c)/L at positions, J s at slopes
+    norms = np.sqrt(np.sum(modes**2, axis=(0, 1)))
+    return dofs, modes / norms, norms, centre
+
+
+def check_restrained(model, C):
+    """Raise InputError if the constraints leave a rigid motion of the body, or of a piece of
+    it, free.
+
+    A static solution needs every rigid motion to be stopped: of the whole body (two
+    translations, one rotation) and, when the mesh falls into pieces (:func:`rigid_pieces`:
+    duplicated nodes, a loose part, parts joined at a single node of a position-only
+    element), of every piece, and every mechanism of pieces turning about shared nodes. These
+    motions are the piecewise rigid ones that agree on the shared coordinates; the test is that
+    C maps them (with the agreement rows) to a matrix of full column rank. The positions are
+    scaled by the body's size, so that the decision is the same at every scale and offset, and
+    the rank is found from the thin SVD of that (rows x 3 pieces) matrix: time and memory are
+    linear in the number of constraint rows.
+    """
+    C = sp.csr_matrix(C)
+    pieces = rigid_pieces(model)
+    p = model.mesh.p
+    extent = max(float(np.ptp(p)), np.finfo(float).tiny) if p.size else 1.0
+    k = 3 * len(pieces)
+    # every piece's motions at its scalar dofs; a dof of several pieces (a hinge) takes the
+    # motion of the first and adds rows that make the others agree with it
+    owner = np.full(model.n_scalar, -1)
+    owner_modes = np.zeros((model.n_scalar, 2, 3))
+    rows, cols, vals, agreement, frames = [], [], [], [], []
+    for index, cells in enumerate(pieces):
+        dofs, modes, norms, centre = _piece_modes(model, cells, extent)
+        frames.append((norms, centre))
+        first = owner[dofs] < 0
+        new_dofs = dofs[first]
+        owner[new_dofs] = index
+        owner_modes[new_dofs] = modes[first]
+        for c in range(2):
+            rows.append(np.repeat(2 * new_dofs + c, 3))
+            cols.append(np.tile(3 * index + np.arange(3), len(new_dofs)))
+            vals.append(modes[first, c].ravel())
+        for dof, mine in zip(dofs[~first], modes[~first], strict=True):
+            earlier = owner[dof]
+            for c in range(2):
+                row = np.zeros(k)
+                row[3 * index:3 * index + 3] = mine[c]
+                row[3 * earlier:3 * earlier + 3] -= owner_modes[dof, c]
+                agreement.append(row)
+    motions = sp.csr_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
+                            shape=(model.n, k))
+    scaling = np.ones(model.n)
+    scaling[2 * model.basis.nodal_dofs[0]] = extent
+    scaling[2 * model.basis.nodal_dofs[0] + 1] = extent
+    scaled = C @ sp.diags(scaling)
+    if scaled.shape[0]:
+        row_scale = abs(scaled).max(axis=1).toarray().ravel()
+        row_scale[row_scale == 0] = 1.0
+        scaled = sp.diags(1.0 / row_scale) @ scaled
+    product = np.vstack([(scaled @ motions).toarray(), *[row[None] for row in agreement]])
+    product = product[np.any(product != 0.0, axis=1)]
+    # thin SVD of a tall matrix; all of Vᵀ when there are fewer rows than motions
+    _, s, vt = np.linalg.svd(product if len(product) else np.zeros((1, k)),
+                             full_matrices=len(product) < k)
     scale = s.max(initial=0.0)
-    free = [vt[i] for i in range(3) if i >= len(s) or s[i] <= 1e-10 * scale or scale == 0.0]
+    free = [vt[i] for i in range(k) if i >= len(s) or s[i] <= 1e-10 * scale or scale == 0.0]
     if free:
-        mode = free[0]
-        name = RIGID_NAMES[int(np.argmax(np.abs(mode)))]
-        raise InputError(f"support: the body is not held enough for a static solution "
-                         f"(a {name} is free; the stiffness is singular)")
+        raise InputError(_not_held_message(model, pieces, frames, extent, free[0]))
+
+
+def _motion_name(frame, extent, coefficients):
+    """Name a piece's rigid motion from its coefficients on the scaled modes: a rotation (about
+    the point that stays put) or, when that point lies far off, a translation."""
+    norms, centre = frame
+    a, b, theta = coefficients / norms  # ê = (a, b) + θ J (x - c)/L at the positions
+    translation = extent * np.array([a, b])
+    if theta != 0.0:
+        fixed = centre + _J @ translation / theta
+        if np.linalg.norm(fixed - centre) <= 100.0 * extent:
+            return f"rotation about [{fixed[0]:.6g}, {fixed[1]:.6g}]"
+    return RIGID_NAMES[0] if abs(a) >= abs(b) else RIGID_NAMES[1]
+
+
+def _not_held_message(model, pieces, frames, extent, motion):
+    """The message for a free motion (3 coefficients per piece)."""
+    head = "support: the body is not held enough for a static solution"
+    motion = motion.reshape(-1, 3)
+    weights = np.linalg.norm(motion, axis=1)
+    main = int(np.argmax(weights))
+    name = _motion_name(frames[main], extent, motion[main])
+    if len(pieces) == 1:
+        return f"{head} (a {name} is free; the stiffness is singular)"
+    moving = np.flatnonzero(weights > 0.1 * weights[main])
+    p = model.mesh.p
+    dim = p.shape[0]
+
+    def where(index):
+        vertices = np.unique(model.mesh.t[:, pieces[index]])
+        centre = np.zeros(2)
+        centre[:dim] = p[:, vertices].mean(axis=1)
+        return (f"piece {index + 1} ({len(pieces[index])} cells around "
+                f"[{centre[0]:.6g}, {centre[1]:.6g}])")
+
+    intro = f"the mesh falls into {len(pieces)} pieces that are not joined rigidly"
+    if len(moving) == 1:
+        return (f"{head}: {intro}, and {where(main)} is free to move (a {name}; the stiffness "
+                f"is singular)")
+    sets = [set(np.unique(model.mesh.t[:, pieces[i]]).tolist()) for i in moving]
+    hinges = sorted(set.union(*[a & b for i, a in enumerate(sets) for b in sets[i + 1:]]))
+    about = ""
+    if hinges:
+        point = np.zeros(2)
+        point[:dim] = p[:, hinges[0]]
+        about = f" about the node at [{point[0]:.6g}, {point[1]:.6g}]"
+    names = ", ".join(where(i) for i in moving)
+    return (f"{head}: {intro}, and {names} can move against each other{about} (a mechanism; "
+            f"the stiffness is singular)")
