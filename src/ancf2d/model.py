@@ -209,14 +209,15 @@ class Model:
             If a point lies outside the body.
         """
         points = np.atleast_2d(np.asarray(points, float))
-        mesh, mapping = self.mesh, self.basis.mapping
+        mesh = self.mesh
+        mapping, origin, size = self._unit_mapping
         dim = mesh.p.shape[0]
-        vertices = mesh.p[:, mesh.t]
+        vertices = (mesh.p[:, mesh.t] - origin[:, :, None]) / size
         lo, hi = vertices.min(axis=1), vertices.max(axis=1)
-        tol = 1e-9 * max(1.0, float(np.ptp(mesh.p)))
+        tol = 1e-9
         cells, local = [], []
         for point in points:
-            x = point[:dim]
+            x = (point[:dim] - origin[:, 0]) / size
             if self.is_beam and abs(point[1]) > 0.5 * self.section_height * (1 + 1e-12):
                 raise InputError(f"{key} = {_format_point(point)}: outside the beam's section "
                                  f"|y| <= h/2 = {0.5 * self.section_height:g}")
@@ -238,6 +239,18 @@ class Model:
             cells.append(found[0])
             local.append(found[1])
         return np.array(cells), np.array(local).T
+
+    @cached_property
+    def _unit_mapping(self):
+        """The reference map of the mesh moved to the origin and scaled to unit size, with
+        that origin (dim, 1) and size (m): points are located there, so that the inverse map's
+        absolute tolerance (1e-12 in scikit-fem) means the same at every scale and offset. The
+        local coordinates are those of the mesh itself (the map commutes with the scaling)."""
+        p = self.mesh.p
+        origin = p.min(axis=1, keepdims=True)
+        size = max(float(np.ptp(p)), np.finfo(float).tiny)
+        unit = type(self.mesh)((p - origin) / size, self.mesh.t)
+        return unit._mapping(), origin, size
 
     def _inside_reference(self, X, tol):
         cell = self.family.cell
