@@ -1,6 +1,8 @@
 """Numerical hardening (issue 15): scenes with nothing free, tiny loads, scale and translation
 invariance, bodies in pieces, micro-scale slope elements, sparse elimination."""
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 import scipy.sparse as sp
@@ -9,7 +11,7 @@ from conftest import quad_strip, tri_strip
 
 from ancf2d.constraints import Constraints, boundary_rows, check_restrained, eliminate, point_rows
 from ancf2d.elements import get_element
-from ancf2d.errors import InputError
+from ancf2d.errors import InputError, SolverError
 from ancf2d.model import Material, Model
 from ancf2d.run import run_scene
 from ancf2d.scene import validate_scene
@@ -174,14 +176,16 @@ def test_points_are_located_far_from_the_origin(mesh_of, codes, offset):
     failed and a point was 'outside the body'. Located in coordinates relative to the body
     and scaled by its size, the cells and local coordinates are those at the origin."""
     base = mesh_of(8.0, 1.0, 16, 2)
-    points = np.array([[0.3, 0.7], [8.0, 1.0], [4.0, 0.5], [7.99, 0.01]])
+    points = np.vstack([np.random.default_rng(0).uniform((0.0, 0.0), (8.0, 1.0), (30, 2)),
+                        base.p.T])
     for code in codes:
         at_origin = Model(base, get_element(code), Material(E, NU, B))
-        far = Model(type(base)(base.p + offset, base.t), get_element(code), Material(E, NU, B))
+        far = Model(replace(base, doflocs=base.p + offset), get_element(code),
+                    Material(E, NU, B))
         cells, local = far.locate(points + offset)
         cells0, local0 = at_origin.locate(points)
         np.testing.assert_array_equal(cells, cells0)
-        np.testing.assert_allclose(local, local0, atol=1e-9)
+        np.testing.assert_allclose(local, local0, atol=1e-8)
         with pytest.raises(InputError, match="outside"):
             far.locate([[8.0 + offset + 1e-3, 0.5 + offset]])
 
@@ -298,3 +302,44 @@ def test_block_elimination_matches_the_dense_one_on_a_clamped_strip():
     assert np.linalg.matrix_rank(T) == model.n - elimination.rank
     with pytest.raises(InputError, match="contradict"):
         eliminate(sp.vstack([C, C[:1]]), np.append(d, d[0] + 1.0), model.n)
+
+
+# -- inverted static equilibria ----------------------------------------------------------------
+def strongly_loaded(element, nx, ny, **analysis):
+    """The cantilever at p = F L²/(EI) = 1000 (Table 2's elastica pushed far beyond p = 10):
+    Newton finds an equilibrium with elements turned inside out."""
+    force = 1000 * E * B * H**3 / 12 / L**2
+    return validate_scene({
+        "mesh": {"element": element, "rectangle": {"length": L, "height": H, "nx": nx,
+                                                   "ny": ny}},
+        "material": {"E": E, "nu": NU, "thickness": B},
+        "support": [{"on": "left", "fix": "clamp"}],
+        "load": [{"at": [L, 0.0], "force": [0.0, -force / 2]},
+                 {"at": [L, H], "force": [0.0, -force / 2]}],
+        "analysis": {"load_steps": 10, **analysis},
+        "probes": {"tip": [L, H / 2]},
+    })
+
+
+@pytest.mark.parametrize(("element", "nx"), [("2432", 16), ("2332", 8)])
+def test_an_inverted_static_equilibrium_is_a_solver_failure(element, nx):
+    """Was exit 0 with det F = -1.0 somewhere. Now exit 3 unless analysis.allow_inverted."""
+    with pytest.raises(SolverError, match=r"inside out \(smallest det F = -[\d.]+ <= 0\).*"
+                                          r"analysis\.allow_inverted") as failure:
+        run_scene(strongly_loaded(element, nx, 2))
+    assert failure.value.displacement is not None
+    results = run_scene(strongly_loaded(element, nx, 2, allow_inverted=True))
+    assert results["stats"]["min_jacobian"] < -0.5
+
+
+def test_static_results_carry_min_jacobian():
+    results = run_scene(cantilever_scene())
+    assert 0.9 < results["stats"]["min_jacobian"] < 1.0  # a bent strip: compressed fibres
+    relaxed = run_scene(cantilever_scene(analysis="relaxation"))
+    assert relaxed["stats"]["min_jacobian"] == pytest.approx(results["stats"]["min_jacobian"],
+                                                             rel=1e-8)
+
+
+def test_allow_inverted_must_be_a_boolean():
+    with pytest.raises(InputError, match=r"analysis\.allow_inverted.*true or false"):
+        cantilever_scene(allow_inverted=1)

@@ -9,7 +9,7 @@ DOF (``e[2 a + c]``), as :class:`skfem.ElementVector` numbers them.
 Units are SI throughout: m, N, Pa, kg/m³.
 """
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from functools import cached_property
 
 import numpy as np
@@ -249,7 +249,7 @@ class Model:
         p = self.mesh.p
         origin = p.min(axis=1, keepdims=True)
         size = max(float(np.ptp(p)), np.finfo(float).tiny)
-        unit = type(self.mesh)((p - origin) / size, self.mesh.t)
+        unit = replace(self.mesh, doflocs=(p - origin) / size)  # the same cells, in order
         return unit._mapping(), origin, size
 
     def _inside_reference(self, X, tol):
@@ -333,6 +333,17 @@ class Model:
         extent = max(float(np.ptp(about[position_dofs], axis=0).max()), 1e-300)
         modes[:, :, 2] = about @ _J.T / extent
         return modes.reshape(self.n, 3)
+
+    def min_jacobian(self, displacement):
+        """Smallest det F (plane) or stretch |r'| (beam) over the quadrature points at the
+        coordinate displacement u: <= 0 means an element turned inside out (or a beam folded
+        onto itself), which the St. Venant-Kirchhoff law does not prevent under strong
+        compression; such a state has lost its physical meaning."""
+        h = self.kernel.gradients(displacement)
+        if self.is_beam:
+            return float(np.min(np.hypot(1.0 + h[..., 0, 0], h[..., 0, 1])))
+        return float(np.min((1.0 + h[..., 0, 0]) * (1.0 + h[..., 1, 1])
+                            - h[..., 0, 1] * h[..., 1, 0]))
 
     def strain_energy(self, displacement):
         """Elastic strain energy, J, at the coordinate displacement u."""

@@ -114,7 +114,8 @@ def _static(model, elimination, loads, analysis, progress):
     from .solvers.static import StaticProblem
 
     return StaticProblem(model, elimination, loads[0], load_steps=analysis.load_steps,
-                         tolerance=analysis.tolerance, max_iterations=analysis.max_iterations)
+                         tolerance=analysis.tolerance, max_iterations=analysis.max_iterations,
+                         allow_inverted=analysis.allow_inverted)
 
 
 def _relaxation(model, elimination, loads, analysis, progress):
@@ -123,7 +124,8 @@ def _relaxation(model, elimination, loads, analysis, progress):
     return RelaxationProblem(model, elimination, loads[0], tolerance=analysis.tolerance,
                              period=analysis.period, period_method=analysis.period_method,
                              max_steps=analysis.max_steps,
-                             steps_per_period=analysis.steps_per_period)
+                             steps_per_period=analysis.steps_per_period,
+                             allow_inverted=analysis.allow_inverted)
 
 
 def _dynamic(model, elimination, loads, analysis, progress):

@@ -315,6 +315,12 @@ def _convert_float(value: Any, ctx: _Context) -> tuple[float, float]:
     return number, number
 
 
+def _convert_bool(value: Any, ctx: _Context) -> tuple[bool, bool]:
+    if isinstance(value, bool):
+        return value, value
+    raise _Invalid("must be true or false")
+
+
 def _convert_str(value: Any, ctx: _Context) -> tuple[str, str]:
     if not isinstance(value, str):
         raise _Invalid("must be a string")
@@ -368,6 +374,7 @@ def _convert_file(value: Any, ctx: _Context) -> tuple[Path, str]:
 INT = Type("int", _convert_int)
 FLOAT = Type("float", _convert_float)
 STR = Type("str", _convert_str)  # non-empty
+BOOL = Type("bool", _convert_bool)
 TEXT = Type("text", _convert_text)  # any string, "" included
 CODE = Type("element code", _convert_code)
 VEC2 = Type("[x, y]", _convert_vec2)
@@ -799,6 +806,10 @@ ANALYSIS_TYPES: dict[str, Table] = {
             "max_iterations": Key(
                 INT, default=25, range=_AT_LEAST_ONE, doc="Newton iterations allowed per load step"
             ),
+            "allow_inverted": Key(
+                BOOL, default=False,
+                doc="accept an answer with inverted elements (det F <= 0); else exit 3",
+            ),
         },
         doc="quasi-static, load-incremented Newton solution",
     ),
@@ -824,6 +835,10 @@ ANALYSIS_TYPES: dict[str, Table] = {
             ),
             "max_steps": Key(
                 INT, default=10000, range=_AT_LEAST_ONE, doc="pseudo-time steps allowed"
+            ),
+            "allow_inverted": Key(
+                BOOL, default=False,
+                doc="accept an answer with inverted elements (det F <= 0); else exit 3",
             ),
         },
         doc="statics by damped dynamic relaxation, D = (4 pi / T) M (Eqs. 23-24)",

@@ -212,17 +212,7 @@ class DynamicProblem:
         traj.external.append(external)
         traj.dissipated.append(self._dissipated if dissipated is None else dissipated)
         self.stats.min_jacobian = min(self.stats.min_jacobian,
-                                      self._min_jacobian(traj.displacement[-1]))
-
-    def _min_jacobian(self, u):
-        """Smallest det F (plane) or |r'| (beam) over the quadrature points: <= 0 means an
-        element turned inside out (or a beam folded onto itself), and the run has lost its
-        physical meaning."""
-        h = self.model.kernel.gradients(u)
-        if self.model.is_beam:
-            return float(np.min(np.hypot(1.0 + h[..., 0, 0], h[..., 0, 1])))
-        return float(np.min((1.0 + h[..., 0, 0]) * (1.0 + h[..., 1, 1])
-                            - h[..., 0, 1] * h[..., 1, 0]))
+                                      self.model.min_jacobian(traj.displacement[-1]))
 
     def _dissipated_over(self, dense, t0, t1):
         """∫ α vᵀ M_r v dt over [t0, t1] of a dense output y(t) = (z, v), by Simpson's rule."""

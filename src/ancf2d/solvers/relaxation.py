@@ -85,6 +85,7 @@ import scipy.sparse.linalg as spla
 
 from ..errors import SolverError
 from .convergence import vector_norm
+from .inversion import check_inversion
 from .linear import tiny_load_answer
 
 PERIOD_METHODS = ("eigen", "trial")
@@ -106,6 +107,7 @@ class RelaxationStats:
     cutbacks: int = 0
     pseudo_time_s: float = 0.0
     relative_residual: float | None = None
+    min_jacobian: float | None = None  # smallest det F (beam: |r'|) of the answer
     wall_time_s: float = 0.0
     period_wall_time_s: float = 0.0
     history: list = field(default_factory=list)  # (pseudo-time, relative residual, damping)
@@ -117,7 +119,7 @@ class RelaxationStats:
                 "newton_iterations": self.newton_iterations, "wall_time_s": self.wall_time_s,
                 "relative_residual": self.relative_residual,
                 "factorizations": self.factorizations, "load_steps": 1,
-                "cutbacks": self.cutbacks}
+                "cutbacks": self.cutbacks, "min_jacobian": self.min_jacobian}
 
 
 class _StepFailed(Exception):
@@ -150,11 +152,13 @@ class RelaxationProblem:
     density : float, optional
         Mass density, kg/m³; default the material's, or 1 kg/m³ when it has none (the static
         solution does not depend on it).
+    allow_inverted : bool
+        Accept a state at rest with det F <= 0 somewhere (``analysis.allow_inverted``).
     """
 
     def __init__(self, model, elimination, external_force, tolerance=1e-10, period=None,
                  period_method="eigen", max_steps=10000, steps_per_period=20,
-                 max_iterations=25, density=None):
+                 max_iterations=25, density=None, allow_inverted=False):
         if period_method not in PERIOD_METHODS:
             raise ValueError(f"period_method must be one of {PERIOD_METHODS}")
         if period is not None and not period > 0:
@@ -168,6 +172,7 @@ class RelaxationProblem:
         self.max_steps = int(max_steps)
         self.steps_per_period = int(steps_per_period)
         self.max_iterations = int(max_iterations)
+        self.allow_inverted = bool(allow_inverted)
         if density is None:
             density = model.material.density if model.material.density is not None else 1.0
         self.density = float(density)
@@ -333,6 +338,14 @@ class RelaxationProblem:
 
     # -- driver ------------------------------------------------------------------------------
     def solve(self):
+        """Relax (:meth:`_solve`) and check that the state at rest has no inverted element
+        unless ``allow_inverted`` (``stats.min_jacobian``). Returns u."""
+        displacement = self._solve()
+        check_inversion(self.model, displacement, self.stats, self.allow_inverted,
+                        "state at rest")
+        return displacement
+
+    def _solve(self):
         """Relax from rest in the undeformed state under the full load.
 
         Returns

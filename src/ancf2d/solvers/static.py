@@ -26,6 +26,7 @@ from ..errors import SolverError
 from ..kernel import element_loop
 from ..linalg import Factorization, factorize_storage, solve_storage
 from .convergence import is_at_roundoff, vector_norm
+from .inversion import check_inversion
 from .linear import tiny_load_answer
 
 EPSILON = float(np.finfo(float).eps)
@@ -126,6 +127,7 @@ class StaticStats:
     cutbacks: int = 0
     wall_time_s: float = 0.0
     history: list = field(default_factory=list)  # (load factor, iterations, relative residual)
+    min_jacobian: float | None = None  # smallest det F (beam: |r'|) of the answer
 
     @property
     def relative_residual(self):
@@ -135,7 +137,7 @@ class StaticStats:
     def as_dict(self):
         return {"newton_iterations": self.newton_iterations, "load_steps": self.load_steps,
                 "cutbacks": self.cutbacks, "wall_time_s": self.wall_time_s,
-                "relative_residual": self.relative_residual}
+                "relative_residual": self.relative_residual, "min_jacobian": self.min_jacobian}
 
 
 class StaticProblem:
@@ -157,10 +159,14 @@ class StaticProblem:
         Newton iterations per load step before the step is cut back.
     min_step : float
         Smallest load increment, as a fraction of the initial increment, before giving up.
+    allow_inverted : bool
+        Accept an equilibrium with det F <= 0 somewhere (``analysis.allow_inverted``); by
+        default it is a :class:`~ancf2d.errors.SolverError`.
     """
 
     def __init__(self, model, elimination, external_force, load_steps=10, tolerance=1e-10,
-                 max_iterations=25, min_step=1e-4, increment_tolerance=None):
+                 max_iterations=25, min_step=1e-4, increment_tolerance=None,
+                 allow_inverted=False):
         self.model = model
         self.elimination = elimination
         self.external_force = np.asarray(external_force, float)
@@ -168,6 +174,7 @@ class StaticProblem:
         self.tolerance = float(tolerance)
         self.max_iterations = int(max_iterations)
         self.min_step = float(min_step)
+        self.allow_inverted = bool(allow_inverted)
         extent = float(np.ptp(model.mesh.p)) if model.mesh.p.size else 1.0
         self._extent = extent
         self.increment_tolerance = (increment_tolerance if increment_tolerance is not None
@@ -210,6 +217,14 @@ class StaticProblem:
         return z, iterations, norm, status == CONVERGED
 
     def solve(self, initial=None):
+        """Run the load stepping from ``initial`` (default: undeformed), and check that the
+        answer has no inverted element (:func:`~ancf2d.solvers.inversion.check_inversion`;
+        ``stats.min_jacobian``) unless ``allow_inverted``. Returns u (see :meth:`_solve`)."""
+        displacement = self._solve(initial)
+        check_inversion(self.model, displacement, self.stats, self.allow_inverted)
+        return displacement
+
+    def _solve(self, initial=None):
         """Run the load stepping from ``initial`` (default: undeformed).
 
         Returns
