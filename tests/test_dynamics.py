@@ -186,7 +186,7 @@ def test_min_jacobian_flags_inverted_elements():
     model = problem.model
     mirrored = model.reference.reshape(-1, 2) * (-1.0, 1.0)  # r = (-x, y): det F = -1
     u = (mirrored - model.reference.reshape(-1, 2)).ravel()
-    assert problem._min_jacobian(u) == pytest.approx(-1.0)
+    assert model.min_jacobian(u) == pytest.approx(-1.0)
 
 
 def test_newton_accepts_the_coordinates_roundoff_on_fine_meshes(capsys):

@@ -343,3 +343,58 @@ def test_static_results_carry_min_jacobian():
 def test_allow_inverted_must_be_a_boolean():
     with pytest.raises(InputError, match=r"analysis\.allow_inverted.*true or false"):
         cantilever_scene(allow_inverted=1)
+
+
+# -- dynamics: stability and the energy balance -------------------------------------------------
+def lasagna(**analysis):
+    """studies/scenes/pendulum.toml (model I, 2 x 2432), with analysis keys overridden."""
+    settings = {"type": "dynamic", "integrator": "generalized-alpha", "t_end": 1.0, "dt": 1e-3,
+                "rho_inf": 0.9, "damping": 0.5, "output_dt": 0.01}
+    gravity = analysis.pop("gravity", -9.81)
+    return validate_scene({
+        "mesh": {"element": "2432", "rectangle": {"length": 0.5, "height": 0.1, "nx": 2,
+                                                  "ny": 1}},
+        "material": {"E": 2.0e5, "nu": 0.3, "thickness": 0.01, "density": 7800.0},
+        "support": [{"at": [0.0, 0.05], "fix": "pin"}],
+        "load": [{"gravity": [0.0, gravity]}],
+        "analysis": {**settings, **analysis},
+        "probes": {"A": [0.5, 0.05]},
+    })
+
+
+def test_an_implicit_run_whose_energy_balance_fails_is_a_solver_failure():
+    """One generalized-α step of 1 s: Newton converges, the plate stretches to twice its length
+    and energy appears from nowhere (was exit 0). The balance error is reported in the stats
+    and, past the energy scale (|Q_e| times the size, ~20 J here), fails the run."""
+    with pytest.raises(SolverError, match=r"energy balance is off by .* J .* energy scale "
+                                          r"19\.8 J"):
+        run_scene(lasagna(dt=1.0))
+    stats = run_scene(lasagna(t_end=0.2))["stats"]
+    # m g L = 3.9 kg · 9.81 m/s² · 0.5 m, and the slope coordinates' share of the load
+    assert 1.0 < stats["energy_scale"] / (3.9 * 9.81 * 0.5) < 1.1
+    assert 0.0 < stats["energy_error"] < 1e-4 * stats["energy_scale"]
+
+
+def test_central_difference_refuses_a_step_that_does_not_resolve_the_damping():
+    """α dt >= 2: the damping's half steps turn the velocity's sign every step (answers off by
+    several times the step's accuracy, exit 0 before)."""
+    with pytest.raises(SolverError, match=r"alpha dt = 2 >= 2.*dt < 2/alpha = 0\.0002 s"):
+        run_scene(lasagna(integrator="central-difference", dt=2e-4, damping=1e4, t_end=0.01))
+    run_scene(lasagna(integrator="central-difference", dt=2e-4, damping=5e3, t_end=0.01))
+    # the limit counts the step, not the damping alone
+    run_scene(lasagna(integrator="central-difference", dt=1e-4, damping=1e4, t_end=0.01))
+
+
+def test_central_difference_blow_up_under_a_tiny_load_is_caught():
+    """Gravity 1e-12 and a step 3.5 times the stable one: the state grew x27 per sample and the
+    run exited 0, because the blow-up test had an absolute floor of 1 µJ. Judged against the
+    run's own energy scale it is caught; the stable step runs."""
+    from ancf2d.problem import problem_from_scene
+
+    critical = problem_from_scene(lasagna(integrator="central-difference", damping=0.0,
+                                          gravity=-1e-12)).solver.critical_step()
+    with pytest.raises(SolverError, match="central-difference is unstable"):
+        run_scene(lasagna(integrator="central-difference", damping=0.0, gravity=-1e-12,
+                          dt=3.5 * critical, t_end=0.1))
+    run_scene(lasagna(integrator="central-difference", damping=0.0, gravity=-1e-12,
+                      dt=0.9 * critical, t_end=0.1))

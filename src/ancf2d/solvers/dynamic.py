@@ -76,6 +76,11 @@ from .generalized_alpha import coefficients as alpha_coefficients
 
 INTEGRATORS = ("generalized-alpha", "rk45", "central-difference")
 
+#: A generalized-α run fails when its energy balance is off by more than this many times the
+#: energy scale (|Q_e|₁ times the body's size; ``energy_error`` and ``energy_scale`` in the
+#: stats): the Newton iterations converged, but the motion is not the body's.
+ENERGY_TOLERANCE = 1.0
+
 
 @dataclass
 class DynamicStats:
@@ -88,6 +93,8 @@ class DynamicStats:
     force_evaluations: int = 0
     wall_time_s: float = 0.0
     min_jacobian: float = 1.0  # smallest det F (plane) or stretch |r'| (beam) at the samples
+    energy_error: float = 0.0  # J, largest |total + dissipated - initial| at the samples
+    energy_scale: float = 0.0  # J, |Q_e|_1 times the body's size
 
     def as_dict(self):
         return dict(self.__dict__)
@@ -211,6 +218,7 @@ class DynamicProblem:
         traj.gravity.append(gravity)
         traj.external.append(external)
         traj.dissipated.append(self._dissipated if dissipated is None else dissipated)
+        self._check_balance(t)
         self.stats.min_jacobian = min(self.stats.min_jacobian,
                                       self.model.min_jacobian(traj.displacement[-1]))
 
@@ -226,6 +234,27 @@ class DynamicProblem:
         if self.damping == 0.0:
             return 0.0
         return self.damping * float(v @ (self.mass @ v))
+
+    def _check_balance(self, t):
+        """Update ``energy_error`` with the last sample; an implicit run whose energy balance
+        is off by more than ``ENERGY_TOLERANCE`` times the energy scale fails: the step is too
+        long for the motion (generalized-α converges at every step, but to a wrong motion)."""
+        traj, stats = self.trajectory, self.stats
+        balance = traj.kinetic[-1] + traj.strain[-1] + traj.gravity[-1] + traj.external[-1] \
+            + traj.dissipated[-1]
+        if len(traj.t) == 1:
+            self._initial_energy = balance
+            stats.energy_scale = self._energy_scale()
+        error = abs(balance - self._initial_energy)
+        stats.energy_error = max(stats.energy_error, error)
+        if (self.integrator == "generalized-alpha" and stats.energy_scale > 0.0
+                and error > ENERGY_TOLERANCE * stats.energy_scale):
+            raise SolverError(
+                f"generalized-alpha: the energy balance is off by {error:.3g} J at t = {t:.6g} s,"
+                f" more than {ENERGY_TOLERANCE:g} times the run's energy scale "
+                f"{stats.energy_scale:.3g} J (the dead loads times the body's size): the step "
+                f"dt = {self.dt:g} s is too long for this motion; the balance held up to the "
+                f"sample at t = {traj.t[-2] if len(traj.t) > 1 else 0.0:.6g} s", time=t)
 
     def _check_explicit(self, t, z, v, scale):
         if not (np.all(np.isfinite(z)) and np.all(np.isfinite(v))):
@@ -247,9 +276,9 @@ class DynamicProblem:
         return float(np.ptp(self.model.mesh.p)) if self.model.mesh.p.size else 1.0
 
     def _energy_scale(self):
-        """A work scale for the blow-up test: |Q_e| times the body size, at least 1 µJ."""
-        return max(np.linalg.norm(self.gravity_force + self.other_force, 1) * self._extent(),
-                   1e-6)
+        """The run's work scale, J: |Q_e|₁ times the body's size (no absolute floor, so that
+        a run under tiny loads is judged against its own energies)."""
+        return float(np.linalg.norm(self.gravity_force + self.other_force, 1) * self._extent())
 
     # -- driver ------------------------------------------------------------------------------
     def solve(self):
@@ -354,7 +383,19 @@ class DynamicProblem:
 
     def _run_central_difference(self, z, v):
         """Central difference (:mod:`ancf2d.solvers.central_difference`), compiled between
-        the samples; the energy test of a blow-up at each sample."""
+        the samples; the energy test of a blow-up at each sample.
+
+        Refused when α h >= 2: the damping's half steps, v (1 - α h/2)/(1 + α h/2), then turn
+        the velocity's sign every step, and the motion is not damped but made to ring (answers
+        off by several times the accuracy of the step), a limit of the step like 2/ω_max.
+        """
+        if self.damping * self.dt >= 2.0:
+            raise SolverError(
+                f"central-difference: the damping is not resolved by the step: alpha dt = "
+                f"{self.damping * self.dt:.3g} >= 2 (damping = {self.damping:g} 1/s, dt = "
+                f"{self.dt:g} s) turns the velocity's sign every step; use dt < 2/alpha = "
+                f"{2.0 / self.damping:.3g} s or an implicit integrator; last converged time 0 s",
+                time=0.0)
         a = self.acceleration(z, v)
         kernel, mass_lu = self.model.kernel, self._mass_lu
         pattern = mass_lu.pattern
