@@ -6,7 +6,9 @@
 
 with the mass-proportional damping D = α M_r taken implicitly in closed form. One force
 evaluation and one solve with the factorised constant mass per step; second order; stable for
-h < 2/ω_max (undamped), ω_max the highest eigenfrequency of the constrained system.
+h < 2/ω_max (undamped), ω_max the highest eigenfrequency of the constrained system. The
+damping's factor (1 - α h/2)/(1 + α h/2) on the velocity turns negative for α h > 2 (the
+velocity changes sign every step), so the driver refuses α h >= 2.
 
 :func:`advance` runs whole steps in one compiled call, up to a stop time (the next output
 sample). A non-finite state stops it at once (``NON_FINITE``, with the last finite state

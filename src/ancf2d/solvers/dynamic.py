@@ -34,9 +34,14 @@ Mass and tangent are reduced by the support elimination's operator built once
 (:class:`~ancf2d.linalg.ReducedPattern`): band LDLᵀ for strips and beams, SuperLU otherwise.
 
 An explicit run that produces a non-finite state (tested every step), or whose total energy
-grows beyond a hundred times the energy scale of the run (tested at every sample and at least
-every 100 steps), stops with :class:`~ancf2d.errors.SolverError`, giving the estimated
-critical step 2/ω_max.
+grows beyond a hundred times the energy scale of the run (|Q_e|₁ times the body's size, with no
+absolute floor: tested at every sample and at least every 100 steps), stops with
+:class:`~ancf2d.errors.SolverError`, giving the estimated critical step 2/ω_max. The central
+difference refuses α h >= 2 (the damping is not resolved). Every run records its energy
+balance error (``energy_error``, J: the largest |total + dissipated − initial| at the samples)
+and ``energy_scale``; a generalized-α run off by more than ``ENERGY_TOLERANCE`` times the scale
+stops with :class:`~ancf2d.errors.SolverError` (its Newton iterations converged, but to a
+motion that is not the body's: the step is too long).
 
 Each output sample also records the smallest det F over the quadrature points (``min_jacobian``;
 the stretch |r'| for a beam): a value <= 0 means that elements turned inside out, which the
