@@ -20,8 +20,8 @@ from pathlib import Path
 
 import numpy as np
 
-from ancf2d.build import build_constraints, build_model
 from ancf2d.constraints import check_restrained, eliminate
+from ancf2d.problem import build_constraints, build_model
 from ancf2d.scene import validate_scene
 
 
