@@ -8,12 +8,17 @@ columns), the peak memory traced by ``tracemalloc`` in them, and the rank. Run f
 repository root::
 
     python benchmarks/constraint_elimination.py [--nx 250 500 1000 2000] [--codes 2412 2432]
+                                                [--solve]
+
+``--solve`` also times the whole static run of each case (a traction on the free end, one
+load step, ``ancf2d.run.run_scene``) and reports the process's peak resident memory.
 
 Output: a table on stdout and ``benchmarks/results/constraint_elimination.json``.
 """
 
 import argparse
 import json
+import resource
 import time
 import tracemalloc
 from pathlib import Path
@@ -22,6 +27,7 @@ import numpy as np
 
 from ancf2d.constraints import check_restrained, eliminate
 from ancf2d.problem import build_constraints, build_model
+from ancf2d.run import run_scene
 from ancf2d.scene import validate_scene
 
 
@@ -31,8 +37,8 @@ def scene(code, nx, sides):
                                                  "ny": 2}},
         "material": {"E": 2.0e11, "nu": 0.3, "thickness": 0.01},
         "support": [{"on": side, "fix": "clamp"} for side in sides],
-        "load": [{"on": "right", "traction": [0.0, -1.0]}],
-        "analysis": {"type": "static"},
+        "load": [{"on": "right", "traction": [1e6, 0.0]}],
+        "analysis": {"type": "static", "load_steps": 1},
     })
 
 
@@ -50,6 +56,7 @@ def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--nx", type=int, nargs="+", default=[250, 500, 1000, 2000])
     parser.add_argument("--codes", nargs="+", default=["2412", "2432"])
+    parser.add_argument("--solve", action="store_true", help="also time the whole static run")
     args = parser.parse_args()
     rows = []
     print(f"{'code':>5} {'nx':>5} {'sides':>18} {'rows':>6} {'check s':>8} {'check MiB':>9} "
@@ -67,10 +74,19 @@ def main():
                        "n": int(model.n), "check_s": check_s, "check_mib": check_mib,
                        "eliminate_s": elim_s, "eliminate_mib": elim_mib,
                        "rank": int(elimination.rank)}
+                if args.solve:
+                    start = time.perf_counter()
+                    stats = run_scene(sc)["stats"]
+                    row.update(solve_total_s=time.perf_counter() - start,
+                               setup_s=stats["setup_s"], newton_s=stats["wall_time_s"],
+                               peak_rss_mib=resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+                               / 1024)
                 rows.append(row)
                 print(f"{code:>5} {nx:>5} {'+'.join(sides):>18} {row['rows']:>6} "
                       f"{check_s:8.3f} {check_mib:9.1f} {elim_s:8.3f} {elim_mib:8.1f} "
-                      f"{elimination.rank:>6}", flush=True)
+                      f"{elimination.rank:>6}"
+                      + (f"  run {row['solve_total_s']:.2f} s, peak RSS "
+                         f"{row['peak_rss_mib']:.0f} MiB" if args.solve else ""), flush=True)
     out = Path(__file__).parent / "results"
     out.mkdir(exist_ok=True)
     (out / "constraint_elimination.json").write_text(json.dumps(rows, indent=2) + "\n")
