@@ -1,7 +1,9 @@
 """Numerical hardening (issue 15): scenes with nothing free, tiny loads, scale and translation
 invariance, bodies in pieces, micro-scale slope elements, sparse elimination."""
 
+import json
 from dataclasses import replace
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -9,6 +11,7 @@ import scipy.sparse as sp
 import skfem
 from conftest import quad_strip, tri_strip
 
+from ancf2d.cli import main
 from ancf2d.constraints import Constraints, boundary_rows, check_restrained, eliminate, point_rows
 from ancf2d.elements import get_element
 from ancf2d.errors import InputError, SolverError
@@ -398,3 +401,27 @@ def test_central_difference_blow_up_under_a_tiny_load_is_caught():
                           dt=3.5 * critical, t_end=0.1))
     run_scene(lasagna(integrator="central-difference", damping=0.0, gravity=-1e-12,
                       dt=0.9 * critical, t_end=0.1))
+
+
+# -- end to end ---------------------------------------------------------------------------------
+SMALL = Path(__file__).resolve().parents[1] / "studies" / "scenes" / "small_cantilever.toml"
+
+
+def test_cli_tiny_and_huge_loads_exit_cleanly(capfd):
+    """A subnormal load runs (exit 0, strict JSON, finite numbers); p = 1000 on a 2432 16 x 2
+    strip is one line and exit 3; allowed, it runs and reports its negative min_jacobian."""
+    status = main(["run", str(SMALL), "--json", "--set", "load.0.force=[0.0, -5e-324]",
+                   "--set", "load.1.force=[0.0, -5e-324]"])
+    out, err = capfd.readouterr()
+    assert status == 0 and err == ""
+    results = json.loads(out, parse_constant=lambda name: pytest.fail(f"non-strict {name}"))
+    assert all(np.isfinite(results["probes"]["tip"]["displacement"]))
+    huge = ["--set", "mesh.rectangle={length = 0.5, height = 0.05, nx = 16, ny = 2}",
+            "--set", "load.0.force=[0.0, -416.6666666666667]",
+            "--set", "load.1.force=[0.0, -416.6666666666667]", "--set", "analysis.load_steps=10"]
+    status = main(["run", str(SMALL), "--json", *huge])
+    out, err = capfd.readouterr()
+    assert status == 3 and out == "" and err.count("\n") == 1 and "inside out" in err
+    status = main(["run", str(SMALL), "--json", *huge, "--set", "analysis.allow_inverted=true"])
+    out, err = capfd.readouterr()
+    assert status == 0 and json.loads(out)["stats"]["min_jacobian"] < 0.0
