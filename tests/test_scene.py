@@ -120,6 +120,7 @@ def test_valid_scene_round_trips(tmp_path):
         "load_steps": 5,
         "tolerance": 1e-8,
         "max_iterations": 30,
+        "allow_inverted": False,
     }
     assert dict(scene.probes) == {"tip": (0.5, 0.025)}
 
@@ -153,6 +154,7 @@ def test_defaults(tmp_path):
         "load_steps": 10,
         "tolerance": 1e-10,
         "max_iterations": 25,
+        "allow_inverted": False,
     }
     assert scene.mesh.rectangle.length == 1.0 and isinstance(scene.mesh.rectangle.length, float)
     assert "density" not in scene.raw["material"]

@@ -43,8 +43,14 @@ def test_beam_p100_from_five_steps_is_the_extensible_elastica():
 
 
 def test_plane_p100_from_five_steps_converges_with_cutbacks_reported():
-    results = run_scene(cantilever("2432", 100.0, 5, nx=8, ny=2))
+    # at p = 100 the root's lower fibre of this h/L = 0.1 strip is compressed past det F = 0
+    # (bending strain κ h/2 = p h/(2L) = 5): an inverted answer, accepted here explicitly
+    scene = cantilever("2432", 100.0, 5, nx=8, ny=2).replace("analysis.allow_inverted", True)
+    with pytest.raises(SolverError, match="inside out"):
+        run_scene(scene.replace("analysis.allow_inverted", False))
+    results = run_scene(scene)
     stats = results["stats"]
+    assert stats["min_jacobian"] < 0.0
     assert stats["load_steps"] >= 5 and stats["cutbacks"] >= 0
     assert stats["load_steps"] == 5 + stats["cutbacks"] or stats["cutbacks"] > 0
     ux, uy = results["probes"]["tip"]["displacement"]
