@@ -19,7 +19,9 @@ from skfem import BilinearForm, CellBasis, FacetBasis, LinearForm
 from .elements.registry import ElementFamily
 from .errors import InputError
 from .kernel import ElasticKernel
+from .kinematics import beam_axis, deformation_jacobian, director_offset
 from .laws import PlaneStressStVenantKirchhoff, ThinBeam
+from .mesh import check_cells
 
 _J = np.array([[0.0, -1.0], [1.0, 0.0]])
 
@@ -75,6 +77,8 @@ class Model:
         if self.is_beam and not section_height:
             raise InputError("mesh.line.height: the 1222 beam needs its section height")
         self.section_height = section_height
+        if not self.is_beam:
+            check_cells(mesh)  # inverted, non-convex or degenerate cells: an input error
         self.element = family.make_scalar()  # a fresh instance per basis
         self.basis = CellBasis(mesh, self.element, intorder=family.intorder)
         self.n_scalar = self.basis.N
@@ -310,8 +314,8 @@ class Model:
             result = shape @ u
             if slope_shape is not None:
                 slope = slope_shape @ u + (1.0, 0.0)
-                normal = slope @ _J.T / np.linalg.norm(slope, axis=1)[:, None]
-                result = result + points[:, 1:2] * (normal - (0.0, 1.0))
+                result = result + np.column_stack(director_offset(slope[:, 0], slope[:, 1],
+                                                                  points[:, 1]))
             out[index] = result
         return out if series else out[0]
 
@@ -340,10 +344,10 @@ class Model:
         onto itself), which the St. Venant-Kirchhoff law does not prevent under strong
         compression; such a state has lost its physical meaning."""
         h = self.kernel.gradients(displacement)
+        rows = (h[..., 0, 0], h[..., 0, 1], h[..., 1, 0], h[..., 1, 1])
         if self.is_beam:
-            return float(np.min(np.hypot(1.0 + h[..., 0, 0], h[..., 0, 1])))
-        return float(np.min((1.0 + h[..., 0, 0]) * (1.0 + h[..., 1, 1])
-                            - h[..., 0, 1] * h[..., 1, 0]))
+            return float(np.min(beam_axis(*rows)[1]))
+        return float(np.min(deformation_jacobian(*rows)))
 
     def strain_energy(self, displacement):
         """Elastic strain energy, J, at the coordinate displacement u."""
