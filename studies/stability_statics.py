@@ -59,7 +59,9 @@ def cantilever(nx, ny, analysis):
         "support": [{"on": "left", "fix": "clamp"}],
         "load": [{"at": [L, 0.0], "force": [0.0, -force / 2]},
                  {"at": [L, H], "force": [0.0, -force / 2]}],
-        "analysis": analysis, "probes": {"tip": [L, H / 2]}})
+        # at p = 100 the root's lower fibre of this h/L = 0.1 strip is compressed past
+        # det F = 0 (bending strain p h/(2L) = 5): the answer is accepted explicitly
+        "analysis": {**analysis, "allow_inverted": True}, "probes": {"tip": [L, H / 2]}})
 
 
 def column(element, n, ny, h, axial, lateral, analysis):

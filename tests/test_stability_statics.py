@@ -36,8 +36,10 @@ def cantilever_p100(nx, ny, **analysis):
         "support": [{"on": "left", "fix": "clamp"}],
         "load": [{"at": [L, 0.0], "force": [0.0, -force / 2]},
                  {"at": [L, H], "force": [0.0, -force / 2]}],
-        "analysis": {"load_steps": 5, **analysis} if analysis.get("type") != "relaxation"
-        else analysis,
+        # at p = 100 the root's lower fibre is compressed past det F = 0 (bending strain
+        # p h/(2L) = 5 for h/L = 0.1): the answer is accepted explicitly
+        "analysis": {"load_steps": 5, "allow_inverted": True, **analysis}
+        if analysis.get("type") != "relaxation" else {"allow_inverted": True, **analysis},
         "probes": {"tip": [L, H / 2]},
     })
 
