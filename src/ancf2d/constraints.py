@@ -393,10 +393,8 @@ def check_restrained(model, C):
         for dof, mine in zip(dofs[~first], modes[~first], strict=True):
             earlier = owner[dof]
             for c in range(2):
-                row = np.zeros(k)
-                row[3 * index:3 * index + 3] = mine[c]
-                row[3 * earlier:3 * earlier + 3] -= owner_modes[dof, c]
-                agreement.append(row)
+                agreement.append((3 * index + np.arange(3), mine[c]))
+                agreement.append((3 * earlier + np.arange(3), -owner_modes[dof, c]))
     motions = sp.csr_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
                             shape=(model.n, k))
     scaling = np.ones(model.n)
@@ -407,15 +405,33 @@ def check_restrained(model, C):
         row_scale = abs(scaled).max(axis=1).toarray().ravel()
         row_scale[row_scale == 0] = 1.0
         scaled = sp.diags(1.0 / row_scale) @ scaled
-    product = np.vstack([(scaled @ motions).toarray(), *[row[None] for row in agreement]])
-    product = product[np.any(product != 0.0, axis=1)]
-    # thin SVD of a tall matrix; all of Vᵀ when there are fewer rows than motions
-    _, s, vt = np.linalg.svd(product if len(product) else np.zeros((1, k)),
-                             full_matrices=len(product) < k)
-    scale = s.max(initial=0.0)
-    free = [vt[i] for i in range(k) if i >= len(s) or s[i] <= 1e-10 * scale or scale == 0.0]
-    if free:
-        raise InputError(_not_held_message(model, pieces, frames, extent, free[0]))
+    pairs = len(agreement) // 2  # one agreement row per two entries
+    agree = sp.csr_matrix(
+        (np.concatenate([values for _, values in agreement]) if agreement else np.zeros(0),
+         (np.repeat(np.arange(pairs), 6),
+          np.concatenate([columns for columns, _ in agreement]) if agreement
+          else np.zeros(0, int))), shape=(pairs, k))
+    product = sp.vstack([scaled @ motions, agree], format="csc")
+    # pieces that no row couples are tested apart: one thin SVD per group of coupled pieces
+    pattern = abs(product)
+    count, group = connected_components((pattern.T @ pattern).tocsr(), directed=False)
+    spectra = []
+    for g in range(count):
+        columns = np.flatnonzero(group == g)
+        block = product[:, columns].tocsr()
+        block = block[np.flatnonzero(np.diff(block.indptr))].toarray()
+        if not len(block):
+            block = np.zeros((1, len(columns)))
+        # all of Vᵀ when there are fewer rows than motions
+        _, s, vt = np.linalg.svd(block, full_matrices=len(block) < len(columns))
+        spectra.append((columns, np.concatenate([s, np.zeros(len(columns) - len(s))]), vt))
+    scale = max(s.max(initial=0.0) for _, s, _ in spectra)
+    for columns, s, vt in spectra:
+        free = np.flatnonzero(s <= 1e-10 * scale) if scale > 0.0 else np.arange(len(s))
+        if free.size:
+            motion = np.zeros(k)
+            motion[columns] = vt[free[0]]
+            raise InputError(_not_held_message(model, pieces, frames, extent, motion))
 
 
 def _motion_name(frame, extent, coefficients):
