@@ -425,3 +425,16 @@ def test_cli_tiny_and_huge_loads_exit_cleanly(capfd):
     status = main(["run", str(SMALL), "--json", *huge, "--set", "analysis.allow_inverted=true"])
     out, err = capfd.readouterr()
     assert status == 0 and json.loads(out)["stats"]["min_jacobian"] < 0.0
+
+
+def test_the_beam_axis_test_is_relative_to_the_beam():
+    """A point 1e-13 m off the axis of a 1 µm beam is 1e-7 of its length off: not on the axis
+    (the test was absolute, 1e-12 m)."""
+    from conftest import line
+
+    base = line(1.0, 4)
+    micro = Model(replace(base, doflocs=base.p * 1e-6), get_element("1222"), MATERIAL,
+                  section_height=1e-8)
+    with pytest.raises(InputError, match="axis"):
+        micro.point_force(np.array([0.5e-6, 1e-13]), (0.0, 1.0))
+    micro.point_force(np.array([0.5e-6, 1e-19]), (0.0, 1.0))

@@ -190,7 +190,8 @@ class Model:
         return np.unique(self.mesh.facets[:, self.boundary_facets(name, key)])
 
     def _require_on_axis(self, point, key):
-        if self.is_beam and abs(point[1]) > 1e-12 * max(1.0, abs(point[0])):
+        size = self._unit_mapping[2]  # relative to the beam's length: the same at every scale
+        if self.is_beam and abs(point[1]) > 1e-12 * max(size, abs(point[0])):
             raise InputError(f"{key} = {_format_point(point)}: points of a beam for loads and "
                              "supports must lie on its axis y = 0")
 
