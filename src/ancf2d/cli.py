@@ -5,6 +5,8 @@
 
 ``ancf2d advise SCENE.toml --tol REL [--probe NAME] [--json] [--write OUT.toml] ...``
 
+``ancf2d warmup``: compile the solver loops ahead of the first run (see :mod:`ancf2d.warmup`).
+
 Exit status: 0 success; 2 bad input (one line ``error: ...`` on stderr naming the key, value or
 file); 3 the solver failed (the message says what was last converged). Heavy modules are
 imported only when a command needs them, so that ``ancf2d --help`` starts at once.
@@ -77,6 +79,10 @@ def _parser():
         "advise", help="find the cheapest model that meets an accuracy target",
         description="Refine every element family that fits the scene, estimate each level's "
                     "error from the sequence, and report the cheapest trusted model."))
+    commands.add_parser(
+        "warmup", help="compile the solver ahead of the first run",
+        description="Compile (or load from numba's cache) every compiled solver loop by "
+                    "solving tiny scenes: the first run after installing then starts at once.")
     commands.add_parser("elements", help="list the element families",
                         description="List the element families by dncm code: cells and "
                                     "nodal coordinates.")
@@ -138,14 +144,15 @@ def _run(args):
     wants_output = bool(args.vtk or args.png or args.gif)
     if wants_output:
         _check_output_args(args, scene)
-    bar = None
-    if scene.analysis.type == "dynamic":
-        bar = ProgressBar(scene.analysis.t_end, label="t", enabled=None if not args.json else False)
+    analysis = scene.analysis.type
+    total, label = {"dynamic": (getattr(scene.analysis, "t_end", 0.0), "t"),
+                    "static": (1.0, "load factor"),
+                    "relaxation": (1.0, "relaxation")}.get(analysis, (0.0, ""))
+    bar = ProgressBar(total, label=label, enabled=None if not args.json else False)
     try:
         result = solve(scene, progress=bar)
     finally:
-        if bar is not None:
-            bar.close()
+        bar.close()
     results, model = result.to_json(), result.model
     state = result.trajectory if result.is_transient else result.displacement
     if args.output:
@@ -240,14 +247,27 @@ def _elements():
         print(f"{code}  {family.cell:<5} {family.description}")
 
 
+def _warmup():
+    from .warmup import warmup
+
+    for analysis, integrator, seconds in warmup():
+        print(f"{analysis + (' ' + integrator if integrator else ''):<30} {seconds:8.2f} s")
+
+
 def main(argv=None):
     """Entry point of the console script; returns the exit status."""
     args = _parser().parse_args(argv)
     from .errors import InputError, SolverError
 
+    if args.command in ("run", "advise", "warmup"):
+        from ._jit import announce_compilation
+
+        announce_compilation()  # one line on stderr, only when something must be compiled
     try:
         if args.command == "run":
             _run(args)
+        elif args.command == "warmup":
+            _warmup()
         elif args.command == "advise":
             from .advise import run_advise
 

@@ -25,7 +25,9 @@ import weakref
 
 import numpy as np
 import scipy.sparse as sp
-from numba import njit, objmode
+from numba import objmode
+
+from ._jit import njit
 
 BANDED, SPARSE = 0, 1
 
@@ -83,10 +85,18 @@ def _banded_ldlt_substitute(factors, rhs):
 
 @njit(cache=True)
 def _banded_solve_permuted(factors, order, rhs):
-    """x with x[order] = (L D Lᵀ)⁻¹ rhs[order]: the band solve in the original numbering."""
-    x = _banded_ldlt_substitute(factors, rhs[order])
-    out = np.empty_like(x)
-    out[order] = x
+    """x with x[order] = (L D Lᵀ)⁻¹ rhs[order]: the band solve in the original numbering.
+
+    Explicit loops, not fancy indexing: numba's fancy indexing compiles its shape-error
+    formatting (string code, ~5 s on the first run)."""
+    n = order.shape[0]
+    permuted = np.empty(n)
+    for i in range(n):
+        permuted[i] = rhs[order[i]]
+    x = _banded_ldlt_substitute(factors, permuted)
+    out = np.empty(n)
+    for i in range(n):
+        out[order[i]] = x[i]
     return out
 
 
@@ -103,12 +113,18 @@ _slot_keys = itertools.count(1)
 
 
 def _sparse_factorize(key, data):
-    """Object-mode callback: SuperLU of the csr storage ``data`` into slot ``key``."""
+    """Object-mode callback: SuperLU of the csr storage ``data`` into slot ``key`` (CHOLMOD
+    first where it is installed and the matrix positive definite, :mod:`.sparse_backends`)."""
     import scipy.sparse.linalg as spla
+
+    from .sparse_backends import cholesky
 
     slot = _SPARSE_SLOTS[key]
     matrix = sp.csc_matrix(sp.csr_matrix((data, slot.indices, slot.indptr),
                                          shape=(slot.size, slot.size)))
+    slot.lu = cholesky(matrix)
+    if slot.lu is not None:
+        return True
     try:
         slot.lu = spla.splu(matrix, permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0,
                             options={"SymmetricMode": True})
@@ -147,17 +163,45 @@ def solve_storage(kind, key, storage, band_rows, order, rhs):
     return x
 
 
+_sparse_calls_ready = False
+
+
+def _warm_sparse_calls():
+    """Run the object-mode SuperLU calls once on a 1 x 1 matrix.
+
+    numba compiles object-mode blocks at their first call in every process, cache or not; the
+    first one also starts numba's compiler (~0.5-1 s here). Done while a ``csr`` pattern is
+    built, that is set-up time; each compiled loop's own blocks still compile at their first
+    call (~0.1 s).
+    """
+    global _sparse_calls_ready
+    if _sparse_calls_ready:
+        return
+    key = next(_slot_keys)
+    _SPARSE_SLOTS[key] = _SparseSlot(np.array([0, 1]), np.array([0], np.int32), 1)
+    try:
+        storage = np.ones(1)
+        factorize_storage(SPARSE, key, storage, 1)
+        solve_storage(SPARSE, key, storage, 1, np.zeros(0, np.int64), np.ones(1))
+    finally:
+        _SPARSE_SLOTS.pop(key, None)
+    _sparse_calls_ready = True
+
+
 def negative_pivot_count(kind, key, storage, band_rows):
     """Negative pivots of a matrix factorised by :func:`factorize_storage`: the number of its
     negative eigenvalues (Sylvester's law of inertia; the factorisations do not pivot off the
     diagonal). For SuperLU the diagonal pivoting is checked (row and column permutations
     equal); where SuperLU had to pivot off the diagonal, the count is taken from the
-    eigenvalues of the dense matrix instead.
+    eigenvalues of the dense matrix instead. A CHOLMOD factorisation (:mod:`.sparse_backends`)
+    exists only for a positive definite matrix: none.
     """
     if kind == BANDED:
         return int(np.count_nonzero(storage.reshape((band_rows, -1))[0] < 0.0))
     slot = _SPARSE_SLOTS[key]
     lu = slot.lu
+    if getattr(lu, "positive_definite", False):  # CHOLMOD factorises only these
+        return 0
     if np.array_equal(lu.perm_r, lu.perm_c):
         return int(np.count_nonzero(lu.U.diagonal() < 0.0))
     matrix = sp.csr_matrix((storage, slot.indices, slot.indptr), shape=(slot.size, slot.size))
@@ -255,7 +299,15 @@ class ReducedPattern:
         rows, cols, source, weight = _reduction_triplets(
             indptr.astype(np.int64), indices.astype(np.int64), T.indptr.astype(np.int64),
             T.indices.astype(np.int64), T.data.astype(float))
-        graph = sp.csr_matrix((np.ones(len(rows)), (rows, cols)), shape=(m, m))
+        key = rows * m + cols
+        # already in CSR order without repeats (T a selection that keeps the order of the
+        # coordinates, as for supports on nodes): no sorting needed below
+        in_order = len(key) > 0 and bool(np.all(key[1:] > key[:-1]))
+        if in_order:
+            graph = sp.csr_matrix((np.ones(len(rows)), cols, np.searchsorted(rows, np.arange(
+                m + 1))), shape=(m, m))
+        else:
+            graph = sp.csr_matrix((np.ones(len(rows)), (rows, cols)), shape=(m, m))
         # nothing free (every coordinate held): an empty matrix, banded and trivially factorised
         order = (reverse_cuthill_mckee(graph, symmetric_mode=True) if m
                  else np.zeros(0, np.int32))
@@ -271,17 +323,26 @@ class ReducedPattern:
             targets = ((pr - pc) * m + pc)[lower]
             source, weight = source[lower], weight[lower]
         else:
-            key, targets = np.unique(rows * m + cols, return_inverse=True)
+            if in_order:  # each entry is its own target
+                targets = None
+            else:
+                key, targets = np.unique(key, return_inverse=True)
             csr_rows, csr_cols = np.divmod(key, m)
             self.indptr = np.searchsorted(csr_rows, np.arange(m + 1))
             self.indices = csr_cols.astype(np.int32)
             self.shape = (len(key),)
             self.order, self.band = np.zeros(0, np.int64), 0
         self.kind_code = BANDED if self.kind == "banded" else SPARSE
+        if self.kind_code == SPARSE:
+            _warm_sparse_calls()
         self.band_rows = self.shape[0] if self.kind == "banded" else 1
         self.order = np.ascontiguousarray(self.order, dtype=np.int64)
-        self._operator = sp.csr_matrix((weight, (targets, source)),
-                                       shape=(int(np.prod(self.shape)), len(indices)))
+        shape = (int(np.prod(self.shape)), len(indices))
+        if targets is None:  # one source entry per storage entry, in order
+            self._operator = sp.csr_matrix((weight, source, np.arange(len(source) + 1)),
+                                           shape=shape)
+        else:
+            self._operator = sp.csr_matrix((weight, (targets, source)), shape=shape)
 
     def reduce(self, data):
         """Storage of Tᵀ A T from the CSR data of A (in the kernel's pattern)."""

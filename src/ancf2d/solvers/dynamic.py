@@ -60,6 +60,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import scipy.sparse.linalg as spla
 
+from .._jit import load_compiled
 from ..errors import InputError, SolverError
 from ..linalg import Factorization
 from .central_difference import advance as advance_central_difference
@@ -358,14 +359,32 @@ class DynamicProblem:
             self.model.kernel.reduction_arrays(self.elimination)
         return (t_indptr, t_indices, t_data, offset, displacement, force)
 
-    def _run_generalized_alpha(self, z, v):
-        """Generalized-α (:mod:`ancf2d.solvers.generalized_alpha`): compiled runs of steps
-        between output samples (and progress updates), sampled here."""
+    def prepare(self):
+        """Load the compiled code of the integrator (from the cache; compiled on a first run)
+        while the problem is set up, so that ``stats.wall_time_s`` is the integration alone."""
+        self.model.kernel.prepare()
+        m = self.mass.shape[0]
+        z, v = np.zeros(m), np.zeros(m)
+        before = (np.empty(m), np.empty(m))
+        clock, counters = np.zeros(5), np.zeros(4, np.int64)
+        if self.integrator == "generalized-alpha":
+            load_compiled(advance_alpha, *self._alpha_arrays(z, v), before, clock, counters,
+                          0.0)
+        elif self.integrator == "central-difference":
+            load_compiled(advance_central_difference, *self._central_arrays(z, v), before,
+                          clock, counters, 0.0)
+        else:
+            self.model.kernel.reduced_force(z, self.elimination)
+        self.stats.force_evaluations = 0
+
+    def _alpha_arrays(self, z, v):
+        """The compiled generalized-α loop's arrays for the state (z, v)."""
         am, af, gamma, beta = alpha_coefficients(self.rho_inf)
         a = self.acceleration(z, v)
         kernel, pattern = self.model.kernel, self._pattern
         storage = np.empty(int(np.prod(pattern.shape)))
-        factors = Factorization(pattern, storage)  # the effective tangent, kept across calls
+        # the effective tangent, kept across calls (its SuperLU slot lives as long as it)
+        self._factors = factors = Factorization(pattern, storage)
         arrays = (
             (*kernel.compiled_arrays(), np.zeros(kernel.nnz)),
             self._compiled_reduction(),
@@ -376,6 +395,12 @@ class DynamicProblem:
                       self.newton_tolerance, math.sqrt(self.newton_tolerance), self._extent(),
                       vector_norm(self.load) or 1.0, self.max_newton]),
             self.load, (z, v, a))
+        return arrays
+
+    def _run_generalized_alpha(self, z, v):
+        """Generalized-α (:mod:`ancf2d.solvers.generalized_alpha`): compiled runs of steps
+        between output samples (and progress updates), sampled here."""
+        arrays = self._alpha_arrays(z, v)
 
         def failure(status, t):
             h = min(self.dt, self.t_end - t)
@@ -385,6 +410,20 @@ class DynamicProblem:
                               f" last converged time {t:.6g} s", time=t + h)
 
         self._drive(advance_alpha, arrays, z, v, failure)
+
+    def _central_arrays(self, z, v):
+        """The compiled central-difference loop's arrays for the state (z, v)."""
+        a = self.acceleration(z, v)
+        kernel, mass_lu = self.model.kernel, self._mass_lu
+        pattern = mass_lu.pattern
+        arrays = (
+            kernel.compiled_arrays()[:5],
+            self._compiled_reduction(),
+            (*self._mass_csr, pattern.kind_code, mass_lu.key, pattern.band_rows, pattern.order,
+             mass_lu.storage),
+            np.array([self.damping, self.dt, self.t_end]),
+            self.load, (z, v, a))
+        return arrays
 
     def _run_central_difference(self, z, v):
         """Central difference (:mod:`ancf2d.solvers.central_difference`), compiled between
@@ -401,16 +440,7 @@ class DynamicProblem:
                 f"{self.dt:g} s) turns the velocity's sign every step; use dt < 2/alpha = "
                 f"{2.0 / self.damping:.3g} s or an implicit integrator; last converged time 0 s",
                 time=0.0)
-        a = self.acceleration(z, v)
-        kernel, mass_lu = self.model.kernel, self._mass_lu
-        pattern = mass_lu.pattern
-        arrays = (
-            kernel.compiled_arrays()[:5],
-            self._compiled_reduction(),
-            (*self._mass_csr, pattern.kind_code, mass_lu.key, pattern.band_rows, pattern.order,
-             mass_lu.storage),
-            np.array([self.damping, self.dt, self.t_end]),
-            self.load, (z, v, a))
+        arrays = self._central_arrays(z, v)
         scale = self._energy_scale()
 
         def failure(status, t):
