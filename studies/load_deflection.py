@@ -120,6 +120,8 @@ def run(quick=False, out=Path("results") / "load_deflection", client=None, worke
                 "delta_H_over_L": [-r["tip.ux"] / L for r, good in zip(rows, ok, strict=True)
                                    if good],
                 "newton_iterations": [r["newton_iterations"] for r in rows],
+                "min_jacobian": [r.get("min_jacobian") for r, good in zip(rows, ok, strict=True)
+                                 if good],
                 "failed": [{"p": p, "message": r["message"]}
                            for p, r, good in zip(ps, rows, ok, strict=True) if not good]})
     finally:
@@ -152,9 +154,16 @@ def plot(path, results):
                              ("δ_V / L (deflection)", "δ_H / L (shortening)"), strict=True):
         for ref, curve in results["references"].items():
             ax.plot(curve["p"], curve[key], styles[ref], lw=1.2, label=ref)
+        inverted = [[], []]
         for index, model in enumerate(results["models"]):
             ax.plot(model["p"], model[key], markers[index % len(markers)], ms=4.5, mfc="none",
                     label=f"{model['model']} ({model['dofs']} DOF)")
+            for p, value, det in zip(model["p"], model[key], model["min_jacobian"], strict=True):
+                if model["element"] != "1222" and det is not None and det <= 0:
+                    inverted[0].append(p)
+                    inverted[1].append(value)
+        if inverted[0]:
+            ax.plot(*inverted, "rx", ms=6, label="det F ≤ 0 at the clamp (SVK inverted)")
         ax.set_xlabel("p = P L² / (E I)")
         ax.set_ylabel(name)
         ax.grid(alpha=0.3)
@@ -176,13 +185,18 @@ def markdown(results):
         cells = [f"{refs[name]['delta_V_over_L'][index]:.5f}" for name in refs]
         for model in results["models"]:
             if p in model["p"]:
-                value = model["delta_V_over_L"][model["p"].index(p)] + 0.0  # no -0
+                at = model["p"].index(p)
+                value = model["delta_V_over_L"][at] + 0.0  # no -0
                 diff = (value / reissner[p] - 1) * 100 if reissner[p] else 0.0
-                cells.append(f"{value:.5f} ({diff:+.2f} %)")
+                det = model["min_jacobian"][at]
+                mark = " †" if model["element"] != "1222" and det is not None and det <= 0 else ""
+                cells.append(f"{value:.5f} ({diff:+.2f} %){mark}")
             else:
                 cells.append("failed")
         lines.append(f"| {p:g} | " + " | ".join(cells) + " |")
-    return ("δ_V / L of the tip; in brackets the difference to the Reissner beam.\n\n"
+    return ("δ_V / L of the tip; in brackets the difference to the Reissner beam; † marks an "
+            "equilibrium with elements turned inside out (det F ≤ 0 at the clamp corners: St. "
+            "Venant-Kirchhoff past its compression limit, not a physical answer).\n\n"
             + "\n".join(lines) + "\n")
 
 

@@ -123,6 +123,7 @@ def test_valid_scene_round_trips(tmp_path):
         "control": "load",  # the defaults of the keys added by issue 13
         "line_search": False,
         "max_arc_steps": 500,
+        "allow_inverted": False,
     }
     assert dict(scene.probes) == {"tip": (0.5, 0.025)}
 
@@ -159,6 +160,7 @@ def test_defaults(tmp_path):
         "control": "load",
         "line_search": False,
         "max_arc_steps": 500,
+        "allow_inverted": False,
     }
     assert scene.mesh.rectangle.length == 1.0 and isinstance(scene.mesh.rectangle.length, float)
     assert "density" not in scene.raw["material"]

@@ -9,7 +9,7 @@ DOF (``e[2 a + c]``), as :class:`skfem.ElementVector` numbers them.
 Units are SI throughout: m, N, Pa, kg/m³.
 """
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from functools import cached_property
 
 import numpy as np
@@ -19,7 +19,7 @@ from skfem import BilinearForm, CellBasis, FacetBasis, LinearForm
 from .elements.registry import ElementFamily
 from .errors import InputError
 from .kernel import ElasticKernel
-from .kinematics import director_offset
+from .kinematics import beam_axis, deformation_jacobian, director_offset
 from .laws import PlaneStressStVenantKirchhoff, ThinBeam
 from .mesh import check_cells
 
@@ -190,7 +190,8 @@ class Model:
         return np.unique(self.mesh.facets[:, self.boundary_facets(name, key)])
 
     def _require_on_axis(self, point, key):
-        if self.is_beam and abs(point[1]) > 1e-12 * max(1.0, abs(point[0])):
+        size = self._unit_mapping[2]  # relative to the beam's length: the same at every scale
+        if self.is_beam and abs(point[1]) > 1e-12 * max(size, abs(point[0])):
             raise InputError(f"{key} = {_format_point(point)}: points of a beam for loads and "
                              "supports must lie on its axis y = 0")
 
@@ -213,14 +214,15 @@ class Model:
             If a point lies outside the body.
         """
         points = np.atleast_2d(np.asarray(points, float))
-        mesh, mapping = self.mesh, self.basis.mapping
+        mesh = self.mesh
+        mapping, origin, size = self._unit_mapping
         dim = mesh.p.shape[0]
-        vertices = mesh.p[:, mesh.t]
+        vertices = (mesh.p[:, mesh.t] - origin[:, :, None]) / size
         lo, hi = vertices.min(axis=1), vertices.max(axis=1)
-        tol = 1e-9 * max(1.0, float(np.ptp(mesh.p)))
+        tol = 1e-9
         cells, local = [], []
         for point in points:
-            x = point[:dim]
+            x = (point[:dim] - origin[:, 0]) / size
             if self.is_beam and abs(point[1]) > 0.5 * self.section_height * (1 + 1e-12):
                 raise InputError(f"{key} = {_format_point(point)}: outside the beam's section "
                                  f"|y| <= h/2 = {0.5 * self.section_height:g}")
@@ -242,6 +244,18 @@ class Model:
             cells.append(found[0])
             local.append(found[1])
         return np.array(cells), np.array(local).T
+
+    @cached_property
+    def _unit_mapping(self):
+        """The reference map of the mesh moved to the origin and scaled to unit size, with
+        that origin (dim, 1) and size (m): points are located there, so that the inverse map's
+        absolute tolerance (1e-12 in scikit-fem) means the same at every scale and offset. The
+        local coordinates are those of the mesh itself (the map commutes with the scaling)."""
+        p = self.mesh.p
+        origin = p.min(axis=1, keepdims=True)
+        size = max(float(np.ptp(p)), np.finfo(float).tiny)
+        unit = replace(self.mesh, doflocs=(p - origin) / size)  # the same cells, in order
+        return unit._mapping(), origin, size
 
     def _inside_reference(self, X, tol):
         cell = self.family.cell
@@ -324,6 +338,17 @@ class Model:
         extent = max(float(np.ptp(about[position_dofs], axis=0).max()), 1e-300)
         modes[:, :, 2] = about @ _J.T / extent
         return modes.reshape(self.n, 3)
+
+    def min_jacobian(self, displacement):
+        """Smallest det F (plane) or stretch |r'| (beam) over the quadrature points at the
+        coordinate displacement u: <= 0 means an element turned inside out (or a beam folded
+        onto itself), which the St. Venant-Kirchhoff law does not prevent under strong
+        compression; such a state has lost its physical meaning."""
+        h = self.kernel.gradients(displacement)
+        rows = (h[..., 0, 0], h[..., 0, 1], h[..., 1, 0], h[..., 1, 1])
+        if self.is_beam:
+            return float(np.min(beam_axis(*rows)[1]))
+        return float(np.min(deformation_jacobian(*rows)))
 
     def strain_energy(self, displacement):
         """Elastic strain energy, J, at the coordinate displacement u."""

@@ -378,9 +378,9 @@ def _convert_file(value: Any, ctx: _Context) -> tuple[Path, str]:
 
 
 INT = Type("int", _convert_int)
-BOOL = Type("bool", _convert_bool)
 FLOAT = Type("float", _convert_float)
 STR = Type("str", _convert_str)  # non-empty
+BOOL = Type("bool", _convert_bool)
 TEXT = Type("text", _convert_text)  # any string, "" included
 CODE = Type("element code", _convert_code)
 VEC2 = Type("[x, y]", _convert_vec2)
@@ -825,6 +825,10 @@ ANALYSIS_TYPES: dict[str, Table] = {
             "max_arc_steps": Key(
                 INT, default=500, range=_AT_LEAST_ONE, doc="arc-length steps allowed"
             ),
+            "allow_inverted": Key(
+                BOOL, default=False,
+                doc="accept an answer with inverted elements (det F <= 0); else exit 3",
+            ),
         },
         doc="quasi-static, load-incremented Newton solution",
     ),
@@ -858,6 +862,10 @@ ANALYSIS_TYPES: dict[str, Table] = {
             ),
             "max_steps": Key(
                 INT, default=10000, range=_AT_LEAST_ONE, doc="pseudo-time steps allowed"
+            ),
+            "allow_inverted": Key(
+                BOOL, default=False,
+                doc="accept an answer with inverted elements (det F <= 0); else exit 3",
             ),
         },
         doc="statics by damped dynamic relaxation, D = (4 pi / T) M (Eqs. 23-24)",

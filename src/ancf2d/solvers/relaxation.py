@@ -84,6 +84,9 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
 from ..errors import SolverError
+from .convergence import vector_norm
+from .inversion import check_inversion
+from .linear import tiny_load_answer
 
 PERIOD_METHODS = ("eigen", "trial")
 
@@ -104,6 +107,7 @@ class RelaxationStats:
     cutbacks: int = 0
     pseudo_time_s: float = 0.0
     relative_residual: float | None = None
+    min_jacobian: float | None = None  # smallest det F (beam: |r'|) of the answer
     wall_time_s: float = 0.0
     period_wall_time_s: float = 0.0
     history: list = field(default_factory=list)  # (pseudo-time, relative residual, damping)
@@ -115,7 +119,7 @@ class RelaxationStats:
                 "newton_iterations": self.newton_iterations, "wall_time_s": self.wall_time_s,
                 "relative_residual": self.relative_residual,
                 "factorizations": self.factorizations, "load_steps": 1,
-                "cutbacks": self.cutbacks}
+                "cutbacks": self.cutbacks, "min_jacobian": self.min_jacobian}
 
 
 class _StepFailed(Exception):
@@ -152,11 +156,13 @@ class RelaxationProblem:
         ``progress(fraction, note, force=...)`` after each pseudo-time step: the fraction of
         the decades from the first step's residual down to the tolerance
         (:class:`ancf2d.progress.ProgressBar`).
+    allow_inverted : bool
+        Accept a state at rest with det F <= 0 somewhere (``analysis.allow_inverted``).
     """
 
     def __init__(self, model, elimination, external_force, tolerance=1e-10, period=None,
                  period_method="eigen", max_steps=10000, steps_per_period=20,
-                 max_iterations=25, density=None, progress=None):
+                 max_iterations=25, density=None, progress=None, allow_inverted=False):
         if period_method not in PERIOD_METHODS:
             raise ValueError(f"period_method must be one of {PERIOD_METHODS}")
         if period is not None and not period > 0:
@@ -170,6 +176,7 @@ class RelaxationProblem:
         self.max_steps = int(max_steps)
         self.steps_per_period = int(steps_per_period)
         self.max_iterations = int(max_iterations)
+        self.allow_inverted = bool(allow_inverted)
         if density is None:
             density = model.material.density if model.material.density is not None else 1.0
         self.density = float(density)
@@ -330,7 +337,7 @@ class RelaxationProblem:
         for _ in range(self.max_iterations):
             static = self._Tt @ kernel.force(elim.expand(z)) - self._reduced_load
             residual = mass @ (shift * (z - z0) - v0 / h) + static
-            norm = float(np.linalg.norm(residual))
+            norm = float(vector_norm(residual))
             if not math.isfinite(norm):
                 raise _StepFailed
             stagnation = stagnation + 1 if norm > 0.5 * previous else 0
@@ -351,6 +358,14 @@ class RelaxationProblem:
 
     # -- driver ------------------------------------------------------------------------------
     def solve(self):
+        """Relax (:meth:`_solve`) and check that the state at rest has no inverted element
+        unless ``allow_inverted`` (``stats.min_jacobian``). Returns u."""
+        displacement = self._solve()
+        check_inversion(self.model, displacement, self.stats, self.allow_inverted,
+                        "state at rest")
+        return displacement
+
+    def _solve(self):
         """Relax from rest in the undeformed state under the full load.
 
         Returns
@@ -369,8 +384,15 @@ class RelaxationProblem:
         stats, elim = self.stats, self.elimination
         z = elim.restrict(np.zeros(self.model.n))
         self.displacement = elim.expand(z)
-        scale = float(np.linalg.norm(self._reduced_load))
+        scale = float(vector_norm(self._reduced_load))
         if scale == 0.0:
+            stats.period_s = self.period
+            stats.relative_residual = 0.0
+            stats.wall_time_s = time.perf_counter() - start
+            return self.displacement
+        tiny = tiny_load_answer(self.model, elim, self.external_force)
+        if tiny is not None:  # the linear answer is exact to round-off: nothing to relax
+            self.displacement = tiny
             stats.period_s = self.period
             stats.relative_residual = 0.0
             stats.wall_time_s = time.perf_counter() - start
@@ -383,7 +405,7 @@ class RelaxationProblem:
         mass = self._reduced_mass()
         v = np.zeros_like(z)
         t, h, easy, moving = 0.0, nominal, 0, 0.0
-        relative = float(np.linalg.norm(self._Tt @ self.model.kernel.force(elim.expand(z))
+        relative = float(vector_norm(self._Tt @ self.model.kernel.force(elim.expand(z))
                                         - self._reduced_load)) / scale
         stats.relative_residual = relative
         while stats.pseudo_time_steps < self.max_steps:
@@ -408,8 +430,8 @@ class RelaxationProblem:
             z, v, t = z_new, v_new, t + h
             stats.pseudo_time_steps += 1
             self.displacement = elim.expand(z)
-            relative = float(np.linalg.norm(static)) / scale
-            moving = damping * float(np.linalg.norm(mass @ v)) / scale
+            relative = float(vector_norm(static)) / scale
+            moving = damping * float(vector_norm(mass @ v)) / scale
             stats.relative_residual, stats.pseudo_time_s = relative, t
             stats.history.append((t, relative, moving))
             if self.progress is not None:

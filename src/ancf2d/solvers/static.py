@@ -35,6 +35,8 @@ from ..errors import SolverError
 from ..kernel import element_loop
 from ..linalg import Factorization, factorize_storage, solve_storage
 from .convergence import is_at_roundoff, vector_norm
+from .inversion import check_inversion
+from .linear import tiny_load_answer
 
 EPSILON = float(np.finfo(float).eps)
 CONVERGED, FAILED = 0, 1
@@ -114,7 +116,11 @@ def newton(kernel, reduction, linear, external, load_factor, z, settings):
             storage[i] = s
         if not factorize_storage(kind, key, storage, band_rows):
             return FAILED, iteration - 1, norm  # a singular tangent
-        correction = solve_storage(kind, key, storage, band_rows, order, residual)
+        # solved for the residual scaled to unit norm, so that a tiny one (a load of 1e-320 N)
+        # does not lose its digits to subnormal arithmetic in the substitutions
+        size = vector_norm(residual)
+        correction = solve_storage(kind, key, storage, band_rows, order,
+                                   residual / size if size > 0.0 else residual) * size
         step = vector_norm(correction)
         slope = _dot(correction, residual)  # -dΠ/dα at α = 0: > 0 where K is definite
         if not np.isfinite(step):
@@ -172,6 +178,7 @@ class StaticStats:
     control: str = "load"  # how the path was followed: "load", "arc-length" or "load+arc-length"
     negative_eigenvalues: int = 0  # of the reduced tangent at the answer
     stability_changes: list = field(default_factory=list)  # (load factor, count before, after)
+    min_jacobian: float | None = None  # smallest det F (beam: |r'|) of the answer
 
     @property
     def relative_residual(self):
@@ -184,7 +191,7 @@ class StaticStats:
                 "relative_residual": self.relative_residual,
                 "arc_length_steps": self.arc_length_steps, "control": self.control,
                 "negative_eigenvalues": self.negative_eigenvalues,
-                "stable": self.negative_eigenvalues == 0}
+                "stable": self.negative_eigenvalues == 0, "min_jacobian": self.min_jacobian}
 
 
 @dataclass
@@ -233,13 +240,17 @@ class StaticProblem:
     progress : callable, optional
         ``progress(load_factor, note, force=True)`` before each load step and at the end
         (:class:`ancf2d.progress.ProgressBar`).
+    allow_inverted : bool
+        Accept an equilibrium with det F <= 0 somewhere (``analysis.allow_inverted``); by
+        default it is a :class:`~ancf2d.errors.SolverError`.
 
     After :meth:`solve`, ``path`` holds a :class:`PathPoint` for every converged step.
     """
 
     def __init__(self, model, elimination, external_force, load_steps=10, tolerance=1e-10,
                  max_iterations=25, min_step=1e-4, increment_tolerance=None,
-                 line_search=LINE_SEARCH, control="load", max_arc_steps=500, progress=None):
+                 line_search=LINE_SEARCH, control="load", max_arc_steps=500, progress=None,
+                 allow_inverted=False):
         if control not in CONTROLS:
             raise ValueError(f"control = {control!r}: must be one of {', '.join(CONTROLS)}")
         self.line_search = bool(line_search)
@@ -253,6 +264,7 @@ class StaticProblem:
         self.tolerance = float(tolerance)
         self.max_iterations = int(max_iterations)
         self.min_step = float(min_step)
+        self.allow_inverted = bool(allow_inverted)
         extent = float(np.ptp(model.mesh.p)) if model.mesh.p.size else 1.0
         self._extent = extent
         self.increment_tolerance = (increment_tolerance if increment_tolerance is not None
@@ -277,7 +289,7 @@ class StaticProblem:
         iterate costs no extra tangent.
         """
         self._prepare()
-        settings = np.array([np.linalg.norm(reduced_load), self.tolerance,
+        settings = np.array([vector_norm(reduced_load), self.tolerance,
                              self.increment_tolerance, self._extent, self.max_iterations,
                              float(self.line_search)])
         z = np.array(z, dtype=float)
@@ -334,6 +346,15 @@ class StaticProblem:
         self.stats.negative_eigenvalues = int(negative)
 
     def solve(self, initial=None):
+        """Follow the load path from ``initial`` (default: undeformed; :meth:`_solve`), and
+        check that the answer has no inverted element
+        (:func:`~ancf2d.solvers.inversion.check_inversion`; ``stats.min_jacobian``) unless
+        ``allow_inverted``. Returns the displacement u of all coordinates at λ = 1."""
+        displacement = self._solve(initial)
+        check_inversion(self.model, displacement, self.stats, self.allow_inverted)
+        return displacement
+
+    def _solve(self, initial=None):
         """Run the load stepping from ``initial`` (default: undeformed).
 
         Returns
@@ -355,6 +376,15 @@ class StaticProblem:
         if not np.any(reduced_load):
             self.stats.wall_time_s = time.perf_counter() - start
             return elim.expand(z)
+        tiny = tiny_load_answer(self.model, elim, self.external_force) if initial is None \
+            else None
+        if tiny is not None:  # the linear answer is exact to round-off
+            self.load_factor = 1.0
+            self.stats.load_steps = 1
+            self.stats.history.append((1.0, 0, 0.0))
+            self.stats.wall_time_s = time.perf_counter() - start
+            self._report(1.0, "")
+            return tiny
         if self.control == "arc-length":
             return self._arc_length(z, 0.0, reduced_load, 1.0 / self.load_steps, start)
         nominal = 1.0 / self.load_steps
@@ -432,10 +462,4 @@ class StaticProblem:
 def smallest_jacobian(model, u):
     """Smallest det F (plane) or stretch |r'| (beam) over the quadrature points at the
     displacement u: <= 0 means an element turned inside out (or a beam folded onto itself)."""
-    from ..kinematics import beam_axis, deformation_jacobian
-
-    h = model.kernel.gradients(u)
-    rows = (h[..., 0, 0], h[..., 0, 1], h[..., 1, 0], h[..., 1, 1])
-    if model.is_beam:
-        return float(np.min(beam_axis(*rows)[1]))
-    return float(np.min(deformation_jacobian(*rows)))
+    return model.min_jacobian(u)
