@@ -24,6 +24,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from ._jit import load_compiled, njit
+from .compiled.sparse import csr_row, expand, reduce
 from .laws import evaluate_point
 from .linalg import ReducedPattern
 
@@ -110,19 +111,11 @@ def reduced_force_loop(derivatives, weights, elements, law, parameters, z, t_ind
                         t_data, offset, displacement, force, no_magnitude, no_scatter, no_target,
                         out):
     """Tᵀ Q(T z + g) in one compiled call (T in CSR, n x m): expand, element loop, reduce."""
-    n = displacement.shape[0]
-    for i in range(n):
-        s = offset[i]
-        for p in range(t_indptr[i], t_indptr[i + 1]):
-            s += t_data[p] * z[t_indices[p]]
-        displacement[i] = s
+    expand(t_indptr, t_indices, t_data, offset, z, displacement)
     force[:] = 0.0
     element_loop(derivatives, weights, elements, displacement, law, parameters,
                   bool(False), force, no_magnitude, no_scatter, no_target)  # noqa: UP018
-    out[:] = 0.0
-    for i in range(n):
-        for p in range(t_indptr[i], t_indptr[i + 1]):
-            out[t_indices[p]] += t_data[p] * force[i]
+    reduce(t_indptr, t_indices, t_data, force, out)
 
 
 @njit(cache=True)
@@ -137,10 +130,7 @@ def affine_residual_loop(derivatives, weights, elements, law, parameters, z0, in
                         out)
     norm = 0.0
     for i in range(len(m_indptr) - 1):
-        s = 0.0
-        for p in range(m_indptr[i], m_indptr[i + 1]):
-            s += m_data[p] * increment[m_indices[p]]
-        out[i] += mass_factor * s + constant[i]
+        out[i] += mass_factor * csr_row(m_indptr, m_indices, m_data, increment, i) + constant[i]
         norm += out[i] * out[i]
     return np.sqrt(norm)
 

@@ -40,6 +40,7 @@ retried shorter. After every converged step the tangent is factorised at the con
 import numpy as np
 
 from .._jit import njit
+from ..compiled.sparse import csr_matvec, expand
 from ..errors import SolverError
 from ..kernel import element_loop
 from ..linalg import factorize_storage, solve_storage
@@ -56,20 +57,12 @@ def factorize_tangent(kernel, reduction, linear, z):
     d, w, elements, law, parameters, scatter, tangent, magnitude = kernel
     t_indptr, t_indices, t_data, offset, displacement, force = reduction
     kind, key, band_rows, order, op_indptr, op_indices, op_data, storage = linear
-    for i in range(displacement.shape[0]):
-        s = offset[i]
-        for p in range(t_indptr[i], t_indptr[i + 1]):
-            s += t_data[p] * z[t_indices[p]]
-        displacement[i] = s
+    expand(t_indptr, t_indices, t_data, offset, z, displacement)
     tangent[:] = 0.0
     force[:] = 0.0
     element_loop(d, w, elements, displacement, law, parameters, bool(True),  # noqa: UP018
                  force, np.zeros(1), scatter, tangent)
-    for i in range(storage.shape[0]):
-        s = 0.0
-        for p in range(op_indptr[i], op_indptr[i + 1]):
-            s += op_data[p] * tangent[op_indices[p]]
-        storage[i] = s
+    csr_matvec(op_indptr, op_indices, op_data, tangent, storage)
     return factorize_storage(kind, key, storage, band_rows)
 
 

@@ -30,6 +30,7 @@ sample): residual, tangent assembly, its reduction, factorisation and solve are 
 import numpy as np
 
 from .._jit import njit
+from ..compiled.sparse import csr_row
 from ..kernel import affine_residual_loop, element_loop
 from ..linalg import factorize_storage, solve_storage
 from .convergence import is_at_roundoff, vector_norm
@@ -53,19 +54,11 @@ def coefficients(rho_inf):
 
 
 @njit(cache=True)
-def _mass_product(indptr, indices, data, x, i):
-    s = 0.0
-    for p in range(indptr[i], indptr[i + 1]):
-        s += data[p] * x[indices[p]]
-    return s
-
-
-@njit(cache=True)
 def kinetic_rate(indptr, indices, data, v):
     """vᵀ M v."""
     s = 0.0
     for i in range(v.shape[0]):
-        s += v[i] * _mass_product(indptr, indices, data, v, i)
+        s += v[i] * csr_row(indptr, indices, data, v, i)
     return s
 
 
@@ -156,7 +149,7 @@ def advance(kernel, reduction, mass, linear, settings, load, state, before, cloc
         for i in range(m):
             r0[i] = c_v * v[i] + c_a * a[i]
         for i in range(m):
-            constant[i] = _mass_product(m_indptr, m_indices, m_data, r0, i) - load[i]
+            constant[i] = csr_row(m_indptr, m_indices, m_data, r0, i) - load[i]
             increment[i] = h * v[i] + h * h * (0.5 - beta) * a[i]  # predictor: a_{n+1} = 0
         converged = False
         previous = -1.0
@@ -184,10 +177,8 @@ def advance(kernel, reduction, mass, linear, settings, load, state, before, cloc
                 element_loop(d, w, elements, displacement, law, parameters, bool(True),  # noqa: UP018
                               force, none, scatter, tangent)
                 for i in range(storage.shape[0]):
-                    s = 0.0
-                    for p in range(op_indptr[i], op_indptr[i + 1]):
-                        s += op_data[p] * tangent[op_indices[p]]
-                    storage[i] = mass_factor * mass_storage[i] + alpha * s
+                    storage[i] = (mass_factor * mass_storage[i]
+                                  + alpha * csr_row(op_indptr, op_indices, op_data, tangent, i))
                 stats[JACOBIAN_EVALUATIONS] += 1
                 if not factorize_storage(kind, key, storage, band_rows):
                     clock[FACTORED_STEP] = -1.0

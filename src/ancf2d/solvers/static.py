@@ -31,6 +31,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .._jit import load_compiled, njit
+from ..compiled.sparse import csr_matvec, expand, reduce
 from ..errors import SolverError
 from ..kernel import element_loop
 from ..linalg import Factorization, factorize_storage, solve_storage
@@ -51,22 +52,14 @@ def _residual_and_floor(kernel, reduction, external, load_factor, z, residual):
     d, w, elements, law, parameters, scatter, tangent, magnitude = kernel
     t_indptr, t_indices, t_data, offset, displacement, force = reduction
     none, no_scatter = np.zeros(1), np.zeros((1, 1), np.int64)
-    for i in range(displacement.shape[0]):
-        s = offset[i]
-        for p in range(t_indptr[i], t_indptr[i + 1]):
-            s += t_data[p] * z[t_indices[p]]
-        displacement[i] = s
+    expand(t_indptr, t_indices, t_data, offset, z, displacement)
     force[:] = 0.0
     magnitude[:] = 0.0
     element_loop(d, w, elements, displacement, law, parameters, bool(False), force, magnitude,  # noqa: UP018
                  no_scatter, none)
-    residual[:] = 0.0
-    scale = np.zeros(residual.shape[0])
-    for i in range(displacement.shape[0]):
-        for p in range(t_indptr[i], t_indptr[i + 1]):
-            j = t_indices[p]
-            residual[j] += t_data[p] * (force[i] - load_factor * external[i])
-            scale[j] += t_data[p] * (magnitude[i] + load_factor * abs(external[i]))
+    reduce(t_indptr, t_indices, t_data, force - load_factor * external, residual)
+    scale = np.empty(residual.shape[0])
+    reduce(t_indptr, t_indices, t_data, magnitude + load_factor * np.abs(external), scale)
     return vector_norm(residual), 1000.0 * EPSILON * vector_norm(scale)
 
 
@@ -109,11 +102,7 @@ def newton(kernel, reduction, linear, external, load_factor, z, settings):
         force[:] = 0.0
         element_loop(d, w, elements, displacement, law, parameters, bool(True),  # noqa: UP018
                      force, none, scatter, tangent)
-        for i in range(storage.shape[0]):
-            s = 0.0
-            for p in range(op_indptr[i], op_indptr[i + 1]):
-                s += op_data[p] * tangent[op_indices[p]]
-            storage[i] = s
+        csr_matvec(op_indptr, op_indices, op_data, tangent, storage)
         if not factorize_storage(kind, key, storage, band_rows):
             return FAILED, iteration - 1, norm  # a singular tangent
         # solved for the residual scaled to unit norm, so that a tiny one (a load of 1e-320 N)
