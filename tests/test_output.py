@@ -380,11 +380,11 @@ def test_mp4(tmp_path, capfd):
 
     path = tmp_path / "motion.mp4"
     status, _, err = _run(capfd, "run", PENDULUM, "--set", SHORT, "--gif", path,
-                          "--size", "160x96", "--subdivide", 1)
+                          "--size", "160x96", "--subdivide", 1, "--fps", 10)
     assert status == 0, err
     reader = imageio.get_reader(path)
     try:
-        assert reader.count_frames() == 6
+        assert reader.count_frames() == 6  # --fps: every sample
         assert reader.get_data(0).shape[:2] == (96, 160)
     finally:
         reader.close()

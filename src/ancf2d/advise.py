@@ -1513,11 +1513,14 @@ def run_advise(args, stdout=None):
 
     stdout = stdout or sys.stdout
     scene = load_scene(args.scene, args.set)
-    bar = ProgressBar(args.max_time, label="advise", enabled=False if args.json else None)
+    bar = ProgressBar(None, label="advise", enabled=False if args.json else None,
+                      unit="levels done")
+    done = [0]  # the levels run so far: their number is not known in advance
 
     def progress(elapsed, label):
-        bar.label = f"advise {label:<24}"
-        bar(elapsed)
+        done[0] += 1
+        bar.label = f"advise {label}:"
+        bar(done[0])
 
     try:
         advisor = advise(scene, args.tol, probe=args.probe, elements=args.elements,

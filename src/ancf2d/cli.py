@@ -20,7 +20,8 @@ EXIT_SOLVER = 3
 
 class _Parser(argparse.ArgumentParser):
     def error(self, message):
-        self.exit(EXIT_INPUT, f"error: {message} (see 'ancf2d --help')\n")
+        # a subcommand's parser points to its own help (``ancf2d run --help``)
+        self.exit(EXIT_INPUT, f"error: {message} (see '{self.prog} --help')\n")
 
 
 #: Colour fields of --png/--gif (kept here so that --help needs no pyvista).
@@ -35,6 +36,24 @@ def _subdivide(text):
     if not 1 <= value <= 64:
         raise argparse.ArgumentTypeError(f"{value} is out of range 1 ... 64")
     return value
+
+
+def _positive(text, upper, what):
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+    if not 0.0 < value <= upper:
+        raise argparse.ArgumentTypeError(f"{text} is out of range: {what}")
+    return value
+
+
+def _scale(text):
+    return _positive(text, 1e9, "a magnification > 0")
+
+
+def _fps(text):
+    return _positive(text, 50.0, "frames per second in (0, 50] (GIF players show no more)")
 
 
 def _parser():
@@ -59,12 +78,19 @@ def _parser():
     out.add_argument("--gif", metavar="FILE",
                      help="animation of a dynamic run, a frame per output sample (.gif; .mp4 "
                           "with imageio-ffmpeg)")
-    out.add_argument("--subdivide", metavar="K", type=_subdivide, default=4,
+    out.add_argument("--subdivide", metavar="K", type=_subdivide, default=None,
                      help="draw each element as K x K sub-cells (beam: K along the axis); "
-                          "default 4")
+                          "default: from the curvature (pictures: and the cells' size in "
+                          "pixels)")
     out.add_argument("--field", default="von_mises", choices=_COLOR_FIELDS,
                      help="colour of --png/--gif (default von_mises: von Mises of the Cauchy "
                           "stress, Pa)")
+    out.add_argument("--scale", metavar="S", type=_scale, default=1.0,
+                     help="magnify the displacements of --png/--gif by S (stated in the "
+                          "caption); default 1, true scale")
+    out.add_argument("--fps", metavar="N", type=_fps, default=None,
+                     help="frames per second of --gif (every output sample shown); default: "
+                          "real time, at most 50 frames/s (samples skipped where needed)")
     out.add_argument("--size", "--png-size", dest="size", metavar="WxH", default=None,
                      help="pixels of --png (default 1200x600) and --gif (default 800x400)")
     from .advise import add_arguments as add_advise_arguments
@@ -129,7 +155,7 @@ def _run(args):
             bar.close()
     if args.output:
         write_json_atomic(args.output, results)
-    written = _write_outputs(args, scene, model, state) if wants_output else []
+    written = _write_outputs(args, scene, model, state, results) if wants_output else []
     if args.json:
         json.dump(results, sys.stdout, indent=2)
         sys.stdout.write("\n")
@@ -167,8 +193,10 @@ def _check_output_args(args, scene):
                 raise InputError(f"{flag}: {purpose} need {module} (pip install {module})")
 
 
-def _write_outputs(args, scene, model, state):
-    """Write --vtk, --png, --gif; returns one line per file for the summary."""
+def _write_outputs(args, scene, model, state, results):
+    """Write --vtk, --png, --gif; returns one line per file for the summary.
+
+    The pictures' caption says what ran, from ``results`` (the results JSON)."""
     from pathlib import Path
 
     from .errors import InputError
@@ -187,7 +215,10 @@ def _write_outputs(args, scene, model, state):
         if args.png or args.gif:
             from .output import render
 
-            options = dict(field=args.field, title=title, subdivide=args.subdivide)
+            caption = render.caption_from_results(results, scale=args.scale)
+            options = dict(field=args.field, title=title, subdivide=args.subdivide,
+                           scale=args.scale, caption=caption,
+                           markers=render.markers_from_scene(scene, model))
             if args.png:
                 size = args.size or render.DEFAULT_SIZE
                 if dynamic:
@@ -197,7 +228,8 @@ def _write_outputs(args, scene, model, state):
                 lines.append(f"png: {args.png}")
             if args.gif:
                 size = args.size or render.DEFAULT_ANIMATION_SIZE
-                count = render.render_animation(args.gif, model, state, size=size, **options)
+                count = render.render_animation(args.gif, model, state, size=size,
+                                                fps=args.fps, **options)
                 lines.append(f"animation: {args.gif} ({count} frames)")
     except OSError as error:
         raise InputError(f"cannot write output: {error}") from None

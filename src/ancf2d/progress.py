@@ -2,47 +2,106 @@
 
 Long runs (transient integration) report their simulated time; with ``--json`` or when stderr
 is piped or redirected the bar stays silent, so that logs and machine-read output stay clean.
+Each update rewrites one line (``\\r``) that never exceeds the terminal's width (a line that
+wrapped would leave one line per update behind): the bar shrinks first, then the text is cut.
 """
 
+import shutil
 import sys
 import time
 
 
+def _duration(seconds):
+    """``75.3 -> "1:15"``, ``4000 -> "1:06:40"``, ``8.2 -> "8 s"``."""
+    seconds = int(round(max(seconds, 0.0)))
+    if seconds < 60:
+        return f"{seconds} s"
+    minutes, seconds = divmod(seconds, 60)
+    if minutes < 60:
+        return f"{minutes}:{seconds:02d}"
+    hours, minutes = divmod(minutes, 60)
+    return f"{hours}:{minutes:02d}:{seconds:02d}"
+
+
 class ProgressBar:
-    """Progress of a quantity from 0 to ``total`` (e.g. simulated time in s).
+    """Progress of a quantity from 0 to ``total`` (e.g. simulated time in s), with an ETA.
 
     Parameters
     ----------
-    total : float
-        The value at completion.
+    total : float or None
+        The value at completion; ``None`` when it is not known in advance: the bar then only
+        counts (``label: 7 done, 12 s``), e.g. the levels that ``advise`` has run.
     label : str
         Shown before the bar.
     enabled : bool, optional
         Force on or off; by default on only when ``stream`` is a terminal.
     stream : file, optional
         Defaults to ``sys.stderr``.
+    width : int
+        Largest bar, characters.
+    interval : float
+        Least time between two redraws, s.
+    columns : int, optional
+        Width of the terminal; by default asked each redraw (``shutil.get_terminal_size``, which
+        honours ``COLUMNS``).
+    unit : str
+        What the counter counts, when ``total`` is None.
     """
 
-    def __init__(self, total, label="", enabled=None, stream=None, width=30, interval=0.1):
+    def __init__(self, total, label="", enabled=None, stream=None, width=30, interval=0.1,
+                 columns=None, unit="done"):
         self.stream = stream or sys.stderr
-        self.enabled = (self.stream.isatty() if enabled is None else enabled) and total > 0
-        self.total, self.label, self.width, self.interval = float(total), label, width, interval
+        counting = total is None
+        self.enabled = (self.stream.isatty() if enabled is None else enabled) and \
+            (counting or total > 0)
+        self.total = None if counting else float(total)
+        self.label, self.width, self.interval = label, width, interval
+        self.columns, self.unit = columns, unit
         self._last = 0.0
+        self._shown = 0
         self._start = time.perf_counter()
+
+    def _columns(self):
+        if self.columns is not None:
+            return int(self.columns)
+        return shutil.get_terminal_size(fallback=(80, 24)).columns
+
+    def line(self, value, elapsed, columns):
+        """The text of one update, at most ``columns - 1`` characters."""
+        room = max(columns - 1, 1)
+        if self.total is None:
+            text = f"{self.label} {value:g} {self.unit}, {_duration(elapsed)}".strip()
+            return text[:room]
+        fraction = min(max(value / self.total, 0.0), 1.0)
+        if fraction >= 1.0:
+            eta = f"{_duration(elapsed)}"
+        elif fraction > 0.0 and elapsed > 0.0:
+            eta = f"ETA {_duration(elapsed * (1.0 - fraction) / fraction)}"
+        else:
+            eta = "ETA ?"
+        tail = f" {100 * fraction:3.0f}% {value:.4g}/{self.total:.4g} {eta}"
+        head = f"{self.label} " if self.label else ""
+        bar_width = min(self.width, room - len(head) - len(tail) - 2)
+        if bar_width >= 5:
+            filled = int(round(fraction * bar_width))
+            bar = "[" + "#" * filled + "-" * (bar_width - filled) + "]"
+        else:  # no room for a bar: the numbers only, the least useful part cut
+            bar = ""
+            tail = tail.lstrip()
+        return (head + bar + tail)[:room]
 
     def __call__(self, value):
         """Report the current value; draws at most every ``interval`` seconds."""
         if not self.enabled:
             return
         now = time.perf_counter()
-        if now - self._last < self.interval and value < self.total:
+        if now - self._last < self.interval and (self.total is None or value < self.total):
             return
         self._last = now
-        fraction = min(max(value / self.total, 0.0), 1.0)
-        filled = int(round(fraction * self.width))
-        bar = "#" * filled + "-" * (self.width - filled)
-        self.stream.write(f"\r{self.label} [{bar}] {100 * fraction:5.1f}% "
-                          f"({value:.4g}/{self.total:.4g}, {now - self._start:.1f} s)")
+        text = self.line(value, now - self._start, self._columns())
+        # blank what a longer previous line left behind
+        self.stream.write("\r" + text + " " * max(self._shown - len(text), 0))
+        self._shown = len(text)
         self.stream.flush()
 
     def close(self):

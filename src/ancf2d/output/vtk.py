@@ -12,7 +12,8 @@ Points are not shared between elements, so fields that jump across element edges
 stresses) show their jumps. The point count of a mesh of ``n`` cells is ``n`` times the number
 above (see :meth:`Subdivision.points_per_cell`).
 
-Point data (all in SI units, strains dimensionless, stresses in Pa):
+Point data of :meth:`Subdivision.fields` (all in SI units, strains dimensionless, stresses in
+Pa; in the files strain and stress are 6-component symmetric tensors, see below):
 
 ``displacement``
     (ux, uy, 0), m; the points themselves are the deformed positions X + u.
@@ -33,6 +34,12 @@ For the 1222 beam the fields are those of the fibre at height y: stretch λ = |r
 (κ = r' × r'' / |r'|², the curvature per undeformed length), Exx = (λ² − 1)/2,
 Sxx = E (λ − 1)/λ (the 2nd Piola-Kirchhoff stress of the beam's energy ½ E (λ − 1)² per
 volume), σxx = E (λ − 1), the other components zero, von Mises = |σxx|.
+
+In the ``.vtu`` files (:meth:`Subdivision.meshio_mesh`) ``green_lagrange_strain``,
+``second_piola_kirchhoff`` and ``cauchy_stress`` are symmetric tensors of 6 components in VTK's
+order XX, YY, ZZ, XY, YZ, XZ, which ParaView recognises (:func:`symmetric_tensors`); dynamic
+frames add the point data ``velocity`` (vx, vy, 0), m/s; every sub-cell carries the cell data
+``element_id`` (its mesh element, from 0) and ``element_code`` (e.g. 2432).
 """
 
 import os
@@ -220,18 +227,155 @@ class Subdivision:
         sxx = young * (stretch - 1.0) / stretch
         return disp, (exx, zero, zero), (sxx, zero, zero), (young * (stretch - 1.0), zero, zero)
 
+    def rotation(self, displacement):
+        """Rotation angle of the material at the points, (nel, points per cell), rad.
+
+        Plane elements: the polar rotation of F = I + ∂u/∂X, atan2(F₁₀ − F₀₁, F₀₀ + F₁₁);
+        the beam: the direction of its axis r' (the same for both faces).
+        """
+        ux, uy = self._interpolate(displacement)
+        if self.model.is_beam:
+            angle = np.arctan2(uy.grad[0], 1.0 + ux.grad[0])
+            return np.concatenate([angle, angle], axis=1)
+        # F[c, i] = δ_ci + ∂u_c/∂X_i
+        return np.arctan2(uy.grad[0] - ux.grad[1], 2.0 + ux.grad[0] + uy.grad[1])
+
+    def turning(self, displacement):
+        """Per element: the range of the rotation over it, rad, and the deformed size, m.
+
+        The range is taken relative to the element's first point, so that angles near ±π do
+        not wrap; the size is the diagonal of the bounding box of its deformed points.
+        """
+        angle = self.rotation(displacement)
+        relative = np.angle(np.exp(1j * (angle - angle[:, :1])))
+        turn = relative.max(axis=1) - relative.min(axis=1)
+        points, _ = self.state(displacement)
+        cell = points[:, :2].reshape(angle.shape[0], -1, 2)
+        size = np.linalg.norm(cell.max(axis=1) - cell.min(axis=1), axis=1)
+        return turn, size
+
+    def velocity(self, velocity, displacement):
+        """Velocity of the points (npoints, 3), m/s, for coordinate velocity v at state u.
+
+        Plane elements: the interpolated v. The beam's face points r + y n move with
+        ṙ + y ṅ, ṅ = J (ṙ' − t (t·ṙ')) / |r'|, t = r'/|r'|.
+        """
+        vx, vy = self._interpolate(velocity)
+        zero = np.zeros(self.n_points)
+        if not self.model.is_beam:
+            return np.column_stack([np.ravel(vx), np.ravel(vy), zero])
+        ux, uy = self._interpolate(displacement)
+        slope = np.stack([1.0 + ux.grad[0], uy.grad[0]])
+        rate = np.stack([vx.grad[0], vy.grad[0]])
+        length = np.linalg.norm(slope, axis=0)
+        tangent = slope / length
+        normal_rate = np.einsum("ab,b...->a...", _J,
+                                (rate - tangent * (tangent * rate).sum(axis=0)) / length)
+
+        def faces(a):
+            return np.concatenate([a, a], axis=-1)
+
+        y = self._y
+        return np.column_stack([np.ravel(faces(np.asarray(vx)) + y * faces(normal_rate[0])),
+                                np.ravel(faces(np.asarray(vy)) + y * faces(normal_rate[1])),
+                                zero])
+
+    @property
+    def parent(self):
+        """Index of the mesh element of every sub-cell, (ncells,)."""
+        nel = self.model.mesh.t.shape[1]
+        return np.repeat(np.arange(nel), len(self.cells) // nel)
+
     def state(self, displacement):
         """Deformed points (npoints, 3) and the point data of the displacement u."""
         data = self.fields(displacement)
         points = data["reference_coordinates"] + data["displacement"]
         return points, data
 
-    def meshio_mesh(self, displacement):
-        """A :class:`meshio.Mesh` of the deformed state with its point data."""
+    def meshio_mesh(self, displacement, velocity=None):
+        """A :class:`meshio.Mesh` of the deformed state with its point and cell data.
+
+        Strain and stress become symmetric tensors of 6 components in VTK's order (XX, YY, ZZ,
+        XY, YZ, XZ), see :func:`symmetric_tensors`; ``velocity`` (coordinate velocity, m/s), if
+        given, adds the point data ``velocity``.
+        """
         import meshio
 
         points, data = self.state(displacement)
-        return meshio.Mesh(points, [(self.cell_type, self.cells)], point_data=data)
+        data = symmetric_tensors(data, self.model)
+        if velocity is not None:
+            data["velocity"] = self.velocity(velocity, displacement)
+        parent = self.parent
+        code = np.full(len(parent), int(self.model.family.code), dtype=np.int32)
+        cell_data = {"element_id": [parent.astype(np.int32)], "element_code": [code]}
+        return meshio.Mesh(points, [(self.cell_type, self.cells)], point_data=data,
+                           cell_data=cell_data)
+
+
+#: Point-data arrays written as symmetric tensors (6 components, VTK's order).
+TENSORS = ("green_lagrange_strain", "second_piola_kirchhoff", "cauchy_stress")
+
+
+def symmetric_tensors(data, model):
+    """The fields of :meth:`Subdivision.fields` with strain and stress as 6-component tensors.
+
+    VTK's order XX, YY, ZZ, XY, YZ, XZ, which ParaView shows as a symmetric tensor (component
+    names XX ... XZ, eigenvalues, tensor glyphs). Plane stress: Szz = σzz = 0, the shears out of
+    the plane 0, and Ezz = −ν/(1 − ν) (Exx + Eyy), the through-thickness strain that makes Szz
+    vanish in the St. Venant-Kirchhoff law. The beam's fibre has only XX.
+    """
+    out = dict(data)
+    strain = data["green_lagrange_strain"]
+    ezz = np.zeros(len(strain))
+    if not model.is_beam:
+        nu = model.material.poisson
+        ezz = -nu / (1.0 - nu) * (strain[:, 0] + strain[:, 1])
+    zero = np.zeros(len(strain))
+    for name in TENSORS:
+        xx, yy, xy = data[name].T
+        zz = ezz if name == "green_lagrange_strain" else zero
+        out[name] = np.column_stack([xx, yy, zz, xy, zero, zero])
+    return out
+
+
+def choose_subdivision(model, displacements, pixels_per_metre=None, scale=1.0, max_angle=0.07,
+                       sagitta_px=0.25, cell_px=40.0, largest=32, max_cells=200_000):
+    """Sub-cells per element edge that draw the deformed shapes smoothly.
+
+    Every sub-cell edge turns by at most ``max_angle`` (rad; 0.07 = 4°) of the material
+    rotation over an element. With ``pixels_per_metre`` (pictures) also: a sub-segment's chord
+    departs from the arc by at most ``sagitta_px`` pixels (an arc of length L turning by Δθ,
+    cut in k chords: sagitta ≈ (L/k)(Δθ/k)/8), and no sub-cell is larger than ``cell_px``
+    pixels (the colours are interpolated linearly over it); without it at least 4, the former
+    default. At most ``largest`` and ``max_cells`` sub-cells in all.
+
+    Parameters
+    ----------
+    model : ancf2d.model.Model
+    displacements : sequence of ndarray
+        The coordinate displacements that will be drawn (u, or every sample of a trajectory).
+    pixels_per_metre : float, optional
+    scale : float
+        The displacement magnification of the picture.
+
+    Returns
+    -------
+    int
+    """
+    probe = Subdivision(model, 4)
+    turn, size = np.zeros(model.mesh.t.shape[1]), np.zeros(model.mesh.t.shape[1])
+    for u in displacements:
+        t, s = probe.turning(scale * np.asarray(u, float))
+        turn, size = np.maximum(turn, t), np.maximum(size, s)
+    k = np.ceil(turn / max_angle)
+    if pixels_per_metre is None:
+        k = np.maximum(k, 4)
+    else:
+        length = size * pixels_per_metre
+        k = np.maximum.reduce([k, np.ceil(np.sqrt(length * turn / (8.0 * sagitta_px))),
+                               np.ceil(length / cell_px)])
+    budget = int(np.sqrt(max_cells / max(model.mesh.t.shape[1], 1)))
+    return int(np.clip(k.max(initial=1.0), 1, max(1, min(largest, budget))))
 
 
 # -- files ------------------------------------------------------------------------------------
@@ -287,12 +431,12 @@ def atomic_directory(directory):
         raise
 
 
-def write_vtu(path, model, displacement, subdivide=4, subdivision=None):
+def write_vtu(path, model, displacement, subdivide=4, subdivision=None, velocity=None):
     """Write one deformed state as a ``.vtu`` file (not atomic: see :func:`write_vtk`)."""
     import meshio
 
     sub = subdivision or Subdivision(model, subdivide)
-    meshio.write(str(path), sub.meshio_mesh(displacement), file_format="vtu")
+    meshio.write(str(path), sub.meshio_mesh(displacement, velocity), file_format="vtu")
     return Path(path)
 
 
@@ -307,7 +451,20 @@ def pvd_xml(entries):
     return '<?xml version="1.0"?>\n' + ET.tostring(root, encoding="unicode") + "\n"
 
 
-def write_vtk(directory, model, state, name="state", subdivide=4):
+def _series(temporary, model, sub, name, times, displacements, velocities=None):
+    """``NAME_0000.vtu`` ... and ``NAME.pvd`` listing them with their times."""
+    width = max(4, len(str(len(displacements) - 1)))
+    entries = []
+    for index, u in enumerate(displacements):
+        frame = f"{name}_{index:0{width}d}.vtu"
+        velocity = velocities[index] if velocities else None
+        write_vtu(temporary / frame, model, u, subdivision=sub, velocity=velocity)
+        entries.append((times[index], frame))
+    (temporary / f"{name}.pvd").write_text(pvd_xml(entries))
+    return f"{name}.pvd"
+
+
+def write_vtk(directory, model, state, name="state", subdivide=4, path=None):
     """Write a deformed state, or a trajectory, into ``directory`` for ParaView, atomically.
 
     Parameters
@@ -318,11 +475,17 @@ def write_vtk(directory, model, state, name="state", subdivide=4):
     state : ndarray or Trajectory
         A coordinate displacement u (static, relaxation) -> ``NAME.vtu``; or anything with
         ``t`` and ``displacement`` lists (:class:`ancf2d.solvers.dynamic.Trajectory`) ->
-        ``NAME.pvd`` listing ``NAME_0000.vtu``, ``NAME_0001.vtu``, ... (one per sample).
+        ``NAME.pvd`` listing ``NAME_0000.vtu``, ``NAME_0001.vtu``, ... (one per sample), with
+        the point data ``velocity`` where the trajectory has ``velocity``.
     name : str
         File stem.
-    subdivide : int
-        Sub-cells per element edge.
+    subdivide : int or None
+        Sub-cells per element edge; ``None``: from the curvature of the states written
+        (:func:`choose_subdivision`).
+    path : (sequence of float, sequence of ndarray), optional
+        The equilibrium path of a static solve, (load factors, displacements u) of the
+        converged load steps: also ``NAME_path.pvd`` listing ``NAME_path_0000.vtu`` ... with
+        the load factor as the time (ParaView's time slider walks the path).
 
     Returns
     -------
@@ -331,18 +494,20 @@ def write_vtk(directory, model, state, name="state", subdivide=4):
     """
     directory = Path(directory)
     check_output_dir(directory, key="vtk")
+    series = hasattr(state, "displacement")
+    shown = list(state.displacement) if series else [state]
+    if path is not None:
+        shown += list(path[1])
+    if subdivide is None:
+        subdivide = choose_subdivision(model, shown)
     sub = Subdivision(model, subdivide)
     with atomic_directory(directory) as temporary:
-        if hasattr(state, "displacement"):
-            width = max(4, len(str(len(state.displacement) - 1)))
-            entries = []
-            for index, u in enumerate(state.displacement):
-                frame = f"{name}_{index:0{width}d}.vtu"
-                write_vtu(temporary / frame, model, u, subdivision=sub)
-                entries.append((state.t[index], frame))
-            (temporary / f"{name}.pvd").write_text(pvd_xml(entries))
-            main = f"{name}.pvd"
+        if series:
+            velocities = list(getattr(state, "velocity", None) or []) or None
+            main = _series(temporary, model, sub, name, state.t, state.displacement, velocities)
         else:
             write_vtu(temporary / f"{name}.vtu", model, state, subdivision=sub)
             main = f"{name}.vtu"
+        if path is not None:
+            _series(temporary, model, sub, f"{name}_path", list(path[0]), list(path[1]))
     return directory / main

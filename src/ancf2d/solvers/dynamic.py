@@ -98,6 +98,7 @@ class Trajectory:
 
     t: list = field(default_factory=list)
     displacement: list = field(default_factory=list)  # full u at each sample
+    velocity: list = field(default_factory=list)  # full du/dt at each sample, m/s
     kinetic: list = field(default_factory=list)
     strain: list = field(default_factory=list)
     gravity: list = field(default_factory=list)
@@ -205,6 +206,7 @@ class DynamicProblem:
         traj = self.trajectory
         traj.t.append(t)
         traj.displacement.append(self.expand(z))
+        traj.velocity.append(self.elimination.T @ v)  # the supports hold still: g is constant
         traj.kinetic.append(kinetic)
         traj.strain.append(strain)
         traj.gravity.append(gravity)

@@ -146,10 +146,13 @@ class StaticProblem:
         Newton iterations per load step before the step is cut back.
     min_step : float
         Smallest load increment, as a fraction of the initial increment, before giving up.
+    keep_path : bool
+        Keep the converged states: :attr:`path` lists (load factor, displacement u) from
+        (0, undeformed) through every converged load step (the equilibrium path).
     """
 
     def __init__(self, model, elimination, external_force, load_steps=10, tolerance=1e-10,
-                 max_iterations=25, min_step=1e-4, increment_tolerance=None):
+                 max_iterations=25, min_step=1e-4, increment_tolerance=None, keep_path=False):
         self.model = model
         self.elimination = elimination
         self.external_force = np.asarray(external_force, float)
@@ -162,6 +165,8 @@ class StaticProblem:
         self.increment_tolerance = (increment_tolerance if increment_tolerance is not None
                                     else max(np.sqrt(self.tolerance), 1e-12) * extent)
         self.stats = StaticStats()
+        self.keep_path = bool(keep_path)
+        self.path = []
         self._pattern = model.kernel.reduced_pattern(elimination)
         self._arrays = None
 
@@ -218,6 +223,8 @@ class StaticProblem:
         if not np.any(reduced_load):
             self.stats.wall_time_s = time.perf_counter() - start
             return elim.expand(z)
+        if self.keep_path:
+            self.path = [(0.0, elim.expand(z))]
         nominal = 1.0 / self.load_steps
         step = nominal
         load = 0.0
@@ -229,6 +236,8 @@ class StaticProblem:
                 z, load = trial, load + step
                 self.stats.load_steps += 1
                 self.stats.history.append((load, iterations, float(norm)))
+                if self.keep_path:
+                    self.path.append((load, elim.expand(z)))
                 easy = easy + 1 if iterations <= 6 else 0
                 if easy >= 2 and step < nominal:
                     step, easy = min(2.0 * step, nominal), 0
