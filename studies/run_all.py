@@ -16,6 +16,7 @@ figure                                 study
 ``work_precision.png``                 ``work_precision.py`` (statics)
 ``work_precision_dynamics.png``        ``work_precision_dynamics.py``
 ``stability_cd.png``, ``..._cost.png`` ``stability.py``
+``advise_*.png``                       ``advise.py`` (work-precision of the advice)
 =====================================  =========================================
 
 Usage: ``python studies/run_all.py [--quick] [--out DIR] [--only NAME ...]`` (default
@@ -31,7 +32,7 @@ from pathlib import Path
 
 HERE = Path(__file__).resolve().parent
 STUDIES = ("table1_small_cantilever", "table2_elastica", "locking", "work_precision",
-           "pendulum", "ellipsograph", "stability", "work_precision_dynamics")
+           "pendulum", "ellipsograph", "stability", "work_precision_dynamics", "advise")
 
 
 def load_study(name):

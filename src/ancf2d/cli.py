@@ -100,6 +100,7 @@ def _parser():
         description="Refine every element family that fits the scene, estimate each level's "
                     "error from the sequence, and report the cheapest trusted model."))
     commands.add_parser("elements", help="list the element families")
+    parser.commands = commands.choices  # name -> its parser, for errors in its own words
     return parser
 
 
@@ -245,7 +246,11 @@ def _elements():
 
 def main(argv=None):
     """Entry point of the console script; returns the exit status."""
-    args = _parser().parse_args(argv)
+    parser = _parser()
+    args, extra = parser.parse_known_args(argv)
+    if extra:  # argparse reports them from the top parser; point to the subcommand's help
+        parser.commands.get(args.command, parser).error(
+            f"unrecognized arguments: {' '.join(extra)}")
     from .errors import InputError, SolverError
 
     try:

@@ -1,0 +1,357 @@
+"""What users see: captions, colour maps, subdivision, labels, animation timing, ParaView arrays,
+the progress bar and the command line's help pointers (issue 14).
+
+Pictures are small (a few hundred pixels) and trajectories short, to keep the suite cheap.
+"""
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import meshio
+import numpy as np
+import pytest
+
+from ancf2d.build import build_model
+from ancf2d.cli import main
+from ancf2d.output import Subdivision, write_vtk
+from ancf2d.output.render import (DIVERGING_CMAP, SEQUENTIAL_CMAP, animation_timing,
+                                  caption_from_results, colour_map, place_labels)
+from ancf2d.output.vtk import choose_subdivision
+from ancf2d.progress import ProgressBar
+from ancf2d.run import solve_scene
+from ancf2d.scene import load_scene
+
+ROOT = Path(__file__).resolve().parents[1]
+SMALL = ROOT / "studies" / "scenes" / "small_cantilever.toml"
+ELASTICA = ROOT / "studies" / "scenes" / "elastica.toml"
+PENDULUM = ROOT / "studies" / "scenes" / "pendulum.toml"
+BEAM_SCENE = """\
+[mesh]
+element = "1222"
+line = { length = 0.5, n = 4, height = 0.05 }
+
+[material]
+E = 2.0e6
+nu = 0.3
+thickness = 0.01
+
+[[support]]
+on = "left"
+fix = "clamp"
+
+[[load]]
+at = [0.5, 0.0]
+force = [0.0, -0.8]
+
+[analysis]
+load_steps = 5
+"""
+
+
+def _run(capfd, *argv):
+    try:
+        status = main([str(a) for a in argv])
+    except SystemExit as exc:
+        status = exc.code
+    out, err = capfd.readouterr()
+    return status, out, err
+
+
+def _png_text(path):
+    from PIL import Image
+
+    with Image.open(path) as image:
+        return dict(image.text)
+
+
+# ------------------------------------------------------------------------------------------
+# captions and colour maps
+# ------------------------------------------------------------------------------------------
+def test_caption_states_what_ran_after_set(tmp_path, capfd):
+    png, results = tmp_path / "c.png", tmp_path / "r.json"
+    status, _, err = _run(capfd, "run", SMALL, "--set", "mesh.element='2332'", "--png", png,
+                          "--size", "300x160", "-o", results, "--scale", 20)
+    assert status == 0, err
+    text = _png_text(png)
+    data = json.loads(results.read_text())
+    # the scene title still says 2432: the caption says what actually ran
+    assert text["Title"] == "Small cantilever, 2432, n = 8"
+    assert data["element"] == "2332"
+    assert text["Description"] == (f"element 2332, {data['mesh']['cells']} cells, "
+                                   f"{data['dofs']} DOF; static, load factor 1; "
+                                   "displacements x 20")
+
+
+def test_caption_of_a_dynamic_run():
+    results = {"element": "2432", "dofs": 36, "mesh": {"cells": 2}, "analysis": "dynamic",
+               "integrator": "rk45", "probes": {"A": {"t": [0.0, 0.5, 1.0]}}, "stats": {}}
+    assert caption_from_results(results) == ("element 2432, 2 cells, 36 DOF; dynamic (rk45), "
+                                              "t = 0 ... 1 s")
+
+
+def _bar_colours(image):
+    """Colours at the left end, the middle and the right end of the horizontal colour bar."""
+    height, width = image.shape[:2]
+    row = int(height * (1.0 - 0.03))
+    # the bar spans about 0.22 ... 0.77 of the width (VTK keeps room for its end labels)
+    return [image[row, int(width * x), :3].astype(int) for x in (0.23, 0.495, 0.76)]
+
+
+@pytest.mark.parametrize("field", ["Exx", "Sxy", "von_mises"])
+def test_signed_fields_use_a_diverging_map_centred_on_zero(tmp_path, capfd, field):
+    import imageio.v3 as iio
+
+    png = tmp_path / "f.png"
+    status, _, err = _run(capfd, "run", SMALL, "--png", png, "--size", "400x200", "--field",
+                          field)
+    assert status == 0, err
+    signed = field != "von_mises"
+    assert colour_map(field) == (DIVERGING_CMAP if signed else SEQUENTIAL_CMAP)
+    assert _png_text(png)["Comment"].endswith(colour_map(field))
+    left, middle, right = _bar_colours(iio.imread(png))
+    if signed:  # coolwarm: blue ... light grey (zero, the bar's middle) ... red
+        assert left[2] > left[0] + 60 and right[0] > right[2] + 60
+        assert middle.min() > 190 and np.ptp(middle) < 25
+    else:  # turbo: dark at zero
+        assert left.max() < 120
+
+
+def test_colour_bar_title_has_no_bars_vtk_drops(tmp_path):
+    from ancf2d.output.render import COLOR_FIELDS, _bar_title
+
+    # VTK's text renderer drops '|' (and shifts what follows onto a lower baseline)
+    assert all("|" not in _bar_title(name) for name in COLOR_FIELDS)
+    assert _bar_title("displacement") == "displacement magnitude, m"
+
+
+# ------------------------------------------------------------------------------------------
+# subdivision
+# ------------------------------------------------------------------------------------------
+def test_subdivision_follows_the_curvature():
+    scene = load_scene(ELASTICA)
+    _, model, u = solve_scene(scene)
+    # the 2-element elastica at p = 10 kinks at the former default 4
+    k = choose_subdivision(model, [u], pixels_per_metre=1000.0)
+    assert k >= 12
+    turn, _ = Subdivision(model, 4).turning(u)
+    assert turn.max() / k <= 0.07 + 1e-12  # at most 4 degrees per sub-cell
+    # undeformed: nothing to follow; few pixels per cell: few sub-cells
+    assert choose_subdivision(model, [np.zeros_like(u)], pixels_per_metre=100.0) == 1
+    assert choose_subdivision(model, [np.zeros_like(u)]) == 4  # files: at least the default
+
+
+# ------------------------------------------------------------------------------------------
+# filmstrip labels and animation timing
+# ------------------------------------------------------------------------------------------
+@pytest.fixture(scope="module")
+def pendulum():
+    scene = load_scene(PENDULUM, ["analysis.t_end=1.0", "analysis.output_dt=0.05"])
+    results, model, trajectory = solve_scene(scene)
+    return results, model, trajectory
+
+
+def test_filmstrip_labels_do_not_overlap_and_sit_on_their_shape(tmp_path, pendulum):
+    from ancf2d.output.render import render_filmstrip
+
+    _, model, trajectory = pendulum
+    layout = {}
+    render_filmstrip(tmp_path / "f.png", model, trajectory, size=(600, 300), subdivide=2,
+                     layout=layout)
+    boxes, shapes = layout["boxes"], layout["shapes"]
+    assert len(boxes) == len(shapes) == 6
+    for i, a in enumerate(boxes):
+        for b in boxes[i + 1:]:
+            assert a[2] <= b[0] or b[2] <= a[0] or a[3] <= b[1] or b[3] <= a[1], (a, b)
+        centre = np.array([(a[0] + a[2]) / 2, (a[1] + a[3]) / 2])
+        distances = [np.min(np.linalg.norm(s - centre, axis=1)) for s in shapes]
+        assert distances[i] < 1e-6 and np.argmin(distances) == i
+        assert 0 <= a[0] and a[2] <= 600 and 0 <= a[1] and a[3] <= 300
+
+
+def test_place_labels_avoid_each_other():
+    # two shapes on top of each other: the boxes still do not overlap
+    line = np.column_stack([np.linspace(0, 200, 50), np.full(50, 50.0)])
+    boxes = place_labels([line, line + (0, 2)], [(60, 20), (60, 20)], (0, 0, 300, 100))
+    a, b = boxes
+    assert a[2] <= b[0] or b[2] <= a[0] or a[3] <= b[1] or b[3] <= a[1]
+
+
+@pytest.mark.parametrize("dt, stride, fps", [(0.01, 2, 50.0), (0.05, 1, 20.0),
+                                              (0.003, 10, 100 / 3), (0.02, 1, 50.0)])
+def test_animation_timing_is_real_time(dt, stride, fps):
+    times = np.arange(0, 101) * dt
+    indices, rate, speed = animation_timing(times)
+    assert indices[:3] == [0, stride, 2 * stride] and indices[-1] == 100
+    assert rate == pytest.approx(fps) and speed == 1.0
+    assert (1000 / rate) % 10 == pytest.approx(0.0, abs=1e-6) or \
+        (1000 / rate) % 10 == pytest.approx(10.0, abs=1e-6)  # whole 10 ms for GIF
+
+
+def test_gif_plays_in_real_time(tmp_path, capfd):
+    from PIL import Image
+
+    gif = tmp_path / "m.gif"
+    # output_dt = 0.01 (the scene's): 31 samples, every 2nd at 50 frames/s, plus the last
+    status, out, err = _run(capfd, "run", PENDULUM, "--set", "analysis.t_end=0.3", "--gif",
+                            gif, "--size", "160x96", "--subdivide", 1)
+    assert status == 0, err
+    assert "(16 frames)" in out
+    with Image.open(gif) as image:
+        assert image.n_frames == 16
+        durations = []
+        for frame in range(image.n_frames):
+            image.seek(frame)
+            durations.append(image.info["duration"])
+    assert durations == [20] * 16  # 15 intervals of 0.02 s: 0.3 s of motion
+    status, out, err = _run(capfd, "run", PENDULUM, "--set", "analysis.t_end=0.1", "--gif",
+                            gif, "--size", "160x96", "--subdivide", 1, "--fps", 25)
+    assert status == 0, err
+    with Image.open(gif) as image:
+        assert image.n_frames == 11 and image.info["duration"] == 40
+
+
+# ------------------------------------------------------------------------------------------
+# ParaView files
+# ------------------------------------------------------------------------------------------
+def test_vtk_tensors_and_cell_data(tmp_path):
+    scene = load_scene(SMALL, ["load.0.force=[0, -2.0]", "load.1.force=[0, -2.0]"])
+    _, model, u = solve_scene(scene)
+    path = write_vtk(tmp_path / "v", model, u, name="s", subdivide=2)
+    mesh = meshio.read(path)
+    n = len(mesh.points)
+    fields = Subdivision(model, 2).fields(u)
+    nu = model.material.poisson
+    for name in ("green_lagrange_strain", "second_piola_kirchhoff", "cauchy_stress"):
+        tensor = mesh.point_data[name]
+        assert tensor.shape == (n, 6)  # XX, YY, ZZ, XY, YZ, XZ
+        np.testing.assert_allclose(tensor[:, [0, 1, 3]], fields[name], rtol=1e-12, atol=1e-14)
+        assert not np.any(tensor[:, 4:])
+    strain = mesh.point_data["green_lagrange_strain"]
+    # plane stress St. Venant-Kirchhoff: Szz = 0 <=> Ezz = -nu/(1-nu) (Exx + Eyy)
+    np.testing.assert_allclose(strain[:, 2], -nu / (1 - nu) * (strain[:, 0] + strain[:, 1]))
+    assert np.abs(strain[:, 2]).max() > 1e-4
+    assert not np.any(mesh.point_data["second_piola_kirchhoff"][:, 2])
+    ids = mesh.cell_data["element_id"][0]
+    assert ids.shape == (8 * 4,) and list(np.unique(ids)) == list(range(8))
+    assert set(mesh.cell_data["element_code"][0]) == {2432}
+
+
+def test_vtk_static_path_over_the_load_steps(tmp_path):
+    from ancf2d.build import build_static
+    from ancf2d.solvers.static import StaticProblem
+
+    scene = load_scene(ELASTICA, ["analysis.load_steps=4"])
+    model, elimination, force, _ = build_static(scene)
+    problem = StaticProblem(model, elimination, force, load_steps=4, keep_path=True)
+    u = problem.solve()
+    loads = [load for load, _ in problem.path]
+    assert loads == pytest.approx([0.0, 0.25, 0.5, 0.75, 1.0])
+    np.testing.assert_array_equal(problem.path[-1][1], u)
+    assert StaticProblem(model, elimination, force, load_steps=4).solve() is not None
+    write_vtk(tmp_path / "v", model, u, name="e", subdivide=2,
+              path=([p[0] for p in problem.path], [p[1] for p in problem.path]))
+    import xml.etree.ElementTree as ET
+
+    entries = ET.parse(tmp_path / "v" / "e_path.pvd").getroot().findall(".//DataSet")
+    assert [float(e.get("timestep")) for e in entries] == pytest.approx(loads)
+    last = meshio.read(tmp_path / "v" / entries[-1].get("file"))
+    final = meshio.read(tmp_path / "v" / "e.vtu")
+    np.testing.assert_allclose(last.points, final.points)
+
+
+def test_vtk_dynamic_velocity(tmp_path):
+    scene = load_scene(PENDULUM, ["analysis.t_end=0.06", "analysis.output_dt=0.002"])
+    _, model, trajectory = solve_scene(scene)
+    path = write_vtk(tmp_path / "v", model, trajectory, name="p", subdivide=1)
+    frames = sorted(Path(path).parent.glob("p_*.vtu"))
+    mesh = meshio.read(frames[25])
+    velocity = mesh.point_data["velocity"]
+    assert velocity.shape == (len(mesh.points), 3)
+    # against the central difference of the points over the samples (2 x 0.002 s)
+    before, after = meshio.read(frames[24]).points, meshio.read(frames[26]).points
+    difference = (after - before) / 0.004
+    scale = np.abs(difference).max()
+    assert scale > 0.1  # m/s: it moves
+    assert np.abs(velocity - difference).max() < 0.01 * scale
+
+
+def test_beam_face_velocity_is_the_rate_of_the_face_points(tmp_path):
+    scene = tmp_path / "beam.toml"
+    scene.write_text(BEAM_SCENE)
+    model = build_model(load_scene(scene))
+    sub = Subdivision(model, 3)
+    rng = np.random.default_rng(1)
+    u, v = 0.05 * rng.standard_normal(model.n), rng.standard_normal(model.n)
+    eps = 1e-6
+    rate = (sub.fields(u + eps * v)["displacement"] - sub.fields(u - eps * v)["displacement"]) \
+        / (2 * eps)
+    np.testing.assert_allclose(sub.velocity(v, u), rate, atol=1e-6 * np.abs(rate).max())
+
+
+# ------------------------------------------------------------------------------------------
+# command line
+# ------------------------------------------------------------------------------------------
+def test_run_errors_point_to_run_help():
+    result = subprocess.run([sys.executable, "-m", "ancf2d.cli", "run", str(SMALL), "--bogus"],
+                            capture_output=True, text=True, timeout=120)
+    assert result.returncode == 2
+    assert result.stderr.strip().endswith("(see 'ancf2d run --help')"), result.stderr
+    result = subprocess.run([sys.executable, "-m", "ancf2d.cli", "frobnicate"],
+                            capture_output=True, text=True, timeout=120)
+    assert result.returncode == 2 and "(see 'ancf2d --help')" in result.stderr
+
+
+@pytest.mark.parametrize("flag, value", [("--scale", "0"), ("--fps", "500"), ("--fps", "x")])
+def test_bad_scale_and_fps(capfd, flag, value):
+    status, _, err = _run(capfd, "run", SMALL, flag, value)
+    assert status == 2 and flag in err and "ancf2d run --help" in err
+
+
+class _Stream:
+    def __init__(self):
+        self.text = ""
+
+    def write(self, text):
+        self.text += text
+
+    def flush(self):
+        pass
+
+    def isatty(self):
+        return True
+
+
+def test_progress_bar_fits_40_columns_and_has_an_eta():
+    stream = _Stream()
+    bar = ProgressBar(12.5, label="t", stream=stream, columns=40, interval=0.0)
+    bar._start -= 10.0  # as if 10 s had passed
+    for value in (0.0, 2.5, 6.25, 12.5):
+        bar(value)
+    bar.close()
+    updates = stream.text.rstrip("\n").split("\r")[1:]
+    assert len(updates) == 4
+    assert all(len(line) <= 39 for line in updates), updates
+    assert "ETA 10 s" in updates[2]  # half way after 10 s
+    assert "[" in updates[1] and "100%" in updates[3]
+    wide = ProgressBar(12.5, label="t", stream=_Stream(), columns=200)
+    assert len(wide.line(5.0, 1.0, 200)) < 80
+
+
+def test_progress_counter_of_levels():
+    stream = _Stream()
+    bar = ProgressBar(None, label="advise 2432 8x1:", stream=stream, columns=40, interval=0.0,
+                      unit="levels done")
+    bar(3)
+    assert stream.text.startswith("\radvise 2432 8x1: 3 levels done")
+    assert "%" not in stream.text
+
+
+def test_run_all_runs_the_advise_study():
+    spec = __import__("importlib.util").util.spec_from_file_location(
+        "run_all", ROOT / "studies" / "run_all.py")
+    module = __import__("importlib.util").util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    assert "advise" in module.STUDIES
+    assert all((ROOT / "studies" / f"{name}.py").exists() for name in module.STUDIES)
