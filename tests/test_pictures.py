@@ -16,8 +16,14 @@ import pytest
 from ancf2d.build import build_model
 from ancf2d.cli import main
 from ancf2d.output import Subdivision, write_vtk
-from ancf2d.output.render import (DIVERGING_CMAP, SEQUENTIAL_CMAP, animation_timing,
-                                  caption_from_results, colour_map, place_labels)
+from ancf2d.output.render import (
+    DIVERGING_CMAP,
+    SEQUENTIAL_CMAP,
+    animation_timing,
+    caption_from_results,
+    colour_map,
+    place_labels,
+)
 from ancf2d.output.vtk import choose_subdivision
 from ancf2d.progress import ProgressBar
 from ancf2d.run import solve_scene
