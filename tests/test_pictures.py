@@ -13,7 +13,6 @@ import meshio
 import numpy as np
 import pytest
 
-from ancf2d.build import build_model
 from ancf2d.cli import main
 from ancf2d.output import Subdivision, write_vtk
 from ancf2d.output.render import (
@@ -25,6 +24,7 @@ from ancf2d.output.render import (
     place_labels,
 )
 from ancf2d.output.vtk import choose_subdivision
+from ancf2d.problem import build_model, problem_from_scene
 from ancf2d.progress import ProgressBar
 from ancf2d.run import solve_scene
 from ancf2d.scene import load_scene
@@ -245,17 +245,18 @@ def test_vtk_tensors_and_cell_data(tmp_path):
 
 
 def test_vtk_static_path_over_the_load_steps(tmp_path):
-    from ancf2d.build import build_static
     from ancf2d.solvers.static import StaticProblem
 
     scene = load_scene(ELASTICA, ["analysis.load_steps=4"])
-    model, elimination, force, _ = build_static(scene)
-    problem = StaticProblem(model, elimination, force, load_steps=4, keep_path=True)
+    solver = problem_from_scene(scene).solver
+    problem = StaticProblem(solver.model, solver.elimination, solver.external_force,
+                            load_steps=4, keep_path=True)
     u = problem.solve()
+    model = problem.model
     loads = [load for load, _ in problem.path]
     assert loads == pytest.approx([0.0, 0.25, 0.5, 0.75, 1.0])
     np.testing.assert_array_equal(problem.path[-1][1], u)
-    assert StaticProblem(model, elimination, force, load_steps=4).solve() is not None
+    assert solver.path == []  # not kept unless asked
     write_vtk(tmp_path / "v", model, u, name="e", subdivide=2,
               path=([p[0] for p in problem.path], [p[1] for p in problem.path]))
     import xml.etree.ElementTree as ET
@@ -361,3 +362,24 @@ def test_run_all_runs_the_advise_study():
     spec.loader.exec_module(module)
     assert "advise" in module.STUDIES
     assert all((ROOT / "studies" / f"{name}.py").exists() for name in module.STUDIES)
+
+
+def test_cli_vtk_static_writes_the_equilibrium_path(tmp_path, capfd):
+    import xml.etree.ElementTree as ET
+
+    status, out, err = _run(capfd, "run", ELASTICA, "--set", "analysis.load_steps=3", "--vtk",
+                            tmp_path / "v", "--subdivide", 1)
+    assert status == 0, err
+    assert "elastica_path.pvd (4 load steps from 0)" in out
+    entries = ET.parse(tmp_path / "v" / "elastica_path.pvd").getroot().findall(".//DataSet")
+    assert [float(e.get("timestep")) for e in entries] == pytest.approx([0, 1 / 3, 2 / 3, 1])
+    assert (tmp_path / "v" / "elastica.vtu").exists()
+
+
+def test_cli_unset(tmp_path, capfd):
+    out_json = tmp_path / "r.json"
+    status, _, err = _run(capfd, "run", SMALL, "--unset", "title", "--json", "-o", out_json)
+    assert status == 0, err
+    assert not json.loads(out_json.read_text()).get("title")
+    status, _, err = _run(capfd, "run", SMALL, "--unset", "mesh")
+    assert status == 2 and "mesh" in err

@@ -62,11 +62,18 @@ def _parser():
     parser = _Parser(prog="ancf2d", description="Planar ANCF finite elements: solve scenes.")
     parser.add_argument("--version", action="version", version=f"ancf2d {__version__}")
     commands = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
-    run = commands.add_parser("run", help="solve a scene file and report the results")
+    run = commands.add_parser(
+        "run", help="solve a scene file and report the results",
+        description="Solve a TOML scene file (statics, relaxation or dynamics) and print a "
+                    "summary, or the results JSON with --json; optionally write ParaView files "
+                    "and pictures.")
     run.add_argument("scene", help="scene file (TOML)")
     run.add_argument("--json", action="store_true", help="print only the results JSON")
     run.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                      help="override a scene key, e.g. mesh.rectangle.nx=8 (repeatable)")
+    run.add_argument("--unset", action="append", default=[], metavar="KEY",
+                     help="remove a scene key before the overrides, e.g. analysis.load_steps "
+                          "(repeatable)")
     run.add_argument("-o", "--output", metavar="FILE", help="also write the results JSON here")
     out = run.add_argument_group("pictures and files (see README, 'Output')")
     out.add_argument("--vtk", metavar="DIR",
@@ -99,7 +106,9 @@ def _parser():
         "advise", help="find the cheapest model that meets an accuracy target",
         description="Refine every element family that fits the scene, estimate each level's "
                     "error from the sequence, and report the cheapest trusted model."))
-    commands.add_parser("elements", help="list the element families")
+    commands.add_parser("elements", help="list the element families",
+                        description="List the element families by dncm code: cells and "
+                                    "nodal coordinates.")
     parser.commands = commands.choices  # name -> its parser, for errors in its own words
     return parser
 
@@ -138,11 +147,13 @@ def _summary(results):
 
 def _run(args):
     from .progress import ProgressBar
+    from .problem import problem_from_scene
     from .results import write_json_atomic
-    from .run import solve_scene
     from .scene import load_scene
 
-    scene = load_scene(args.scene, args.set)
+    scene = load_scene(args.scene, args.set, unset=args.unset)
+    for note in scene.notes:
+        print(f"note: {note}", file=sys.stderr)
     wants_output = bool(args.vtk or args.png or args.gif)
     if wants_output:
         _check_output_args(args, scene)
@@ -150,13 +161,22 @@ def _run(args):
     if scene.analysis.type == "dynamic":
         bar = ProgressBar(scene.analysis.t_end, label="t", enabled=None if not args.json else False)
     try:
-        results, model, state = solve_scene(scene, progress=bar)
+        problem = problem_from_scene(scene, progress=bar)
+        path = None
+        if args.vtk and scene.analysis.type == "static":  # the equilibrium path for ParaView
+            problem.solver.keep_path = True
+        result = problem.solve()
+        if getattr(problem.solver, "keep_path", False):
+            path = ([load for load, _ in problem.solver.path],
+                    [u for _, u in problem.solver.path])
     finally:
         if bar is not None:
             bar.close()
+    results, model = result.to_json(), result.model
+    state = result.trajectory if result.is_transient else result.displacement
     if args.output:
         write_json_atomic(args.output, results)
-    written = _write_outputs(args, scene, model, state, results) if wants_output else []
+    written = _write_outputs(args, scene, model, state, results, path) if wants_output else []
     if args.json:
         json.dump(results, sys.stdout, indent=2)
         sys.stdout.write("\n")
@@ -194,7 +214,7 @@ def _check_output_args(args, scene):
                 raise InputError(f"{flag}: {purpose} need {module} (pip install {module})")
 
 
-def _write_outputs(args, scene, model, state, results):
+def _write_outputs(args, scene, model, state, results, path=None):
     """Write --vtk, --png, --gif; returns one line per file for the summary.
 
     The pictures' caption says what ran, from ``results`` (the results JSON)."""
@@ -210,9 +230,13 @@ def _write_outputs(args, scene, model, state, results):
         if args.vtk:
             from .output.vtk import write_vtk
 
-            path = write_vtk(args.vtk, model, state, name=name, subdivide=args.subdivide)
+            written = write_vtk(args.vtk, model, state, name=name, subdivide=args.subdivide,
+                                path=path)
             frames = f" ({len(state.displacement)} frames)" if dynamic else ""
-            lines.append(f"vtk: {path}{frames}")
+            lines.append(f"vtk: {written}{frames}")
+            if path is not None:
+                lines.append(f"vtk: {written.parent / (name + '_path.pvd')} "
+                             f"({len(path[0])} load steps from 0)")
         if args.png or args.gif:
             from .output import render
 
