@@ -146,8 +146,8 @@ def _summary(results):
 
 
 def _run(args):
-    from .progress import ProgressBar
     from .problem import problem_from_scene
+    from .progress import ProgressBar
     from .results import write_json_atomic
     from .scene import load_scene
 
