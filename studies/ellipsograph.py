@@ -317,19 +317,21 @@ def plot_positions(path, model_run, beam_run, snapshots):
     inner = model.shape_matrix(middle)
     axis = np.column_stack([s * L, 0 * s])
     beam_axis = beam_run["model"].shape_matrix(axis)
-    fig, ax = plt.subplots(figsize=(9.0, 6.0), dpi=120)
+    fig, ax = plt.subplots(figsize=(9.0, 5.0), dpi=120)
     cmap = plt.get_cmap("viridis")
+    times = [float(when) for when in snapshots]
+    norm = plt.Normalize(min(times), max(times) if max(times) > min(times) else min(times) + 1)
     ax.axhline(H / 2, color="0.5", lw=0.8, ls="--")
     ax.axvline(L, color="0.5", lw=0.8, ls="--")
     for k, when in enumerate(snapshots):
         index = int(np.argmin(np.abs(model_run["t"] - when)))
         if abs(model_run["t"][index] - when) > 1e-9:
             continue
-        colour = cmap(k / max(len(snapshots) - 1, 1))
+        colour = cmap(norm(when))
         u = model_run["trajectory"].displacement[index].reshape(-1, 2)
         moved = boundary + outline @ u
         ax.fill(moved[:, 0], moved[:, 1], color=colour, alpha=0.35, lw=0)
-        ax.plot(moved[:, 0], moved[:, 1], color=colour, lw=1.0, label=f"t = {when:.2f} s")
+        ax.plot(moved[:, 0], moved[:, 1], color=colour, lw=1.0)
         moved = middle + inner @ u
         ax.plot(moved[:, 0], moved[:, 1], color=colour, lw=0.8)
         ub = beam_run["trajectory"].displacement[index].reshape(-1, 2)
@@ -343,10 +345,17 @@ def plot_positions(path, model_run, beam_run, snapshots):
     ax.set_xlabel("x (m)")
     ax.set_ylabel("y (m)")
     ax.set_title("Flexible ellipsograph, 2 x 2432: positions (Fig. 7); sliders dashed")
-    ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0))
+    ax.legend(fontsize=8, loc="lower left")
+    # the instants: a colour bar (time) instead of one legend entry per outline
+    from mpl_toolkits.axes_grid1 import make_axes_locatable
+
+    cax = make_axes_locatable(ax).append_axes("right", size="2.5%", pad=0.12)
+    bar = fig.colorbar(plt.cm.ScalarMappable(norm=norm, cmap=cmap), cax=cax,
+                       ticks=times[::2] if len(times) > 6 else times)
+    bar.set_label("t (s)")
     fig.tight_layout()
     path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path)
+    fig.savefig(path, bbox_inches="tight", pad_inches=0.05)
     plt.close(fig)
 
 
