@@ -267,6 +267,9 @@ def plot(path, results):
         n = [level[0] for level in row["levels"]]
         error = [max(abs(r - 1.0), 1e-7) for r in row["ratio"]]
         ax.loglog(n, error, "o-", label=f"{row['kind']}")
+    # the meshes' own cell counts as plain ticks (log minor labels overlapped: "3 x 10¹4 x ...")
+    ax.set_xticks(n, [str(v) for v in n])
+    ax.xaxis.set_minor_formatter(matplotlib.ticker.NullFormatter())
     ax.set_xlabel("cells along the length")
     ax.set_ylabel("|δ_V / δ_converged − 1|")
     ax.set_title("2432 on distorted meshes (L/h = 10)")

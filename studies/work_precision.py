@@ -208,20 +208,32 @@ def plot(results, path):
         if "error_elastica" in r:
             series.setdefault(("1222 vs elastica", r["solver"]), []).append(
                 (r["wall_time_s"], r["error_elastica"]))
-    fig, ax = plt.subplots(figsize=(8, 6))
-    for index, ((family, solver), points) in enumerate(sorted(series.items())):
+    from matplotlib.lines import Line2D
+
+    fig, ax = plt.subplots(figsize=(9.5, 6))
+    families = sorted({family for family, _ in series})
+    colours = {family: f"C{index}" for index, family in enumerate(families)}
+    for (family, solver), points in sorted(series.items()):
         times, errors = zip(*points, strict=True)
         ax.loglog(times, [max(e, 1e-16) for e in errors], styles[solver],
-                  marker=markers.get(family, "x"), color=f"C{index // 2}",
-                  label=f"{family}, {solver}")
+                  marker=markers.get(family, "x"), color=colours[family])
     ax.set_xlabel("solver wall time (s)")
     ax.set_ylabel("relative tip displacement error |Δu|/|u|")
     ax.set_title(f"Work-precision, cantilever p = {results['p']:g}"
                  + (" (quick)" if results["quick"] else ""))
     ax.grid(True, which="both", alpha=0.3)
-    ax.legend(fontsize=7, ncol=2)
+    # two legends outside the axes, covering no curve: colour and marker = element, line = solver
+    element_legend = ax.legend(
+        [Line2D([], [], color=colours[f], marker=markers.get(f, "x"), ls="none")
+         for f in families], families, title="element", fontsize=8, title_fontsize=8,
+        loc="upper left", bbox_to_anchor=(1.01, 1.0))
+    ax.add_artist(element_legend)
+    solvers = sorted({solver for _, solver in series})
+    ax.legend([Line2D([], [], color="0.3", ls=styles[s]) for s in solvers], solvers,
+              title="solver", fontsize=8, title_fontsize=8, loc="lower left",
+              bbox_to_anchor=(1.01, 0.0))
     fig.tight_layout()
-    fig.savefig(path, dpi=150)
+    fig.savefig(path, dpi=150, bbox_inches="tight")
     plt.close(fig)
 
 
