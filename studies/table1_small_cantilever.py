@@ -113,6 +113,10 @@ def markdown(results):
         f"{c['value']:.7f} m (Richardson, order {c['order']:.2f}, est. error "
         f"{c['estimated_error']:.1e} m).",
         "",
+        "Δ = (reference − δ_V) / reference, in %: the paper's convention (its Δ_T of Table 1, "
+        "-0.049 % for n = 1); positive when ancf2d's deflection is below the reference "
+        "(stiffer).",
+        "",
         "| element | n | DOF | δ_V ancf2d | Δ Timoshenko % | Δ plane stress % | "
         "Δ converged % | paper | Δ paper % |",
         "|---|---|---|---|---|---|---|---|---|",

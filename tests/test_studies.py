@@ -21,6 +21,10 @@ def test_table1_writes_json_and_markdown(table1):
     assert json.loads((out / "table1.json").read_text())["rows"] == results["rows"]
     markdown = (out / "table1.md").read_text()
     assert "| 2432 | 8 | 108 |" in markdown
+    # the sign convention is stated: the paper's, positive where ancf2d is below (stiffer)
+    assert "Δ = (reference − δ_V) / reference, in %: the paper's convention" in markdown
+    row = next(r for r in results["rows"] if (r["element"], r["n"]) == ("2432", 1))
+    assert row["delta_V"] < results["timoshenko"] and row["diff_timoshenko_pct"] > 0
 
 
 def test_table1_golden_2432(table1):
