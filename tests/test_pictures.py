@@ -176,6 +176,19 @@ def test_filmstrip_labels_do_not_overlap_and_sit_on_their_shape(tmp_path, pendul
         assert 0 <= a[0] and a[2] <= 600 and 0 <= a[1] and a[3] <= 300
 
 
+def test_last_frame_states_the_pace(tmp_path, pendulum):
+    from ancf2d.output.render import render_animation
+
+    _, model, trajectory = pendulum  # output_dt = 0.05: every sample at 20 frames/s
+    layout = {}
+    count = render_animation(tmp_path / "a.gif", model, trajectory, size=(120, 64),
+                             subdivide=1, layout=layout)
+    assert count == len(trajectory.t) and layout["pace"] == "real time, 20 fps"
+    render_animation(tmp_path / "a.gif", model, trajectory, size=(120, 64), subdivide=1,
+                     fps=10, layout=layout)
+    assert layout["pace"] == "0.5 x real time, 10 fps"
+
+
 def test_place_labels_avoid_each_other():
     # two shapes on top of each other: the boxes still do not overlap
     line = np.column_stack([np.linspace(0, 200, 50), np.full(50, 50.0)])
@@ -201,16 +214,20 @@ def test_gif_plays_in_real_time(tmp_path, capfd):
     gif = tmp_path / "m.gif"
     # output_dt = 0.01 (the scene's): 31 samples, every 2nd at 50 frames/s, plus the last
     status, out, err = _run(capfd, "run", PENDULUM, "--set", "analysis.t_end=0.3", "--gif",
-                            gif, "--size", "160x96", "--subdivide", 1)
+                            gif, "--size", "320x160", "--subdivide", 1)
     assert status == 0, err
     assert "(16 frames)" in out
+    corner = []  # where the last frame says "real time, 50 fps"
     with Image.open(gif) as image:
         assert image.n_frames == 16
         durations = []
         for frame in range(image.n_frames):
             image.seek(frame)
             durations.append(image.info["duration"])
+            corner.append(np.asarray(image.convert("RGB"), dtype=int)[100:150, :70])
     assert durations == [20] * 16  # 15 intervals of 0.02 s: 0.3 s of motion
+    # the last frame says so (above the clock, lower left): only there the corner changes
+    assert not np.array_equal(corner[-1], corner[-2])
     status, out, err = _run(capfd, "run", PENDULUM, "--set", "analysis.t_end=0.1", "--gif",
                             gif, "--size", "160x96", "--subdivide", 1, "--fps", 25)
     assert status == 0, err

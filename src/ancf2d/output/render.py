@@ -221,7 +221,7 @@ def _plotter(pv, size):
 
 def _font(size, points):
     """A font size (points) for a picture ``size``, from the one of a 1200 x 600 picture."""
-    return max(6, int(round(points * min(size[0] / 1200.0, size[1] / 600.0) ** 0.5)))
+    return max(5, int(points * min(size[0] / 1200.0, size[1] / 600.0) ** 0.5))
 
 
 def _add_state(plotter, pv, sub, points, values, field, clim, edges=True):
@@ -234,11 +234,20 @@ def _add_state(plotter, pv, sub, points, values, field, clim, edges=True):
     return grid, actor
 
 
-def _add_text(plotter, text, pixel, points, justify="center", vertical="bottom", box=False):
+def _add_text(plotter, text, pixel, points, justify="center", vertical="bottom", box=False,
+              fit=None):
+    """A text at ``pixel``; with ``fit`` (pixels) its font shrinks until it is no wider."""
     actor = plotter.add_text(text, position=(float(pixel[0]), float(pixel[1])), font_size=points,
                              color="black")
     actor.prop.justification_horizontal = justify
     actor.prop.justification_vertical = vertical
+    while fit is not None and points > 4:
+        extent = np.zeros(4)
+        actor.GetBoundingBox(plotter.renderer, extent)
+        if extent[1] - extent[0] <= fit:
+            break
+        points -= 1
+        actor.prop.font_size = points
     if box:
         actor.prop.background_color = "white"
         actor.prop.background_opacity = 0.85
@@ -258,10 +267,11 @@ def _add_decorations(plotter, pv, sub, field, title, mapper, size, caption=None)
                            unconstrained_font_size=True)
     _add_text(plotter, _bar_title(field), (0.5 * width, 0.115 * height), _font(size, 11))
     if title:
-        _add_text(plotter, title, (0.5 * width, height - 6), _font(size, 14), vertical="top")
+        _add_text(plotter, title, (0.5 * width, height - 6), _font(size, 14), vertical="top",
+                  fit=0.98 * width)
     if caption:
-        _add_text(plotter, caption, (0.5 * width, height * (1.0 - 0.085) - 6), _font(size, 10),
-                  vertical="top")
+        _add_text(plotter, caption, (0.5 * width, height * (1.0 - 0.085) - 6),
+                  _font(size, 10), vertical="top", fit=0.98 * width)
 
 
 def _nice_length(length):
@@ -768,15 +778,17 @@ def animation_timing(times, fps=None, max_fps=MAX_FPS):
 
 def render_animation(path, model, trajectory, field="von_mises", size=DEFAULT_ANIMATION_SIZE,
                      title=None, subdivide=None, scale=1.0, fps=None, caption=None,
-                     markers=None):
+                     markers=None, layout=None):
     """An animation of a trajectory; returns the frame count.
 
     ``.gif`` through Pillow, ``.mp4`` through imageio-ffmpeg. Real time by default (see
     :func:`animation_timing`: samples are skipped where one per frame would exceed 50 frames
     per second); ``fps`` shows every sample at that rate. The last frame says how fast it
-    played. The view and the colour scale are fixed over the run (fitted to all frames); each
+    played (``real time, 50 fps``). The view and the colour scale are fixed over the run (fitted to all frames); each
     frame shows its time and number, so no two frames are equal (a GIF writer would merge equal
-    ones). Other parameters as :func:`render_png`.
+    ones). ``layout``, a dict, receives the sample ``indices`` shown, ``fps``, ``speed``
+    (relative to real time) and the ``pace`` text of the last frame. Other parameters as
+    :func:`render_png`.
     """
     import imageio.v2 as imageio
 
@@ -805,7 +817,9 @@ def render_animation(path, model, trajectory, field="von_mises", size=DEFAULT_AN
         lo, hi = min(lo, float(values.min())), max(hi, float(values.max()))
     clim = _limits(np.array([lo, hi]), field)
     pace = ("real time" if abs(speed - 1.0) < 1e-9 else f"{speed:.3g} x real time")
-    pace = f"played at {pace}, {fps:.3g} frames/s"
+    pace = f"{pace}, {fps:.3g} fps"
+    if layout is not None:
+        layout.update(indices=indices, fps=fps, speed=speed, pace=pace)
     width, height = size
 
     def write(temporary):
@@ -832,6 +846,8 @@ def render_animation(path, model, trajectory, field="von_mises", size=DEFAULT_AN
                               justify="left")
             counter = _add_text(plotter, " ", (0.99 * width, 0.02 * height), _font(size, 9),
                                 justify="right")
+            speed_text = _add_text(plotter, " ", (0.01 * width, 0.09 * height), _font(size, 9),
+                                   justify="left")
             _fit_camera(plotter, view)
             for frame, (index, u) in enumerate(zip(indices, shown, strict=True)):
                 points, data = _deformed(sub, u, scale)
@@ -839,8 +855,8 @@ def render_animation(path, model, trajectory, field="von_mises", size=DEFAULT_AN
                 grid.point_data[field] = _scalar(data, field)
                 edges.copy_from(_edges(grid))
                 clock.SetInput(label(times[index]))
-                last = frame == count - 1
-                counter.SetInput(f"frame {frame + 1}/{count}" + (f"\n{pace}" if last else ""))
+                counter.SetInput(f"frame {frame + 1}/{count}")
+                speed_text.SetInput(pace if frame == count - 1 else " ")  # the last frame
                 writer.append_data(_screenshot(plotter))
         finally:
             plotter.close()
