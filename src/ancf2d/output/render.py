@@ -786,9 +786,9 @@ def render_animation(path, model, trajectory, field="von_mises", size=DEFAULT_AN
     per second); ``fps`` shows every sample at that rate. The last frame says how fast it
     played (``real time, 50 fps``). The view and the colour scale are fixed over the run
     (fitted to all frames); each frame shows its time and number, so no two frames are equal
-    (a GIF writer would merge equal ones). ``layout``, a dict, receives the sample ``indices`` shown, ``fps``, ``speed``
-    (relative to real time) and the ``pace`` text of the last frame. Other parameters as
-    :func:`render_png`.
+    (a GIF writer would merge equal ones). ``layout``, a dict, receives the sample
+    ``indices`` shown, ``fps``, ``speed`` (relative to real time) and the ``pace`` text of
+    the last frame. Other parameters as :func:`render_png`.
     """
     import imageio.v2 as imageio
 
