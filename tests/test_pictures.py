@@ -132,6 +132,37 @@ def test_colour_bar_title_has_no_bars_vtk_drops(tmp_path):
     assert _bar_title("displacement") == "displacement magnitude, m"
 
 
+def test_supports_loads_and_length_scale_are_drawn():
+    from ancf2d.output.render import Markers, markers_from_scene, render_png
+
+    scene = load_scene(SMALL)
+    _, model, u = solve_scene(scene)
+    markers = markers_from_scene(scene, model)
+    assert [fix for _, fix in markers.supports] == ["clamp"]
+    np.testing.assert_allclose(markers.supports[0][0], [[0, 0], [0, 0.05]])  # the left edge
+    assert [label for *_, label in markers.forces] == ["0.0125 N", "0.0125 N"]
+    # von Mises: the reds of turbo are at the clamp, the arrows at the tip (the right side)
+    options = dict(size=(400, 200), field="von_mises", subdivide=2, scale=20.0)
+    bare = render_png(None, model, u, **options).astype(int)
+    drawn = render_png(None, model, u, markers=markers, **options).astype(int)
+
+    def red(image):  # the arrows' colour, right of the clamp, above the colour bar
+        return (np.abs(image[:150, 240:] - (192, 0, 0)).max(axis=-1) < 30).sum()
+
+    def dark(image):
+        return (image.max(axis=-1) < 50).sum()
+
+    assert red(bare) == 0 and red(drawn) > 50
+    # the hatched clamp (alone: the same framing as the bare picture)
+    clamp = render_png(None, model, u, markers=Markers(supports=markers.supports),
+                       **options).astype(int)
+    assert dark(clamp) > dark(bare) + 20
+    # the length scale: a horizontal black bar in the lower left corner, in both
+    corner = bare[110:160, :120]
+    assert (corner.max(axis=-1) < 60).sum(axis=1).max() > 40
+    assert Markers().forces == []
+
+
 # ------------------------------------------------------------------------------------------
 # subdivision
 # ------------------------------------------------------------------------------------------
