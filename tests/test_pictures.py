@@ -418,7 +418,7 @@ def test_cli_vtk_static_writes_the_equilibrium_path(tmp_path, capfd):
     status, out, err = _run(capfd, "run", ELASTICA, "--set", "analysis.load_steps=3", "--vtk",
                             tmp_path / "v", "--subdivide", 1)
     assert status == 0, err
-    assert "elastica_path.pvd (4 load steps from 0)" in out
+    assert "elastica_path.pvd (the undeformed state and 3 load steps)" in out
     entries = ET.parse(tmp_path / "v" / "elastica_path.pvd").getroot().findall(".//DataSet")
     assert [float(e.get("timestep")) for e in entries] == pytest.approx([0, 1 / 3, 2 / 3, 1])
     assert (tmp_path / "v" / "elastica.vtu").exists()

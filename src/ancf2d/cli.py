@@ -235,8 +235,8 @@ def _write_outputs(args, scene, model, state, results, path=None):
             frames = f" ({len(state.displacement)} frames)" if dynamic else ""
             lines.append(f"vtk: {written}{frames}")
             if path is not None:
-                lines.append(f"vtk: {written.parent / (name + '_path.pvd')} "
-                             f"({len(path[0])} load steps from 0)")
+                lines.append(f"vtk: {written.parent / (name + '_path.pvd')} (the undeformed "
+                             f"state and {len(path[0]) - 1} load steps)")
         if args.png or args.gif:
             from .output import render
 

@@ -369,15 +369,10 @@ def _add_markers(plotter, pv, model, markers, displacement, scale, view):
     height = view.size[1]
     world = 1.0 / view.pixels_per_metre  # metres per pixel
     points_size = _font(view.size, 10)
-    for points, _ in markers.supports:
+    for points, fix in markers.supports:
         where = _deformed_points(model, points, displacement, scale)
         if len(where) == 1:
-            side = 0.03 * height * world
-            x, y = where[0]
-            triangle = pv.PolyData(np.array([[x, y, 0.02], [x - side, y - 1.6 * side, 0.02],
-                                             [x + side, y - 1.6 * side, 0.02]]),
-                                   faces=[3, 0, 1, 2])
-            plotter.add_mesh(triangle, color=SUPPORT_COLOR, lighting=False)
+            _add_point_support(plotter, pv, where[0], fix, 0.03 * height * world)
         else:
             _add_hatched_line(plotter, pv, where, sub_centre(model), 0.02 * height * world)
     length = 0.12 * height * world
@@ -432,6 +427,23 @@ def _fitted_view(sub, point_sets, size, model, markers, displacement, scale):
                       min(bounds[2], extra[:, 1].min()), max(bounds[3], extra[:, 1].max())),
                      size)
     return view
+
+
+def _add_point_support(plotter, pv, point, fix, side):
+    """A triangle under the point (a pin, or a clamp); a roller for "x" or "y": the triangle
+    turned against the held direction, a line along the free one under its base."""
+    # the triangle points from its base towards the point along ``down`` (reversed)
+    down = np.array([1.0, 0.0]) if fix == "x" else np.array([0.0, -1.0])
+    across = np.array([-down[1], down[0]])
+    base = point + 1.6 * side * down
+    corners = [point, base - side * across, base + side * across]
+    plotter.add_mesh(pv.PolyData(np.array([(*c, 0.02) for c in corners]), faces=[3, 0, 1, 2]),
+                     color=SUPPORT_COLOR, lighting=False)
+    if fix in ("x", "y"):
+        rail = base + 0.45 * side * down
+        plotter.add_mesh(pv.Line((*(rail - 1.5 * side * across), 0.02),
+                                 (*(rail + 1.5 * side * across), 0.02)),
+                         color=SUPPORT_COLOR, line_width=2.0, lighting=False)
 
 
 def sub_centre(model):
