@@ -1,14 +1,20 @@
 """Off-screen pictures of solved states with pyvista: PNG, filmstrip PNG, GIF/MP4 animation.
 
-Every picture shows the deformed body (subdivided cells, see :class:`~.vtk.Subdivision`) in
-the x-y plane, coloured by a field with a scalar bar and its unit, the element outlines in the
-deformed state, the undeformed outline in grey, and a title.
+Every picture shows the deformed body (subdivided cells, see :class:`~.vtk.Subdivision`; by
+default as fine as the curvature and the cells' size in pixels ask,
+:func:`~.vtk.choose_subdivision`) in the x-y plane, coloured by a field with a colour bar and
+its unit (turbo from zero for magnitudes, a diverging map symmetric about zero for signed
+fields), the element outlines in the deformed state, the undeformed outline in grey, a title
+and below it a caption of what ran (:func:`caption_from_results`), a length scale in metres,
+and the supports and loads (:class:`Markers`, :func:`markers_from_scene`).
 
 * :func:`render_png`: one state.
 * :func:`render_filmstrip`: several instants of a trajectory superimposed in one picture
-  (like the paper's Figs. 5 and 7), one colour scale for all, each labelled with its time.
-* :func:`render_animation`: one frame per output sample of a trajectory, fixed view and colour
-  scale, the time written on each frame; ``.gif`` (Pillow) or ``.mp4`` (needs imageio-ffmpeg).
+  (like the paper's Figs. 5 and 7), one colour scale for all, each labelled with its time in
+  a box on its own shape, the boxes apart (:func:`place_labels`).
+* :func:`render_animation`: a trajectory in real time (:func:`animation_timing`), fixed view
+  and colour scale, the time written on each frame; ``.gif`` (Pillow) or ``.mp4`` (needs
+  imageio-ffmpeg).
 
 Rendering needs no X server: without ``DISPLAY`` (or ``WAYLAND_DISPLAY``) the VTK window is
 asked to be an EGL one (``VTK_DEFAULT_OPENGL_WINDOW=vtkEGLRenderWindow``, unless already set),
