@@ -179,6 +179,16 @@ def test_subdivision_follows_the_curvature():
     assert choose_subdivision(model, [np.zeros_like(u)]) == 4  # files: at least the default
 
 
+def test_subdivision_of_a_bent_beam(tmp_path):
+    scene = tmp_path / "beam.toml"
+    scene.write_text(BEAM_SCENE)
+    _, model, u = solve_scene(load_scene(scene))
+    turn, size = Subdivision(model, 4).turning(u)
+    assert turn.shape == size.shape == (4,) and np.all(size >= 0.125) and turn.max() > 0.1
+    k = choose_subdivision(model, [u])
+    assert k == max(4, int(np.ceil(turn.max() / 0.07)))
+
+
 # ------------------------------------------------------------------------------------------
 # filmstrip labels and animation timing
 # ------------------------------------------------------------------------------------------

@@ -249,9 +249,13 @@ class Subdivision:
         angle = self.rotation(displacement)
         relative = np.angle(np.exp(1j * (angle - angle[:, :1])))
         turn = relative.max(axis=1) - relative.min(axis=1)
-        points, _ = self.state(displacement)
-        cell = points[:, :2].reshape(angle.shape[0], -1, 2)
+        ux, uy = self._interpolate(displacement)  # the beam: its axis
+        x = self._basis.mapping.F(self._basis.quadrature[0])
+        y = x[1] if len(x) > 1 else np.zeros_like(x[0])
+        cell = np.stack([x[0] + np.asarray(ux), y + np.asarray(uy)], axis=-1)
         size = np.linalg.norm(cell.max(axis=1) - cell.min(axis=1), axis=1)
+        if self.model.is_beam:
+            size = np.hypot(size, self.model.section_height)
         return turn, size
 
     def velocity(self, velocity, displacement):
@@ -364,6 +368,10 @@ def choose_subdivision(model, displacements, pixels_per_metre=None, scale=1.0, m
     """
     probe = Subdivision(model, 4)
     turn, size = np.zeros(model.mesh.t.shape[1]), np.zeros(model.mesh.t.shape[1])
+    displacements = list(displacements)
+    if len(displacements) > 60:  # a long trajectory: 60 samples spread over it
+        displacements = [displacements[i] for i in
+                         np.unique(np.linspace(0, len(displacements) - 1, 60).round().astype(int))]
     for u in displacements:
         t, s = probe.turning(scale * np.asarray(u, float))
         turn, size = np.maximum(turn, t), np.maximum(size, s)
