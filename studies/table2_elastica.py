@@ -285,7 +285,7 @@ def plot_shapes(path, finest):
     ax.grid(True, lw=0.3)
     ax.legend(loc="lower left", fontsize=8)
     path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path)
+    fig.savefig(path, bbox_inches="tight", pad_inches=0.05)  # no empty bands (equal aspect)
     plt.close(fig)
     return offsets
 
