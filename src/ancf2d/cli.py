@@ -1,7 +1,8 @@
 """The ``ancf2d`` command line.
 
-``ancf2d run SCENE.toml [--json] [--set KEY=VALUE ...] [--output FILE]``
-``[--vtk DIR] [--png FILE] [--gif FILE] [--subdivide K] [--field NAME] [--size WxH]``
+``ancf2d run SCENE.toml [--json] [--set KEY=VALUE ...] [--unset KEY ...] [--output FILE]``
+``[--vtk DIR] [--png FILE] [--gif FILE] [--subdivide K] [--field NAME] [--scale S] [--fps N]``
+``[--size WxH]``
 
 ``ancf2d advise SCENE.toml --tol REL [--probe NAME] [--json] [--write OUT.toml] ...``
 
