@@ -196,8 +196,8 @@ def plot(results, path):
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    markers = {"2432 ny=1": "o", "2432 ny=2": "s", "2332": "^", "2412": "v", "2312": "<",
-               "1222": "D", "1222 vs elastica": "*"}
+    from ancf2d.elements import get_element
+
     styles = {"newton": "-", "relaxation": "--"}
     series = {}
     for r in results["rows"]:
@@ -212,11 +212,17 @@ def plot(results, path):
 
     fig, ax = plt.subplots(figsize=(9.5, 6))
     families = sorted({family for family, _ in series})
-    colours = {family: f"C{index}" for index, family in enumerate(families)}
+
+    def style(family):  # the registry's chart style; hollow: the family's second series
+        element = get_element(family.split()[0])
+        hollow = family.endswith(("ny=2", "vs elastica"))
+        return dict(marker=element.marker, color=element.color,
+                    markerfacecolor="none" if hollow else element.color)
+
     for (family, solver), points in sorted(series.items()):
         times, errors = zip(*points, strict=True)
         ax.loglog(times, [max(e, 1e-16) for e in errors], styles[solver],
-                  marker=markers.get(family, "x"), color=colours[family])
+                  **style(family))
     ax.set_xlabel("solver wall time (s)")
     ax.set_ylabel("relative tip displacement error |Δu|/|u|")
     ax.set_title(f"Work-precision, cantilever p = {results['p']:g}"
@@ -224,9 +230,8 @@ def plot(results, path):
     ax.grid(True, which="both", alpha=0.3)
     # two legends outside the axes, covering no curve: colour and marker = element, line = solver
     element_legend = ax.legend(
-        [Line2D([], [], color=colours[f], marker=markers.get(f, "x"), ls="none")
-         for f in families], families, title="element", fontsize=8, title_fontsize=8,
-        loc="upper left", bbox_to_anchor=(1.01, 1.0))
+        [Line2D([], [], ls="none", **style(f)) for f in families], families, title="element",
+        fontsize=8, title_fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0))
     ax.add_artist(element_legend)
     solvers = sorted({solver for _, solver in series})
     ax.legend([Line2D([], [], color="0.3", ls=styles[s]) for s in solvers], solvers,
