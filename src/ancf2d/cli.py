@@ -78,13 +78,14 @@ def _parser():
     run.add_argument("-o", "--output", metavar="FILE", help="also write the results JSON here")
     out = run.add_argument_group("pictures and files (see README, 'Output')")
     out.add_argument("--vtk", metavar="DIR",
-                     help="write the deformed state(s) for ParaView into DIR: SCENE.vtu, or "
-                          "SCENE.pvd with one .vtu per output sample (dynamic)")
+                     help="write the deformed state(s) for ParaView into DIR: SCENE.vtu "
+                          "(statics: and SCENE_path.pvd over the load steps), or SCENE.pvd "
+                          "with one .vtu per output sample (dynamic)")
     out.add_argument("--png", metavar="FILE",
                      help="picture of the deformed shape over the undeformed outline (dynamic: "
                           "several instants in one picture)")
     out.add_argument("--gif", metavar="FILE",
-                     help="animation of a dynamic run, a frame per output sample (.gif; .mp4 "
+                     help="animation of a dynamic run in real time (see --fps) (.gif; .mp4 "
                           "with imageio-ffmpeg)")
     out.add_argument("--subdivide", metavar="K", type=_subdivide, default=None,
                      help="draw each element as K x K sub-cells (beam: K along the axis); "
