@@ -669,7 +669,8 @@ def place_labels(shapes, sizes, area, gap=3.0, candidates=400):
     others_of = []
     for index in range(len(shapes)):
         rest = [p for j, p in enumerate(shapes) if j != index]
-        others_of.append(np.vstack(rest) if rest else np.zeros((0, 2)))
+        rest = np.vstack(rest) if rest else np.zeros((0, 2))
+        others_of.append(rest[::max(1, len(rest) // 4000)])  # fine meshes: a sample
     for index, (points, (w, h)) in enumerate(zip(shapes, sizes, strict=True)):
         step = max(1, len(points) // candidates)
         centres = points[::step]
