@@ -20,7 +20,7 @@ figure                                 study
 =====================================  =========================================
 
 Usage: ``python studies/run_all.py [--quick] [--out DIR] [--only NAME ...]`` (default
-``results/``). The full run takes several minutes on two cores; ``--quick`` about two (105 s,
+``results/``). The full run takes several minutes on two cores; ``--quick`` about two minutes (105 s,
 of which 42 s the advise study).
 """
 
