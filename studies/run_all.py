@@ -16,12 +16,12 @@ figure                                 study
 ``work_precision.png``                 ``work_precision.py`` (statics)
 ``work_precision_dynamics.png``        ``work_precision_dynamics.py``
 ``stability_cd.png``, ``..._cost.png`` ``stability.py``
-``advise_*.png``                       ``advise.py`` (work-precision of the advice)
+``stability_statics.png``              ``stability_statics.py``
 =====================================  =========================================
 
 Usage: ``python studies/run_all.py [--quick] [--out DIR] [--only NAME ...]`` (default
-``results/``). The full run takes several minutes on two cores; ``--quick`` about two minutes (105 s,
-of which 42 s the advise study).
+``results/``). The full run takes several minutes on two cores; ``--quick`` a few
+minutes (the advise study, which draws no figure, about 40 s of them).
 """
 
 import argparse
@@ -33,7 +33,8 @@ from pathlib import Path
 
 HERE = Path(__file__).resolve().parent
 STUDIES = ("table1_small_cantilever", "table2_elastica", "locking", "work_precision",
-           "pendulum", "ellipsograph", "stability", "work_precision_dynamics", "advise")
+           "pendulum", "ellipsograph", "stability", "work_precision_dynamics",
+           "stability_statics", "advise")
 
 
 def load_study(name):

@@ -97,6 +97,15 @@ def test_caption_of_a_dynamic_run():
                                               "t = 0 ... 1 s")
 
 
+def test_caption_of_buckling_and_of_a_path():
+    base = {"element": "1222", "dofs": 20, "mesh": {"cells": 4}, "stats": {}}
+    buckling = dict(base, analysis="buckling", buckling={"load_factors": [2.4674, 22.2]})
+    assert caption_from_results(buckling).endswith(
+        "linear buckling, mode 1, critical load factor 2.4674 (shape scaled to 1/10 of the body)")
+    static = dict(base, analysis="static", path={"load_factor": [0.5, 0.75]})
+    assert caption_from_results(static).endswith("static, load factor 0.75")
+
+
 def _bar_colours(image):
     """Colours at the left end, the middle and the right end of the horizontal colour bar."""
     height, width = image.shape[:2]
@@ -303,20 +312,16 @@ def test_vtk_tensors_and_cell_data(tmp_path):
 
 
 def test_vtk_static_path_over_the_load_steps(tmp_path):
-    from ancf2d.solvers.static import StaticProblem
+    from ancf2d.cli import _equilibrium_path
 
-    scene = load_scene(ELASTICA, ["analysis.load_steps=4"])
-    solver = problem_from_scene(scene).solver
-    problem = StaticProblem(solver.model, solver.elimination, solver.external_force,
-                            load_steps=4, keep_path=True)
-    u = problem.solve()
-    model = problem.model
-    loads = [load for load, _ in problem.path]
+    problem = problem_from_scene(load_scene(ELASTICA, ["analysis.load_steps=4"]))
+    result = problem.solve()
+    model, u = result.model, result.displacement
+    loads, states = _equilibrium_path(problem)
     assert loads == pytest.approx([0.0, 0.25, 0.5, 0.75, 1.0])
-    np.testing.assert_array_equal(problem.path[-1][1], u)
-    assert solver.path == []  # not kept unless asked
-    write_vtk(tmp_path / "v", model, u, name="e", subdivide=2,
-              path=([p[0] for p in problem.path], [p[1] for p in problem.path]))
+    assert not np.any(states[0])
+    np.testing.assert_allclose(states[-1], u, rtol=0, atol=1e-15)
+    write_vtk(tmp_path / "v", model, u, name="e", subdivide=2, path=(loads, states))
     import xml.etree.ElementTree as ET
 
     entries = ET.parse(tmp_path / "v" / "e_path.pvd").getroot().findall(".//DataSet")
@@ -428,7 +433,7 @@ def test_cli_vtk_static_writes_the_equilibrium_path(tmp_path, capfd):
     status, out, err = _run(capfd, "run", ELASTICA, "--set", "analysis.load_steps=3", "--vtk",
                             tmp_path / "v", "--subdivide", 1)
     assert status == 0, err
-    assert "elastica_path.pvd (the undeformed state and 3 load steps)" in out
+    assert "elastica_path.pvd (the undeformed state and 3 converged steps)" in out
     entries = ET.parse(tmp_path / "v" / "elastica_path.pvd").getroot().findall(".//DataSet")
     assert [float(e.get("timestep")) for e in entries] == pytest.approx([0, 1 / 3, 2 / 3, 1])
     assert (tmp_path / "v" / "elastica.vtu").exists()

@@ -131,6 +131,12 @@ def _summary(results):
             ux, uy = probe["displacement"][-1]
             lines.append(f"{name:<12} {probe['t'][-1]:8.4g} {ux:14.8g} {uy:14.8g}")
         return "\n".join(lines)
+    if results["analysis"] == "buckling":
+        lines.append(head + f"{stats['modes']} critical load factors, "
+                     f"{stats['wall_time_s']:.3f} s")
+        for index, factor in enumerate(results["buckling"]["load_factors"], 1):
+            lines.append(f"mode {index}: critical load factor {factor:.10g}")
+        return "\n".join(lines)
     if results["analysis"] == "relaxation":
         lines.append(head + f"{stats['pseudo_time_steps']} pseudo-time steps, period "
                      f"{stats['period_s']:.4g} s, {stats['wall_time_s']:.3f} s")
@@ -138,6 +144,11 @@ def _summary(results):
         lines.append(head + f"{stats['load_steps']} load steps, {stats['newton_iterations']} "
                      f"Newton iterations, {stats['cutbacks']} cut-backs, "
                      f"{stats['wall_time_s']:.3f} s")
+        if stats.get("arc_length_steps"):
+            lines.append(f"{stats['control']}: {stats['arc_length_steps']} arc-length steps")
+        if stats.get("stable") is False:
+            lines.append(f"unstable: the tangent has {stats['negative_eigenvalues']} negative "
+                         "eigenvalue(s) at this equilibrium")
     if results["probes"]:
         lines.append(f"{'probe':<12} {'x':>12} {'y':>12} {'ux':>14} {'uy':>14}")
         for name, probe in results["probes"].items():
@@ -164,13 +175,8 @@ def _run(args):
         bar = ProgressBar(scene.analysis.t_end, label="t", enabled=None if not args.json else False)
     try:
         problem = problem_from_scene(scene, progress=bar)
-        path = None
-        if args.vtk and scene.analysis.type == "static":  # the equilibrium path for ParaView
-            problem.solver.keep_path = True
         result = problem.solve()
-        if getattr(problem.solver, "keep_path", False):
-            path = ([load for load, _ in problem.solver.path],
-                    [u for _, u in problem.solver.path])
+        path = _equilibrium_path(problem) if args.vtk else None
     finally:
         if bar is not None:
             bar.close()
@@ -178,7 +184,11 @@ def _run(args):
     state = result.trajectory if result.is_transient else result.displacement
     if args.output:
         write_json_atomic(args.output, results)
-    written = _write_outputs(args, scene, model, state, results, path) if wants_output else []
+    frames = result.mode_frames()  # buckling: every mode into --vtk
+    if frames is not None and len(frames.t) == 1:
+        frames = None
+    written = (_write_outputs(args, scene, model, state, results, path, frames)
+               if wants_output else [])
     if args.json:
         json.dump(results, sys.stdout, indent=2)
         sys.stdout.write("\n")
@@ -186,6 +196,20 @@ def _run(args):
         print(_summary(results))
         for line in written:
             print(line)
+
+
+def _equilibrium_path(problem):
+    """Statics: (load factors, displacements u) from the undeformed state through every
+    converged step of the solver's path; None for other analyses."""
+    import numpy as np
+
+    points = getattr(problem.solver, "path", None) if problem.analysis == "static" else None
+    if not points:
+        return None
+    expand = problem.elimination.expand
+    loads = [0.0] + [point.load_factor for point in points]
+    states = [np.zeros(problem.model.n)] + [expand(point.z) for point in points]
+    return loads, states
 
 
 def _check_output_args(args, scene):
@@ -216,10 +240,13 @@ def _check_output_args(args, scene):
                 raise InputError(f"{flag}: {purpose} need {module} (pip install {module})")
 
 
-def _write_outputs(args, scene, model, state, results, path=None):
+def _write_outputs(args, scene, model, state, results, path=None, frames=None):
     """Write --vtk, --png, --gif; returns one line per file for the summary.
 
-    The pictures' caption says what ran, from ``results`` (the results JSON)."""
+    The pictures' caption says what ran, from ``results`` (the results JSON). ``path``
+    (statics: load factors and displacements of the equilibrium path) also goes to --vtk as
+    ``NAME_path.pvd``; ``frames`` (buckling with several modes) goes to --vtk instead of
+    ``state``, one frame per mode."""
     from pathlib import Path
 
     from .errors import InputError
@@ -232,13 +259,18 @@ def _write_outputs(args, scene, model, state, results, path=None):
         if args.vtk:
             from .output.vtk import write_vtk
 
-            written = write_vtk(args.vtk, model, state, name=name, subdivide=args.subdivide,
-                                path=path)
-            frames = f" ({len(state.displacement)} frames)" if dynamic else ""
-            lines.append(f"vtk: {written}{frames}")
+            if frames is not None:
+                written = write_vtk(args.vtk, model, frames, name=name,
+                                    subdivide=args.subdivide)
+                lines.append(f"vtk: {written} ({len(frames.t)} modes)")
+            else:
+                written = write_vtk(args.vtk, model, state, name=name,
+                                    subdivide=args.subdivide, path=path)
+                count = f" ({len(state.displacement)} frames)" if dynamic else ""
+                lines.append(f"vtk: {written}{count}")
             if path is not None:
                 lines.append(f"vtk: {written.parent / (name + '_path.pvd')} (the undeformed "
-                             f"state and {len(path[0]) - 1} load steps)")
+                             f"state and {len(path[0]) - 1} converged steps)")
         if args.png or args.gif:
             from .output import render
 

@@ -31,6 +31,10 @@ The format (SI units)::
     load_steps = 10                     # int >= 1, default 10
     tolerance = 1e-10                   # 0 < tolerance < 1, default 1e-10
     max_iterations = 25                 # int >= 1, default 25
+    control = "load"                    # "load" | "arc-length" | "auto", default "load"
+    line_search = false                 # bool, default false
+    max_arc_steps = 500                 # int >= 1, default 500
+    # or type = "buckling", modes = 1   # int >= 1: lowest critical load factors
     [probes]                            # optional: name (an identifier) -> [x, y]
     tip = [0.5, 0.025]
 
@@ -41,6 +45,7 @@ Type rules
 * Integers (``nx``, ``ny``, ``n``, ``load_steps``, ``max_iterations``) must be TOML integers:
   booleans and floats are rejected, *including integral floats such as* ``4.0``.
 * Floats accept integers and are normalised to ``float``.
+* Booleans (``line_search``) must be TOML ``true`` or ``false``.
 * 2-vectors are arrays of exactly two numbers, normalised to a tuple of two floats.
 * Every number must be finite: ``nan`` and ``inf`` are rejected.
 * The element code may be the string ``"2432"`` or the integer ``2432`` (what ``--set
@@ -187,7 +192,8 @@ class Scene:
         ``(float, float)``.
     analysis : Section
         ``type`` (``"static"``) and that type's keys; static: ``load_steps``, ``tolerance``,
-        ``max_iterations``.
+        ``max_iterations``, ``control``, ``line_search``, ``max_arc_steps``; buckling:
+        ``modes``.
     probes : Section
         Probe name -> (x, y); empty if the scene has none.
     raw : dict
@@ -353,6 +359,12 @@ def _convert_vec2(value: Any, ctx: _Context) -> tuple[tuple[float, float], list[
     return (x, y), [x, y]
 
 
+def _convert_bool(value: Any, ctx: _Context) -> tuple[bool, bool]:
+    if not isinstance(value, bool):
+        raise _Invalid("must be true or false")
+    return value, value
+
+
 def _convert_file(value: Any, ctx: _Context) -> tuple[Path, str]:
     if not isinstance(value, str) or not value:
         raise _Invalid("must be a file name (a string)")
@@ -366,6 +378,7 @@ def _convert_file(value: Any, ctx: _Context) -> tuple[Path, str]:
 
 
 INT = Type("int", _convert_int)
+BOOL = Type("bool", _convert_bool)
 FLOAT = Type("float", _convert_float)
 STR = Type("str", _convert_str)  # non-empty
 TEXT = Type("text", _convert_text)  # any string, "" included
@@ -799,8 +812,29 @@ ANALYSIS_TYPES: dict[str, Table] = {
             "max_iterations": Key(
                 INT, default=25, range=_AT_LEAST_ONE, doc="Newton iterations allowed per load step"
             ),
+            "control": Key(
+                STR,
+                default="load",
+                choices=("load", "arc-length", "auto"),
+                doc="load steps, arc-length continuation, or load steps switching to "
+                "arc-length where a load step fails",
+            ),
+            "line_search": Key(
+                BOOL, default=False, doc="energy line search on the Newton correction"
+            ),
+            "max_arc_steps": Key(
+                INT, default=500, range=_AT_LEAST_ONE, doc="arc-length steps allowed"
+            ),
         },
         doc="quasi-static, load-incremented Newton solution",
+    ),
+    "buckling": Table(
+        {
+            "modes": Key(
+                INT, default=1, range=_AT_LEAST_ONE, doc="number of critical load factors"
+            ),
+        },
+        doc="linear buckling: critical load factors of the loads and their mode shapes",
     ),
     "relaxation": Table(
         {

@@ -494,11 +494,16 @@ def caption_from_results(results, scale=1.0, time=None):
         times = time if time is not None else _result_times(results)
         span = f"t = {min(times):.4g} ... {max(times):.4g} s" if len(times) else ""
         text = head + f"dynamic ({results.get('integrator', '?')}), {span}"
+    elif analysis == "buckling":
+        factors = results.get("buckling", {}).get("load_factors") or []
+        critical = f", critical load factor {factors[0]:.6g}" if factors else ""
+        text = head + f"linear buckling, mode 1{critical} (shape scaled to 1/10 of the body)"
     elif analysis == "relaxation":
         text = head + (f"dynamic relaxation, {results['stats'].get('pseudo_time_steps', '?')} "
                        "pseudo-time steps, full load")
     else:
-        text = head + f"static, load factor {results.get('load_factor', 1.0):.4g}"
+        path = (results.get("path") or {}).get("load_factor") or [1.0]
+        text = head + f"static, load factor {path[-1]:.4g}"
     if scale != 1.0:
         text += f"; displacements x {scale:g}"
     return text

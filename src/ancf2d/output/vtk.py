@@ -482,7 +482,8 @@ def write_vtk(directory, model, state, name="state", subdivide=4, path=None):
     path : (sequence of float, sequence of ndarray), optional
         The equilibrium path of a static solve, (load factors, displacements u) of the
         converged load steps: also ``NAME_path.pvd`` listing ``NAME_path_0000.vtu`` ... with
-        the load factor as the time (ParaView's time slider walks the path).
+        the load factor as the time (ParaView's time slider walks the path), or the step
+        number where the load factor is not increasing (arc-length past a limit point).
 
     Returns
     -------
@@ -506,5 +507,10 @@ def write_vtk(directory, model, state, name="state", subdivide=4, path=None):
             write_vtu(temporary / f"{name}.vtu", model, state, subdivision=sub)
             main = f"{name}.vtu"
         if path is not None:
-            _series(temporary, model, sub, f"{name}_path", list(path[0]), list(path[1]))
+            loads = [float(v) for v in path[0]]
+            # ParaView orders a series by time: the step number where the load factor turns
+            # back (arc-length past a limit point)
+            increasing = all(b > a for a, b in zip(loads, loads[1:], strict=False))
+            times = loads if increasing else list(range(len(loads)))
+            _series(temporary, model, sub, f"{name}_path", times, list(path[1]))
     return directory / main
