@@ -446,3 +446,18 @@ def test_cli_unset(tmp_path, capfd):
     assert not json.loads(out_json.read_text()).get("title")
     status, _, err = _run(capfd, "run", SMALL, "--unset", "mesh")
     assert status == 2 and "mesh" in err
+
+
+def test_progress_notes_and_count_bar_fit_40_columns(monkeypatch):
+    from ancf2d.progress import CountBar
+
+    stream = _Stream()
+    bar = ProgressBar(1.0, label="load factor", stream=stream, columns=40, interval=10.0)
+    bar(0.5, note="7 Newton iterations; cut back twice", force=True)
+    assert len(stream.text.lstrip("\r")) <= 39 and "50%" in stream.text
+    monkeypatch.setenv("COLUMNS", "40")
+    stream = _Stream()
+    count = CountBar(120, label="sweep elastica cases", stream=stream)
+    for done in (1, 60, 120):
+        count(done, failed=3)
+    assert all(len(line) <= 39 for line in stream.text.split("\r")[1:]), stream.text

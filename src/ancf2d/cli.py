@@ -6,6 +6,10 @@
 
 ``ancf2d advise SCENE.toml --tol REL [--probe NAME] [--json] [--write OUT.toml] ...``
 
+``ancf2d warmup``: compile the solver loops ahead of the first run (see :mod:`ancf2d.warmup`).
+``ancf2d sweep SCENE.toml --vary KEY=V1,V2,... [--zip] [--out DIR] [--json] [--workers N]``
+``[--scheduler ADDRESS] [--dashboard]`` (see :mod:`ancf2d.sweeps`)
+
 Exit status: 0 success; 2 bad input (one line ``error: ...`` on stderr naming the key, value or
 file); 3 the solver failed (the message says what was last converged). Heavy modules are
 imported only when a command needs them, so that ``ancf2d --help`` starts at once.
@@ -108,6 +112,17 @@ def _parser():
         "advise", help="find the cheapest model that meets an accuracy target",
         description="Refine every element family that fits the scene, estimate each level's "
                     "error from the sequence, and report the cheapest trusted model."))
+    commands.add_parser(
+        "warmup", help="compile the solver ahead of the first run",
+        description="Compile (or load from numba's cache) every compiled solver loop by "
+                    "solving tiny scenes: the first run after installing then starts at once.")
+    from .sweeps import add_arguments as add_sweep_arguments
+
+    add_sweep_arguments(commands.add_parser(
+        "sweep", help="solve many variants of a scene on dask (a local or existing cluster)",
+        description="Run every combination of the varied scene keys as a case on "
+                    "dask.distributed; --out keeps each case's results and the table, and a "
+                    "rerun runs only the missing cases."))
     commands.add_parser("elements", help="list the element families",
                         description="List the element families by dncm code: cells and "
                                     "nodal coordinates.")
@@ -170,16 +185,17 @@ def _run(args):
     wants_output = bool(args.vtk or args.png or args.gif)
     if wants_output:
         _check_output_args(args, scene)
-    bar = None
-    if scene.analysis.type == "dynamic":
-        bar = ProgressBar(scene.analysis.t_end, label="t", enabled=None if not args.json else False)
+    analysis = scene.analysis.type
+    total, label = {"dynamic": (getattr(scene.analysis, "t_end", 0.0), "t"),
+                    "static": (1.0, "load factor"),
+                    "relaxation": (1.0, "relaxation")}.get(analysis, (0.0, ""))
+    bar = ProgressBar(total, label=label, enabled=None if not args.json else False)
     try:
         problem = problem_from_scene(scene, progress=bar)
         result = problem.solve()
         path = _equilibrium_path(problem) if args.vtk else None
     finally:
-        if bar is not None:
-            bar.close()
+        bar.close()
     results, model = result.to_json(), result.model
     state = result.trajectory if result.is_transient else result.displacement
     if args.output:
@@ -302,6 +318,13 @@ def _elements():
         print(f"{code}  {family.cell:<5} {family.description}")
 
 
+def _warmup():
+    from .warmup import warmup
+
+    for analysis, integrator, seconds in warmup():
+        print(f"{analysis + (' ' + integrator if integrator else ''):<30} {seconds:8.2f} s")
+
+
 def main(argv=None):
     """Entry point of the console script; returns the exit status."""
     parser = _parser()
@@ -311,13 +334,23 @@ def main(argv=None):
             f"unrecognized arguments: {' '.join(extra)}")
     from .errors import InputError, SolverError
 
+    if args.command in ("run", "advise", "warmup"):
+        from ._jit import announce_compilation
+
+        announce_compilation()  # one line on stderr, only when something must be compiled
     try:
         if args.command == "run":
             _run(args)
+        elif args.command == "warmup":
+            _warmup()
         elif args.command == "advise":
             from .advise import run_advise
 
             return run_advise(args)
+        elif args.command == "sweep":
+            from .sweeps import run_sweep
+
+            return run_sweep(args)
         elif args.command == "elements":
             _elements()
     except InputError as error:

@@ -116,7 +116,7 @@ def _static(model, elimination, loads, analysis, progress):
     return StaticProblem(model, elimination, loads[0], load_steps=analysis.load_steps,
                          tolerance=analysis.tolerance, max_iterations=analysis.max_iterations,
                          control=analysis.control, line_search=analysis.line_search,
-                         max_arc_steps=analysis.max_arc_steps)
+                         max_arc_steps=analysis.max_arc_steps, progress=progress)
 
 
 def _buckling(model, elimination, loads, analysis, progress):
@@ -131,7 +131,7 @@ def _relaxation(model, elimination, loads, analysis, progress):
     return RelaxationProblem(model, elimination, loads[0], tolerance=analysis.tolerance,
                              period=analysis.period, period_method=analysis.period_method,
                              max_steps=analysis.max_steps,
-                             steps_per_period=analysis.steps_per_period)
+                             steps_per_period=analysis.steps_per_period, progress=progress)
 
 
 def _dynamic(model, elimination, loads, analysis, progress):
@@ -248,7 +248,10 @@ def problem_from_scene(scene, progress=None) -> Problem:
     scene : ancf2d.scene.Scene
         From :func:`ancf2d.load_scene` or :meth:`ancf2d.Scene.from_dict`.
     progress : callable, optional
-        Transient runs call ``progress(t)`` with the simulated time (s) as they go.
+        Transient runs call ``progress(t)`` with the simulated time (s) as they go; statics
+        ``progress(load_factor, note, force=True)`` at each load step, relaxation
+        ``progress(fraction, note, force=True)`` with the fraction of the residual's decades
+        from its start to the tolerance (:class:`ancf2d.progress.ProgressBar` takes both).
 
     Raises
     ------
@@ -266,5 +269,8 @@ def problem_from_scene(scene, progress=None) -> Problem:
     loads = build_loads(model, scene)
     probes = build_probes(model, scene)
     solver = build(model, elimination, loads, scene.analysis, progress)
+    prepare = getattr(solver, "prepare", None)
+    if prepare is not None:
+        prepare()  # loads (or, on a first run, compiles) the solver's code: set-up time
     return Problem(scene, model, constraints, elimination, loads, probes, solver,
                    time.perf_counter() - start)

@@ -38,8 +38,8 @@ retried shorter. After every converged step the tangent is factorised at the con
 """
 
 import numpy as np
-from numba import njit
 
+from .._jit import njit
 from ..errors import SolverError
 from ..kernel import element_loop
 from ..linalg import factorize_storage, solve_storage
@@ -63,8 +63,8 @@ def factorize_tangent(kernel, reduction, linear, z):
         displacement[i] = s
     tangent[:] = 0.0
     force[:] = 0.0
-    element_loop(d, w, elements, displacement, law, parameters, True, force, np.zeros(1),
-                 scatter, tangent)
+    element_loop(d, w, elements, displacement, law, parameters, bool(True),  # noqa: UP018
+                 force, np.zeros(1), scatter, tangent)
     for i in range(storage.shape[0]):
         s = 0.0
         for p in range(op_indptr[i], op_indptr[i + 1]):
