@@ -404,7 +404,7 @@ def test_progress_bar_fits_40_columns_and_has_an_eta():
     assert len(updates) == 4
     assert all(len(line) <= 39 for line in updates), updates
     assert "ETA 10 s" in updates[2]  # half way after 10 s
-    assert "[" in updates[1] and "100%" in updates[3]
+    assert "[" in updates[1] and "100.0%" in updates[3]
     wide = ProgressBar(12.5, label="t", stream=_Stream(), columns=200)
     assert len(wide.line(5.0, 1.0, 200)) < 80
 
@@ -454,7 +454,7 @@ def test_progress_notes_and_count_bar_fit_40_columns(monkeypatch):
     stream = _Stream()
     bar = ProgressBar(1.0, label="load factor", stream=stream, columns=40, interval=10.0)
     bar(0.5, note="7 Newton iterations; cut back twice", force=True)
-    assert len(stream.text.lstrip("\r")) <= 39 and "50%" in stream.text
+    assert len(stream.text.lstrip("\r")) <= 39 and "50.0%" in stream.text
     monkeypatch.setenv("COLUMNS", "40")
     stream = _Stream()
     count = CountBar(120, label="sweep elastica cases", stream=stream)

@@ -83,9 +83,9 @@ class ProgressBar:
             eta = f"ETA {_duration(elapsed * (1.0 - fraction) / fraction)}"
         else:
             eta = "ETA ?"
-        tail = f" {100 * fraction:3.0f}% {value:.4g}/{self.total:.4g} {eta}"
+        tail = f" {100 * fraction:5.1f}% {value:.4g}/{self.total:.4g} {eta}"
         head = f"{self.label} " if self.label else ""
-        bar_width = min(self.width, room - len(head) - len(tail) - 2)
+        bar_width = min(self.width, room - len(head) - len(tail) - len(extra) - 2)
         if bar_width >= 5:
             filled = int(round(fraction * bar_width))
             bar = "[" + "#" * filled + "-" * (bar_width - filled) + "]"
