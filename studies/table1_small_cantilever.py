@@ -204,6 +204,10 @@ def markdown(results):
         f"{c['observed_order']:.2f} {c['richardson']:.8f} m, corner fit (h^1.517, h²) "
         f"{c['corner_fit']:.8f} m).",
         "",
+        "Δ = (reference − δ_V) / reference, in %: the paper's convention (its Δ_T of Table 1, "
+        "-0.049 % for n = 1); positive when ancf2d's deflection is below the reference "
+        "(stiffer).",
+        "",
         "| element | n | DOF | δ_V ancf2d | Δ Timoshenko % | Δ plane stress % | "
         "Δ converged % | paper | Δ paper % |",
         "|---|---|---|---|---|---|---|---|---|",

@@ -1,7 +1,8 @@
 """The ``ancf2d`` command line.
 
-``ancf2d run SCENE.toml [--json] [--set KEY=VALUE ...] [--output FILE]``
-``[--vtk DIR] [--png FILE] [--gif FILE] [--subdivide K] [--field NAME] [--size WxH]``
+``ancf2d run SCENE.toml [--json] [--set KEY=VALUE ...] [--unset KEY ...] [--output FILE]``
+``[--vtk DIR] [--png FILE] [--gif FILE] [--subdivide K] [--field NAME] [--scale S] [--fps N]``
+``[--size WxH]``
 
 ``ancf2d advise SCENE.toml --tol REL [--probe NAME] [--json] [--write OUT.toml] ...``
 
@@ -24,7 +25,8 @@ EXIT_SOLVER = 3
 
 class _Parser(argparse.ArgumentParser):
     def error(self, message):
-        self.exit(EXIT_INPUT, f"error: {message} (see 'ancf2d --help')\n")
+        # a subcommand's parser points to its own help (``ancf2d run --help``)
+        self.exit(EXIT_INPUT, f"error: {message} (see '{self.prog} --help')\n")
 
 
 #: Colour fields of --png/--gif (kept here so that --help needs no pyvista).
@@ -39,6 +41,24 @@ def _subdivide(text):
     if not 1 <= value <= 64:
         raise argparse.ArgumentTypeError(f"{value} is out of range 1 ... 64")
     return value
+
+
+def _positive(text, upper, what):
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+    if not 0.0 < value <= upper:
+        raise argparse.ArgumentTypeError(f"{text} is out of range: {what}")
+    return value
+
+
+def _scale(text):
+    return _positive(text, 1e9, "a magnification > 0")
+
+
+def _fps(text):
+    return _positive(text, 50.0, "frames per second in (0, 50] (GIF players show no more)")
 
 
 def _parser():
@@ -56,23 +76,34 @@ def _parser():
     run.add_argument("--json", action="store_true", help="print only the results JSON")
     run.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                      help="override a scene key, e.g. mesh.rectangle.nx=8 (repeatable)")
+    run.add_argument("--unset", action="append", default=[], metavar="KEY",
+                     help="remove a scene key before the overrides, e.g. analysis.load_steps "
+                          "(repeatable)")
     run.add_argument("-o", "--output", metavar="FILE", help="also write the results JSON here")
     out = run.add_argument_group("pictures and files (see README, 'Output')")
     out.add_argument("--vtk", metavar="DIR",
-                     help="write the deformed state(s) for ParaView into DIR: SCENE.vtu, or "
-                          "SCENE.pvd with one .vtu per output sample (dynamic)")
+                     help="write the deformed state(s) for ParaView into DIR: SCENE.vtu "
+                          "(statics: and SCENE_path.pvd over the load steps), or SCENE.pvd "
+                          "with one .vtu per output sample (dynamic)")
     out.add_argument("--png", metavar="FILE",
                      help="picture of the deformed shape over the undeformed outline (dynamic: "
                           "several instants in one picture)")
     out.add_argument("--gif", metavar="FILE",
-                     help="animation of a dynamic run, a frame per output sample (.gif; .mp4 "
+                     help="animation of a dynamic run in real time (see --fps) (.gif; .mp4 "
                           "with imageio-ffmpeg)")
-    out.add_argument("--subdivide", metavar="K", type=_subdivide, default=4,
+    out.add_argument("--subdivide", metavar="K", type=_subdivide, default=None,
                      help="draw each element as K x K sub-cells (beam: K along the axis); "
-                          "default 4")
+                          "default: from the curvature (pictures: and the cells' size in "
+                          "pixels)")
     out.add_argument("--field", default="von_mises", choices=_COLOR_FIELDS,
                      help="colour of --png/--gif (default von_mises: von Mises of the Cauchy "
                           "stress, Pa)")
+    out.add_argument("--scale", metavar="S", type=_scale, default=1.0,
+                     help="magnify the displacements of --png/--gif by S (stated in the "
+                          "caption); default 1, true scale")
+    out.add_argument("--fps", metavar="N", type=_fps, default=None,
+                     help="frames per second of --gif (every output sample shown); default: "
+                          "real time, at most 50 frames/s (samples skipped where needed)")
     out.add_argument("--size", "--png-size", dest="size", metavar="WxH", default=None,
                      help="pixels of --png (default 1200x600) and --gif (default 800x400)")
     from .advise import add_arguments as add_advise_arguments
@@ -95,6 +126,7 @@ def _parser():
     commands.add_parser("elements", help="list the element families",
                         description="List the element families by dncm code: cells and "
                                     "nodal coordinates.")
+    parser.commands = commands.choices  # name -> its parser, for errors in its own words
     return parser
 
 
@@ -142,12 +174,12 @@ def _summary(results):
 
 
 def _run(args):
+    from .problem import problem_from_scene
     from .progress import ProgressBar
-    from .result import solve
     from .results import write_json_atomic
     from .scene import load_scene
 
-    scene = load_scene(args.scene, args.set)
+    scene = load_scene(args.scene, args.set, unset=args.unset)
     for note in scene.notes:
         print(f"note: {note}", file=sys.stderr)
     wants_output = bool(args.vtk or args.png or args.gif)
@@ -159,7 +191,9 @@ def _run(args):
                     "relaxation": (1.0, "relaxation")}.get(analysis, (0.0, ""))
     bar = ProgressBar(total, label=label, enabled=None if not args.json else False)
     try:
-        result = solve(scene, progress=bar)
+        problem = problem_from_scene(scene, progress=bar)
+        result = problem.solve()
+        path = _equilibrium_path(problem) if args.vtk else None
     finally:
         bar.close()
     results, model = result.to_json(), result.model
@@ -169,7 +203,8 @@ def _run(args):
     frames = result.mode_frames()  # buckling: every mode into --vtk
     if frames is not None and len(frames.t) == 1:
         frames = None
-    written = _write_outputs(args, scene, model, state, frames) if wants_output else []
+    written = (_write_outputs(args, scene, model, state, results, path, frames)
+               if wants_output else [])
     if args.json:
         json.dump(results, sys.stdout, indent=2)
         sys.stdout.write("\n")
@@ -177,6 +212,20 @@ def _run(args):
         print(_summary(results))
         for line in written:
             print(line)
+
+
+def _equilibrium_path(problem):
+    """Statics: (load factors, displacements u) from the undeformed state through every
+    converged step of the solver's path; None for other analyses."""
+    import numpy as np
+
+    points = getattr(problem.solver, "path", None) if problem.analysis == "static" else None
+    if not points:
+        return None
+    expand = problem.elimination.expand
+    loads = [0.0] + [point.load_factor for point in points]
+    states = [np.zeros(problem.model.n)] + [expand(point.z) for point in points]
+    return loads, states
 
 
 def _check_output_args(args, scene):
@@ -207,9 +256,13 @@ def _check_output_args(args, scene):
                 raise InputError(f"{flag}: {purpose} need {module} (pip install {module})")
 
 
-def _write_outputs(args, scene, model, state, frames=None):
-    """Write --vtk, --png, --gif; returns one line per file for the summary. ``frames``
-    (buckling with several modes) goes to --vtk instead of ``state``, one frame per mode."""
+def _write_outputs(args, scene, model, state, results, path=None, frames=None):
+    """Write --vtk, --png, --gif; returns one line per file for the summary.
+
+    The pictures' caption says what ran, from ``results`` (the results JSON). ``path``
+    (statics: load factors and displacements of the equilibrium path) also goes to --vtk as
+    ``NAME_path.pvd``; ``frames`` (buckling with several modes) goes to --vtk instead of
+    ``state``, one frame per mode."""
     from pathlib import Path
 
     from .errors import InputError
@@ -223,16 +276,24 @@ def _write_outputs(args, scene, model, state, frames=None):
             from .output.vtk import write_vtk
 
             if frames is not None:
-                path = write_vtk(args.vtk, model, frames, name=name, subdivide=args.subdivide)
-                lines.append(f"vtk: {path} ({len(frames.t)} modes)")
+                written = write_vtk(args.vtk, model, frames, name=name,
+                                    subdivide=args.subdivide)
+                lines.append(f"vtk: {written} ({len(frames.t)} modes)")
             else:
-                path = write_vtk(args.vtk, model, state, name=name, subdivide=args.subdivide)
+                written = write_vtk(args.vtk, model, state, name=name,
+                                    subdivide=args.subdivide, path=path)
                 count = f" ({len(state.displacement)} frames)" if dynamic else ""
-                lines.append(f"vtk: {path}{count}")
+                lines.append(f"vtk: {written}{count}")
+            if path is not None:
+                lines.append(f"vtk: {written.parent / (name + '_path.pvd')} (the undeformed "
+                             f"state and {len(path[0]) - 1} converged steps)")
         if args.png or args.gif:
             from .output import render
 
-            options = dict(field=args.field, title=title, subdivide=args.subdivide)
+            caption = render.caption_from_results(results, scale=args.scale)
+            options = dict(field=args.field, title=title, subdivide=args.subdivide,
+                           scale=args.scale, caption=caption,
+                           markers=render.markers_from_scene(scene, model))
             if args.png:
                 size = args.size or render.DEFAULT_SIZE
                 if dynamic:
@@ -242,7 +303,8 @@ def _write_outputs(args, scene, model, state, frames=None):
                 lines.append(f"png: {args.png}")
             if args.gif:
                 size = args.size or render.DEFAULT_ANIMATION_SIZE
-                count = render.render_animation(args.gif, model, state, size=size, **options)
+                count = render.render_animation(args.gif, model, state, size=size,
+                                                fps=args.fps, **options)
                 lines.append(f"animation: {args.gif} ({count} frames)")
     except OSError as error:
         raise InputError(f"cannot write output: {error}") from None
@@ -265,7 +327,11 @@ def _warmup():
 
 def main(argv=None):
     """Entry point of the console script; returns the exit status."""
-    args = _parser().parse_args(argv)
+    parser = _parser()
+    args, extra = parser.parse_known_args(argv)
+    if extra:  # argparse reports them from the top parser; point to the subcommand's help
+        parser.commands.get(args.command, parser).error(
+            f"unrecognized arguments: {' '.join(extra)}")
     from .errors import InputError, SolverError
 
     if args.command in ("run", "advise", "warmup"):
