@@ -18,6 +18,7 @@ import threading
 import time
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from ancf2d import sweeps
@@ -129,6 +130,33 @@ def test_python_sweep_returns_table_and_results(tmp_path, client, reference_runs
     _check_against(rows, _case_files(tmp_path), reference_runs["fast"])
     assert [_without_times(r) for r in results] == \
         [_without_times(r) for r in reference_runs["fast"]]
+
+
+def test_python_sweep_can_return_result_objects(tmp_path, client, reference_runs):
+    from ancf2d import Result
+
+    vary = dict(sweeps.parse_vary(text) for text in FAST[1::2])
+    _, first = sweeps.sweep(SMALL, vary, client=client, out=tmp_path)  # fills out
+    _, objects = sweeps.sweep(SMALL, vary, client=client, out=tmp_path, results="objects")
+    assert all(isinstance(r, Result) for r in objects)
+    assert [_without_times(r.to_json()) for r in objects] == \
+        [_without_times(r) for r in reference_runs["fast"]]
+    tip = objects[0].probes["tip"]
+    np.testing.assert_array_equal(objects[0].field(tip.reference).displacement[0],
+                                  tip.displacement)
+    with pytest.raises(ValueError, match="results"):
+        sweeps.sweep(SMALL, vary, client=client, results="frames")
+
+
+def test_the_table_is_a_dataframe_with_pandas_and_rows_without(monkeypatch):
+    pandas = pytest.importorskip("pandas")
+    rows = [{"case": 0, "status": "ok", "tip.uy": -0.004987428022583396},
+            {"case": 1, "status": "solver-failure", "tip.uy": None}]
+    frame = sweeps._as_table(rows)
+    assert isinstance(frame, pandas.DataFrame) and list(frame["case"]) == [0, 1]
+    assert frame.to_dict("records")[0] == rows[0]
+    monkeypatch.setitem(sys.modules, "pandas", None)  # as if it were not installed
+    assert sweeps._as_table(rows) is rows
 
 
 def test_resume_after_killing_the_client(tmp_path, capsys, monkeypatch, reference_runs):

@@ -166,6 +166,9 @@ class Section(Mapping):
     def __repr__(self) -> str:
         return f"Section({self._data!r})"
 
+    def __reduce__(self):  # pickled (sweeps send results between processes) as its data
+        return (Section, (self._data,))
+
 
 @dataclass(frozen=True)
 class Scene:

@@ -69,10 +69,12 @@ class WarmUp(WorkerPlugin):
         warm_up(self.scenes)
 
 
-def run_case(raw: dict, path: str | None, version: str) -> dict:
+def run_case(raw: dict, path: str | None, version: str, keep_result: bool = False) -> dict:
     """Solve one case on a worker: ``{"status", "message", "wall_time_s", "results"}``.
 
-    ``results`` is the results dictionary (``None`` unless the status is ``ok``);
+    ``results`` is the results dictionary (``None`` unless the status is ``ok``); with
+    ``keep_result`` the outcome also holds the :class:`~ancf2d.result.Result` itself
+    (``"result"``, pickled back to the client);
     ``wall_time_s`` the case's whole time on the worker (validation, build, solve), s.
     An :class:`InputError` (found while building) or a :class:`SolverError` is a status, not
     an exception; ``version`` must be the worker's ancf2d version (the hash depends on it).
@@ -82,14 +84,18 @@ def run_case(raw: dict, path: str | None, version: str) -> dict:
     from .scene import Scene
 
     start = time.perf_counter()
-    results, status, message = None, STATUS_OK, ""
+    result, results, status, message = None, None, STATUS_OK, ""
     try:
         if version != __version__:
             raise InputError(f"the worker runs ancf2d {__version__}, the client {version}")
-        results = solve(Scene.from_dict(raw, path)).to_json()
+        result = solve(Scene.from_dict(raw, path))
+        results = result.to_json()
     except InputError as error:
         status, message = STATUS_INPUT, str(error)
     except SolverError as error:
         status, message = STATUS_SOLVER, str(error)
-    return {"status": status, "message": message, "results": results,
-            "wall_time_s": time.perf_counter() - start}
+    outcome = {"status": status, "message": message, "results": results,
+               "wall_time_s": time.perf_counter() - start}
+    if keep_result:
+        outcome["result"] = result if status == STATUS_OK else None
+    return outcome

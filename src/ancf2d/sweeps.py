@@ -361,9 +361,11 @@ def check_out_dir(out) -> Path:
     return out
 
 
-def execute(cases: list[Case], client, out=None, progress=None) -> tuple[list[dict], int]:
+def execute(cases: list[Case], client, out=None, progress=None,
+            keep_results=False) -> tuple[list[dict], int]:
     """Run the cases not already in ``out`` on ``client``; returns (outcomes in case order,
-    how many were taken from ``out``).
+    how many were taken from ``out``). With ``keep_results`` every case runs (none is taken
+    from ``out``) and each outcome holds its :class:`~ancf2d.result.Result` (``"result"``).
 
     Each outcome is written to ``out`` (atomically) as soon as it arrives. ``progress``, if
     given, is called with ``(done, failed)`` after each case.
@@ -378,7 +380,7 @@ def execute(cases: list[Case], client, out=None, progress=None) -> tuple[list[di
     outcomes: list = [None] * len(cases)
     todo = []
     for case in cases:
-        done = _load_done(out, case) if out is not None else None
+        done = _load_done(out, case) if out is not None and not keep_results else None
         if done is None:
             todo.append(case)
         else:
@@ -399,7 +401,9 @@ def execute(cases: list[Case], client, out=None, progress=None) -> tuple[list[di
     keys = list(by_key)
     first = [group[0] for group in by_key.values()]
     futures = client.map(run_case, [c.scene.raw for c in first], [_path(c.scene) for c in first],
-                         [__version__] * len(first), key=keys, retries=0)
+                         [__version__] * len(first), [keep_results] * len(first),
+                         key=keys if not keep_results else [f"{k}-result" for k in keys],
+                         retries=0)
     done = skipped
     for future in as_completed(futures):
         try:
@@ -408,7 +412,7 @@ def execute(cases: list[Case], client, out=None, progress=None) -> tuple[list[di
             outcome, keep = {"status": STATUS_SOLVER, "results": None, "wall_time_s": None,
                              "message": f"the case killed its worker repeatedly ({error})"}, \
                 False  # so that a rerun tries again
-        for case in by_key[future.key]:
+        for case in by_key[future.key.removesuffix("-result")]:
             outcomes[case.index] = outcome
             if out is not None and keep:
                 write_json_atomic(_record_file(out, case), _case_file(case, outcome))
@@ -616,7 +620,7 @@ def _as_table(rows):
 
 
 def sweep(scene, vary=None, client=None, out=None, zip=False, overrides=(), workers=None,
-          progress=None):
+          progress=None, results="json"):
     """Run a parameter sweep of a scene on dask.distributed.
 
     Parameters
@@ -637,31 +641,42 @@ def sweep(scene, vary=None, client=None, out=None, zip=False, overrides=(), work
         ``--set``-style overrides of the base scene.
     progress : callable, optional
         Called with ``(done, failed)`` after each case.
+    results : {"json", "objects"}
+        What to return for each case: its results dictionary (as ``ancf2d run --json``;
+        cases already in ``out`` are not run again), or its :class:`~ancf2d.result.Result`
+        (sent back from the worker, with the whole field: ``field(points)``,
+        ``to_pyvista()``; every case runs, since a stored results file holds no field).
 
     Returns
     -------
     table : pandas.DataFrame or list of dict
         One row per case (see :func:`table_rows`); a DataFrame if pandas is installed.
-    results : list of dict or None
-        Each case's results dictionary (as ``ancf2d run --json``), ``None`` for a failed case.
+    results : list of dict or Result
+        Each case's results dictionary or Result (see ``results``), ``None`` for a failed
+        case.
 
     Raises
     ------
     InputError
         A case is invalid (before anything runs), ``out`` is not a writable folder.
     """
+    if results not in ("json", "objects"):
+        raise ValueError(f"results = {results!r}: must be 'json' or 'objects'")
     cases = plan(scene, vary or {}, zip, overrides)
     if out is not None:
         out = check_out_dir(out)
-    outcomes, _, rows = _run(cases, client, out, workers, progress=progress)
-    return _as_table(rows), [o["results"] for o in outcomes]
+    objects = results == "objects"
+    outcomes, _, rows = _run(cases, client, out, workers, progress=progress,
+                             keep_results=objects)
+    return _as_table(rows), [o["result" if objects else "results"] for o in outcomes]
 
 
-def _run(cases, client, out, workers=None, dashboard=False, progress=None, announce=None):
+def _run(cases, client, out, workers=None, dashboard=False, progress=None, announce=None,
+         keep_results=False):
     """Run ``cases`` on ``client`` (or a LocalCluster of its own); returns (outcomes, skipped,
     rows) and writes ``out/sweep.csv``."""
     cluster = None
-    needed = out is None or any(_load_done(out, c) is None for c in cases)
+    needed = out is None or keep_results or any(_load_done(out, c) is None for c in cases)
     if client is None and needed:
         from distributed import Client
 
@@ -670,7 +685,7 @@ def _run(cases, client, out, workers=None, dashboard=False, progress=None, annou
         if announce is not None:
             announce(client)
     try:
-        outcomes, skipped = execute(cases, client, out, progress)
+        outcomes, skipped = execute(cases, client, out, progress, keep_results)
     finally:
         if cluster is not None:
             client.close()
