@@ -812,7 +812,9 @@ def dynamic_profile(path, n, dt, rho_inf, tolerance, repeat=3):
        solve; times the counts of the run (an upper bound: each call from Python also pays
        numba's dispatch).
     3. A cProfile top list."""
-    from ancf2d.kernel import affine_residual_loop, element_loop
+    from ancf2d.compiled.abi import ReducedMass
+    from ancf2d.kernel import affine_residual_loop
+    from ancf2d.kernel import assemble as assemble_forces
     from ancf2d.solvers import dynamic
 
     scene = pendulum_scene(path, n, dt, rho_inf, tolerance)
@@ -841,22 +843,19 @@ def dynamic_profile(path, n, dt, rho_inf, tolerance, repeat=3):
     kernel, elim, pattern = model.kernel, problem.elimination, problem._pattern
     u = trajectory.displacement[-1]
     z = elim.restrict(u)
-    (t_indptr, t_indices, t_data, offset), displacement, force = kernel.reduction_arrays(elim)
-    d, w, elements, law, parameters, scatter = kernel.compiled_arrays()
-    mass = problem.mass
+    reduction, arrays = kernel.reduction(elim), kernel.element_arrays(tangent=True)
+    mass = ReducedMass(problem.mass.indptr, problem.mass.indices, problem.mass.data,
+                       problem._mass_data)
     increment, constant, out = np.full(len(z), 1e-4), np.zeros(len(z)), np.empty(len(z))
-    none, no_scatter, tangent = np.zeros(1), np.zeros((1, 1), np.int64), np.zeros(kernel.nnz)
+    tangent, force = arrays.tangent, reduction.force
     mass_factor = 1.0 / (0.25 * dt * dt)
 
     def residual():
-        affine_residual_loop(d, w, elements, law, parameters, z, increment, 0.5, t_indptr,
-                             t_indices, t_data, offset, mass.indptr, mass.indices, mass.data,
-                             mass_factor, constant, displacement, force, none, no_scatter, none,
+        affine_residual_loop(arrays, reduction, mass, z, increment, 0.5, mass_factor, constant,
                              out)
 
     def assemble():
-        tangent[:] = 0.0
-        element_loop(d, w, elements, u, law, parameters, True, force, none, scatter, tangent)
+        assemble_forces(arrays, u, force, True, False)
 
     def factorize():
         return pattern.factorize(mass_factor * problem._mass_data + pattern.reduce(tangent))
@@ -878,7 +877,7 @@ def dynamic_profile(path, n, dt, rho_inf, tolerance, repeat=3):
     iterations = stats.newton_iterations
     text = io.StringIO()
     text.write(f"\n\n**Profile of the ancf2d dynamic solve**, n = {n}, dt = {dt:g}, "
-               f"{stats.steps} steps, {mass.shape[0]} unknowns: {iterations} Newton "
+               f"{stats.steps} steps, {problem.mass.shape[0]} unknowns: {iterations} Newton "
                f"iterations, {stats.force_evaluations} residuals and "
                f"{stats.jacobian_evaluations} tangents; {1e3 * wrapped:.1f} ms "
                f"({1e6 * wrapped / iterations:.1f} µs per Newton iteration, "

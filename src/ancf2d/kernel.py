@@ -107,30 +107,45 @@ def element_loop(derivatives, weights, elements, displacement, law, parameters, 
 
 
 @njit(cache=True)
-def reduced_force_loop(derivatives, weights, elements, law, parameters, z, t_indptr, t_indices,
-                        t_data, offset, displacement, force, no_magnitude, no_scatter, no_target,
-                        out):
-    """Tᵀ Q(T z + g) in one compiled call (T in CSR, n x m): expand, element loop, reduce."""
-    expand(t_indptr, t_indices, t_data, offset, z, displacement)
+def assemble(kernel, displacement, force, with_tangent, with_magnitude):
+    """Q(u) into ``force``; with ``with_tangent`` the tangent's CSR data into
+    ``kernel.tangent``, with ``with_magnitude`` the force's round-off magnitudes into
+    ``kernel.magnitude`` (``kernel``: an :class:`~ancf2d.compiled.abi.ElementArrays`).
+    Returns the elastic energy, J. Compiled callers pass the flags as ``bool(...)``."""
+    none = np.zeros(1)
     force[:] = 0.0
-    element_loop(derivatives, weights, elements, displacement, law, parameters,
-                  bool(False), force, no_magnitude, no_scatter, no_target)  # noqa: UP018
-    reduce(t_indptr, t_indices, t_data, force, out)
+    magnitude = kernel.magnitude if with_magnitude else none
+    if with_magnitude:
+        magnitude[:] = 0.0
+    target = kernel.tangent if with_tangent else none
+    if with_tangent:
+        target[:] = 0.0
+    return element_loop(kernel.derivatives, kernel.weights, kernel.elements, displacement,
+                        kernel.law, kernel.parameters, with_tangent, force, magnitude,
+                        kernel.scatter, target)
 
 
 @njit(cache=True)
-def affine_residual_loop(derivatives, weights, elements, law, parameters, z0, increment, alpha,
-                          t_indptr, t_indices, t_data, offset, m_indptr, m_indices, m_data,
-                          mass_factor, constant, displacement, force, no_magnitude, no_scatter,
-                          no_target, out):
-    """out = mass_factor M Δ + constant + Tᵀ Q(T (z0 + α Δ) + g); returns ‖out‖."""
+def reduced_force_loop(kernel, reduction, z, out):
+    """Tᵀ Q(T z + g) into ``out`` in one compiled call: expand, element loop, reduce
+    (``kernel``: ElementArrays, ``reduction``: Reduction of :mod:`ancf2d.compiled.abi`)."""
+    r = reduction
+    expand(r.t_indptr, r.t_indices, r.t_data, r.offset, z, r.displacement)
+    assemble(kernel, r.displacement, r.force, bool(False), bool(False))  # noqa: UP018
+    reduce(r.t_indptr, r.t_indices, r.t_data, r.force, out)
+
+
+@njit(cache=True)
+def affine_residual_loop(kernel, reduction, mass, z0, increment, alpha, mass_factor, constant,
+                          out):
+    """out = mass_factor M Δ + constant + Tᵀ Q(T (z0 + α Δ) + g); returns ‖out‖ (``mass``:
+    the reduced mass M, any record with CSR ``indptr``, ``indices``, ``data``)."""
     z = z0 + alpha * increment
-    reduced_force_loop(derivatives, weights, elements, law, parameters, z, t_indptr, t_indices,
-                        t_data, offset, displacement, force, no_magnitude, no_scatter, no_target,
-                        out)
+    reduced_force_loop(kernel, reduction, z, out)
     norm = 0.0
-    for i in range(len(m_indptr) - 1):
-        out[i] += mass_factor * csr_row(m_indptr, m_indices, m_data, increment, i) + constant[i]
+    for i in range(len(mass.indptr) - 1):
+        out[i] += (mass_factor * csr_row(mass.indptr, mass.indices, mass.data, increment, i)
+                   + constant[i])
         norm += out[i] * out[i]
     return np.sqrt(norm)
 
@@ -284,6 +299,25 @@ class ElasticKernel:
         """Number of stored entries of the tangent's CSR pattern."""
         return self._nnz
 
+    def element_arrays(self, tangent=True, magnitude=False):
+        """The element loop's arrays as an :class:`~ancf2d.compiled.abi.ElementArrays`, with
+        a tangent buffer of ``nnz`` entries and a magnitude buffer of ``n`` where asked (a
+        one-entry placeholder otherwise)."""
+        from .compiled.abi import ElementArrays
+
+        return ElementArrays(self._d, self._w, self._elem, self._law_id, self._parameters,
+                             self._scatter, np.zeros(self.nnz if tangent else 1),
+                             np.zeros(self.n if magnitude else 1))
+
+    def reduction(self, elimination):
+        """The elimination u = T z + g of ``elimination`` with the full vectors' buffers, as
+        a :class:`~ancf2d.compiled.abi.Reduction` (built once per elimination)."""
+        from .compiled.abi import Reduction
+
+        (t_indptr, t_indices, t_data, offset), displacement, force = \
+            self.reduction_arrays(elimination)
+        return Reduction(t_indptr, t_indices, t_data, offset, displacement, force)
+
     def reduction_arrays(self, elimination):
         """((T indptr, T indices, T data, g), displacement buffer, force buffer) of an
         elimination u = T z + g, for compiled callers (built once, cached)."""
@@ -298,10 +332,12 @@ class ElasticKernel:
     def reduced_force(self, z, elimination):
         """Tᵀ Q(T z + g): the reduced elastic force of the independent coordinates z, in one
         compiled call (for time integration, where per-call overhead dominates)."""
-        (indptr, indices, data, offset), displacement, force = self.reduction_arrays(
-            elimination)
+        key = ("records", id(elimination))
+        if key not in self._patterns:
+            self.reduction_arrays(elimination)  # keeps the elimination alive with its arrays
+            self._patterns[key] = (self.element_arrays(tangent=False),
+                                   self.reduction(elimination))
+        kernel, reduction = self._patterns[key]
         out = np.empty(elimination.T.shape[1])
-        reduced_force_loop(self._d, self._w, self._elem, self._law_id, self._parameters,
-                            np.ascontiguousarray(z, dtype=float), indptr, indices, data, offset,
-                            displacement, force, self._none, self._no_scatter, self._none, out)
+        reduced_force_loop(kernel, reduction, np.ascontiguousarray(z, dtype=float), out)
         return out

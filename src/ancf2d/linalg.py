@@ -223,6 +223,15 @@ class Factorization:
             _SPARSE_SLOTS[self.key] = _SparseSlot(pattern.indptr, pattern.indices, pattern.size)
             weakref.finalize(self, _SPARSE_SLOTS.pop, self.key, None)
 
+    def linear_system(self):
+        """Pattern, operator, slot and storage as an
+        :class:`~ancf2d.compiled.abi.LinearSystem`, for the compiled loops."""
+        from .compiled.abi import LinearSystem
+
+        p = self.pattern
+        return LinearSystem(p.kind_code, self.key, p.band_rows, p.order, *p.operator_arrays(),
+                            self.storage)
+
     def factorize(self):
         """Factorise ``storage`` (in place for band storage). Raises LinAlgError if singular."""
         if not factorize_storage(self.pattern.kind_code, self.key, self.storage,

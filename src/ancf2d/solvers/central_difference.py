@@ -31,16 +31,14 @@ def advance(kernel, reduction, mass, settings, load, state, before, clock, stats
 
     Parameters
     ----------
-    kernel : tuple
-        (derivatives, weights, element dofs, law id, law parameters): the compiled element
-        loop's arrays.
-    reduction : tuple
-        (T indptr, T indices, T data, g, displacement buffer, force buffer): the elimination.
-    mass : tuple
-        (indptr, indices, data) of the reduced mass M_r (CSR), and its factorisation (storage
-        kind, SuperLU slot key, band rows, RCM order, factor storage).
-    settings : ndarray
-        damping α (1/s), dt (s), t_end (s).
+    kernel : ElementArrays
+        The compiled element loop's arrays (:mod:`ancf2d.compiled.abi`, as are the next
+        three; no tangent buffer needed).
+    reduction : Reduction
+        The elimination u = T z + g and the full vectors' buffers.
+    mass : FactorizedMass
+        The reduced mass M_r (CSR) and its factorisation.
+    settings : CentralSettings
     load : ndarray
         Tᵀ Q_e, N.
     state, before, clock, stats, t_stop
@@ -51,15 +49,11 @@ def advance(kernel, reduction, mass, settings, load, state, before, clock, stats
     int
         ``CONVERGED`` or ``NON_FINITE`` (the state is that of ``clock[TIME]``).
     """
-    d, w, elements, law, parameters = kernel
-    t_indptr, t_indices, t_data, offset, displacement, force = reduction
-    m_indptr, m_indices, m_data, kind, key, band_rows, order, factors = mass
+    m_indptr, m_indices, m_data = mass.indptr, mass.indices, mass.data
     z, v, a = state
     z_before, v_before = before
-    damping, dt, t_end = settings[0], settings[1], settings[2]
+    damping, dt, t_end = settings.damping, settings.dt, settings.t_end
     m = z.shape[0]
-    none = np.zeros(1)
-    no_scatter = np.zeros((1, 1), np.int64)
     z_new = np.empty(m)
     v_half = np.empty(m)
     internal = np.empty(m)
@@ -70,12 +64,12 @@ def advance(kernel, reduction, mass, settings, load, state, before, clock, stats
         for i in range(m):
             v_half[i] = v[i] + 0.5 * h * a[i]
             z_new[i] = z[i] + h * v_half[i]
-        reduced_force_loop(d, w, elements, law, parameters, z_new, t_indptr, t_indices, t_data,
-                           offset, displacement, force, none, no_scatter, none, internal)
+        reduced_force_loop(kernel, reduction, z_new, internal)
         stats[FORCE_EVALUATIONS] += 1
         for i in range(m):
             rhs[i] = load[i] - internal[i]
-        acceleration = solve_storage(kind, key, factors, band_rows, order, rhs)
+        acceleration = solve_storage(mass.kind, mass.key, mass.factors, mass.band_rows,
+                                     mass.order, rhs)
         shrink = 1.0 / (1.0 + 0.5 * damping * h)
         finite = True
         for i in range(m):

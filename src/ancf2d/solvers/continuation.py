@@ -42,7 +42,7 @@ import numpy as np
 from .._jit import njit
 from ..compiled.sparse import csr_matvec, expand
 from ..errors import SolverError
-from ..kernel import element_loop
+from ..kernel import assemble
 from ..linalg import factorize_storage, solve_storage
 from .convergence import is_at_roundoff
 from .static import _residual_and_floor
@@ -54,16 +54,12 @@ GROWTH, TARGET_ITERATIONS = 2.0, 5
 def factorize_tangent(kernel, reduction, linear, z):
     """Assemble and factorise the reduced tangent Tᵀ K(T z + g) T (into ``linear``'s storage
     or SuperLU slot); returns False when it is singular."""
-    d, w, elements, law, parameters, scatter, tangent, magnitude = kernel
-    t_indptr, t_indices, t_data, offset, displacement, force = reduction
-    kind, key, band_rows, order, op_indptr, op_indices, op_data, storage = linear
-    expand(t_indptr, t_indices, t_data, offset, z, displacement)
-    tangent[:] = 0.0
-    force[:] = 0.0
-    element_loop(d, w, elements, displacement, law, parameters, bool(True),  # noqa: UP018
-                 force, np.zeros(1), scatter, tangent)
-    csr_matvec(op_indptr, op_indices, op_data, tangent, storage)
-    return factorize_storage(kind, key, storage, band_rows)
+    r = reduction
+    expand(r.t_indptr, r.t_indices, r.t_data, r.offset, z, r.displacement)
+    assemble(kernel, r.displacement, r.force, bool(True), bool(False))  # noqa: UP018
+    csr_matvec(linear.op_indptr, linear.op_indices, linear.op_data, kernel.tangent,
+               linear.storage)
+    return factorize_storage(linear.kind, linear.key, linear.storage, linear.band_rows)
 
 
 class _Tangent:
@@ -72,8 +68,7 @@ class _Tangent:
     def __init__(self, problem, reduced_load):
         self.problem = problem
         self.arrays = problem._prepare()
-        self.kind, self.key, self.band_rows, self.order = self.arrays[2][:4]
-        self.storage = self.arrays[2][7]
+        self.linear = self.arrays[2]
         self.load = reduced_load
         self.scale = float(np.linalg.norm(reduced_load))
         self.buffer = np.empty(reduced_load.shape[0])
@@ -89,7 +84,8 @@ class _Tangent:
         return factorize_tangent(*self.arrays, z)
 
     def solve(self, rhs):
-        return solve_storage(self.kind, self.key, self.storage, self.band_rows, self.order,
+        s = self.linear
+        return solve_storage(s.kind, s.key, s.storage, s.band_rows, s.order,
                              np.ascontiguousarray(rhs, dtype=float))
 
 

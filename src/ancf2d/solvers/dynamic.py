@@ -61,6 +61,7 @@ import numpy as np
 import scipy.sparse.linalg as spla
 
 from .._jit import load_compiled
+from ..compiled.abi import AlphaSettings, CentralSettings, FactorizedMass, ReducedMass
 from ..errors import InputError, SolverError
 from ..linalg import Factorization
 from .central_difference import advance as advance_central_difference
@@ -357,9 +358,7 @@ class DynamicProblem:
                 self.progress(float(clock[TIME]))
 
     def _compiled_reduction(self):
-        (t_indptr, t_indices, t_data, offset), displacement, force = \
-            self.model.kernel.reduction_arrays(self.elimination)
-        return (t_indptr, t_indices, t_data, offset, displacement, force)
+        return self.model.kernel.reduction(self.elimination)
 
     def prepare(self):
         """Load the compiled code of the integrator (from the cache; compiled on a first run)
@@ -388,14 +387,11 @@ class DynamicProblem:
         # the effective tangent, kept across calls (its SuperLU slot lives as long as it)
         self._factors = factors = Factorization(pattern, storage)
         arrays = (
-            (*kernel.compiled_arrays(), np.zeros(kernel.nnz)),
-            self._compiled_reduction(),
-            (*self._mass_csr, self._mass_data),
-            (pattern.kind_code, factors.key, pattern.band_rows, pattern.order,
-             *pattern.operator_arrays(), storage),
-            np.array([am, af, gamma, beta, self.damping, self.dt, self.t_end,
-                      self.newton_tolerance, math.sqrt(self.newton_tolerance), self._extent(),
-                      vector_norm(self.load) or 1.0, self.max_newton]),
+            kernel.element_arrays(tangent=True), self._compiled_reduction(),
+            ReducedMass(*self._mass_csr, self._mass_data), factors.linear_system(),
+            AlphaSettings(am, af, gamma, beta, self.damping, self.dt, self.t_end,
+                          self.newton_tolerance, math.sqrt(self.newton_tolerance),
+                          self._extent(), vector_norm(self.load) or 1.0, self.max_newton),
             self.load, (z, v, a))
         return arrays
 
@@ -419,11 +415,10 @@ class DynamicProblem:
         kernel, mass_lu = self.model.kernel, self._mass_lu
         pattern = mass_lu.pattern
         arrays = (
-            kernel.compiled_arrays()[:5],
-            self._compiled_reduction(),
-            (*self._mass_csr, pattern.kind_code, mass_lu.key, pattern.band_rows, pattern.order,
-             mass_lu.storage),
-            np.array([self.damping, self.dt, self.t_end]),
+            kernel.element_arrays(tangent=False), self._compiled_reduction(),
+            FactorizedMass(*self._mass_csr, pattern.kind_code, mass_lu.key, pattern.band_rows,
+                           pattern.order, mass_lu.storage),
+            CentralSettings(self.damping, self.dt, self.t_end),
             self.load, (z, v, a))
         return arrays
 

@@ -31,7 +31,7 @@ import numpy as np
 
 from .._jit import njit
 from ..compiled.sparse import csr_row
-from ..kernel import affine_residual_loop, element_loop
+from ..kernel import affine_residual_loop, assemble
 from ..linalg import factorize_storage, solve_storage
 from .convergence import is_at_roundoff, vector_norm
 
@@ -84,21 +84,17 @@ def advance(kernel, reduction, mass, linear, settings, load, state, before, cloc
 
     Parameters
     ----------
-    kernel : tuple
-        (derivatives, weights, element dofs, law id, law parameters, scatter map, tangent
-        buffer): the compiled element loop's arrays (``ElasticKernel.compiled_arrays``) and
-        a buffer for the tangent's CSR data.
-    reduction : tuple
-        (T indptr, T indices, T data, g, displacement buffer, force buffer): the elimination.
-    mass : tuple
-        (indptr, indices, data) of the reduced mass M_r (CSR), and M_r in the reduced storage.
-    linear : tuple
-        (storage kind, SuperLU slot key, band rows, RCM order, operator indptr, indices, data,
-        storage buffer): the :class:`~ancf2d.linalg.ReducedPattern` and the effective tangent's
-        storage (which holds its factors between calls).
-    settings : ndarray
-        α_m, α_f, γ, β, damping α (1/s), dt (s), t_end (s), Newton tolerance, its square root,
-        body size (m), ‖Tᵀ Q_e‖ (N), maximum Newton iterations.
+    kernel : ElementArrays
+        The compiled element loop's arrays with a buffer for the tangent's CSR data
+        (:mod:`ancf2d.compiled.abi`, as are the next four).
+    reduction : Reduction
+        The elimination u = T z + g and the full vectors' buffers.
+    mass : ReducedMass
+        The reduced mass M_r in CSR and in the tangent's reduced storage.
+    linear : LinearSystem
+        The :class:`~ancf2d.linalg.ReducedPattern` and the effective tangent's storage (which
+        holds its factors between calls).
+    settings : AlphaSettings
     load : ndarray
         Tᵀ Q_e, N.
     state : tuple
@@ -118,19 +114,17 @@ def advance(kernel, reduction, mass, linear, settings, load, state, before, cloc
         ``CONVERGED``; or ``NOT_CONVERGED``/``SINGULAR`` with the state of the last converged
         step (at ``clock[TIME]``).
     """
-    d, w, elements, law, parameters, scatter, tangent = kernel
-    t_indptr, t_indices, t_data, offset, displacement, force = reduction
-    m_indptr, m_indices, m_data, mass_storage = mass
-    kind, key, band_rows, order, op_indptr, op_indices, op_data, storage = linear
+    m_indptr, m_indices, m_data = mass.indptr, mass.indices, mass.data
+    storage = linear.storage
     z, v, a = state
     z_before, v_before = before
-    am, af, gamma, beta, damping, dt, t_end = settings[:7]
-    tolerance, root_tolerance, extent, load_norm = settings[7:11]
-    max_newton = int(settings[11])
+    s = settings
+    am, af, gamma, beta, damping, dt, t_end = (s.alpha_m, s.alpha_f, s.gamma, s.beta,
+                                               s.damping, s.dt, s.t_end)
+    tolerance, root_tolerance, extent = s.tolerance, s.root_tolerance, s.extent
+    load_norm, max_newton = s.load_norm, s.max_newton
     alpha = 1.0 - af
     m = z.shape[0]
-    none = np.zeros(1)
-    no_scatter = np.zeros((1, 1), np.int64)
     constant = np.empty(m)
     r0 = np.empty(m)
     increment = np.empty(m)
@@ -154,10 +148,8 @@ def advance(kernel, reduction, mass, linear, settings, load, state, before, cloc
         converged = False
         previous = -1.0
         for _ in range(max_newton):
-            norm = affine_residual_loop(d, w, elements, law, parameters, z, increment, alpha,
-                                         t_indptr, t_indices, t_data, offset, m_indptr,
-                                         m_indices, m_data, mass_factor, constant, displacement,
-                                         force, none, no_scatter, none, residual) / load_norm
+            norm = affine_residual_loop(kernel, reduction, mass, z, increment, alpha,
+                                        mass_factor, constant, residual) / load_norm
             stats[FORCE_EVALUATIONS] += 1
             if not np.isfinite(norm):
                 break
@@ -173,18 +165,19 @@ def advance(kernel, reduction, mass, linear, settings, load, state, before, cloc
                         break
             if clock[FACTORED_STEP] != h or (previous >= 0.0 and norm > 0.1 * previous):
                 # the residual call left u = T (z + α Δ) + g in ``displacement``
-                tangent[:] = 0.0
-                element_loop(d, w, elements, displacement, law, parameters, bool(True),  # noqa: UP018
-                              force, none, scatter, tangent)
+                assemble(kernel, reduction.displacement, reduction.force, bool(True),  # noqa: UP018
+                         bool(False))  # noqa: UP018
                 for i in range(storage.shape[0]):
-                    storage[i] = (mass_factor * mass_storage[i]
-                                  + alpha * csr_row(op_indptr, op_indices, op_data, tangent, i))
+                    storage[i] = (mass_factor * mass.storage[i]
+                                  + alpha * csr_row(linear.op_indptr, linear.op_indices,
+                                                    linear.op_data, kernel.tangent, i))
                 stats[JACOBIAN_EVALUATIONS] += 1
-                if not factorize_storage(kind, key, storage, band_rows):
+                if not factorize_storage(linear.kind, linear.key, storage, linear.band_rows):
                     clock[FACTORED_STEP] = -1.0
                     return SINGULAR
                 clock[FACTORED_STEP] = h
-            correction = solve_storage(kind, key, storage, band_rows, order, residual)
+            correction = solve_storage(linear.kind, linear.key, storage, linear.band_rows,
+                                       linear.order, residual)
             for i in range(m):
                 increment[i] -= correction[i]
             stats[NEWTON_ITERATIONS] += 1

@@ -31,9 +31,10 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .._jit import load_compiled, njit
+from ..compiled.abi import NewtonSettings
 from ..compiled.sparse import csr_matvec, expand, reduce
 from ..errors import SolverError
-from ..kernel import element_loop
+from ..kernel import assemble
 from ..linalg import Factorization, factorize_storage, solve_storage
 from .convergence import is_at_roundoff, vector_norm
 from .inversion import check_inversion
@@ -47,19 +48,16 @@ LINE_SEARCH = False  # the default of StaticProblem(line_search=...)
 
 @njit(cache=True)
 def _residual_and_floor(kernel, reduction, external, load_factor, z, residual):
-    """Tᵀ(Q(u) - λ Q_e) into ``residual`` at u = T z + g; returns (‖residual‖, its round-off
-    floor 1000 ε ‖Tᵀ(|Q| + λ|Q_e|)‖, the magnitudes summed by parts)."""
-    d, w, elements, law, parameters, scatter, tangent, magnitude = kernel
-    t_indptr, t_indices, t_data, offset, displacement, force = reduction
-    none, no_scatter = np.zeros(1), np.zeros((1, 1), np.int64)
-    expand(t_indptr, t_indices, t_data, offset, z, displacement)
-    force[:] = 0.0
-    magnitude[:] = 0.0
-    element_loop(d, w, elements, displacement, law, parameters, bool(False), force, magnitude,  # noqa: UP018
-                 no_scatter, none)
-    reduce(t_indptr, t_indices, t_data, force - load_factor * external, residual)
+    """Tᵀ(Q(u) - λ Q_e) into ``residual`` at u = T z + g (``kernel``: ElementArrays with a
+    magnitude buffer, ``reduction``: Reduction); returns (‖residual‖, its round-off floor
+    1000 ε ‖Tᵀ(|Q| + λ|Q_e|)‖, the magnitudes summed by parts)."""
+    r = reduction
+    expand(r.t_indptr, r.t_indices, r.t_data, r.offset, z, r.displacement)
+    assemble(kernel, r.displacement, r.force, bool(False), bool(True))  # noqa: UP018
+    reduce(r.t_indptr, r.t_indices, r.t_data, r.force - load_factor * external, residual)
     scale = np.empty(residual.shape[0])
-    reduce(t_indptr, t_indices, t_data, magnitude + load_factor * np.abs(external), scale)
+    reduce(r.t_indptr, r.t_indices, r.t_data, kernel.magnitude + load_factor * np.abs(external),
+           scale)
     return vector_norm(residual), 1000.0 * EPSILON * vector_norm(scale)
 
 
@@ -75,8 +73,9 @@ def _dot(a, b):
 def newton(kernel, reduction, linear, external, load_factor, z, settings):
     """Newton iterations at a fixed load factor, in one compiled call; ``z`` is updated.
 
-    ``settings``: ‖Tᵀ Q_e‖ (N), tolerance, increment tolerance (m), body size (m), maximum
-    iterations, line search (1: on, 0: off). Returns (status, iterations, relative residual).
+    ``kernel``, ``reduction``, ``linear``, ``settings``: the records of
+    :mod:`ancf2d.compiled.abi` (ElementArrays with tangent and magnitude buffers, Reduction,
+    LinearSystem, NewtonSettings). Returns (status, iterations, relative residual).
 
     The line search (Crisfield, Non-linear Finite Element Analysis of Solids and Structures,
     vol. 1, 1991, Sec. 9.5) looks along the Newton correction d for the minimum of the total
@@ -85,30 +84,26 @@ def newton(kernel, reduction, linear, external, load_factor, z, settings):
     regula falsi on dᵀ r, within [0.1 α, 0.9 α], up to eight times. Near the solution the full
     step is kept (dᵀ r(z - d) is of second order), so Newton's quadratic convergence stays.
     """
-    d, w, elements, law, parameters, scatter, tangent, magnitude = kernel
-    displacement, force = reduction[4], reduction[5]
-    kind, key, band_rows, order, op_indptr, op_indices, op_data, storage = linear
-    scale, tolerance, increment_tolerance, extent = settings[:4]
-    max_iterations = int(settings[4])
-    line_search = settings.shape[0] > 5 and settings[5] != 0.0
-    none = np.zeros(1)
+    scale, tolerance = settings.load_norm, settings.tolerance
+    increment_tolerance, extent = settings.increment_tolerance, settings.extent
+    max_iterations, line_search = settings.max_iterations, settings.line_search
     residual = np.empty(z.shape[0])
     norm, floor = _residual_and_floor(kernel, reduction, external, load_factor, z, residual)
     norm /= scale
     growth = 0
     for iteration in range(1, max_iterations + 1):
         # tangent at the current u (left in ``displacement`` by the residual)
-        tangent[:] = 0.0
-        force[:] = 0.0
-        element_loop(d, w, elements, displacement, law, parameters, bool(True),  # noqa: UP018
-                     force, none, scatter, tangent)
-        csr_matvec(op_indptr, op_indices, op_data, tangent, storage)
-        if not factorize_storage(kind, key, storage, band_rows):
+        assemble(kernel, reduction.displacement, reduction.force, bool(True),  # noqa: UP018
+                 bool(False))  # noqa: UP018
+        csr_matvec(linear.op_indptr, linear.op_indices, linear.op_data, kernel.tangent,
+                   linear.storage)
+        if not factorize_storage(linear.kind, linear.key, linear.storage, linear.band_rows):
             return FAILED, iteration - 1, norm  # a singular tangent
         # solved for the residual scaled to unit norm, so that a tiny one (a load of 1e-320 N)
         # does not lose its digits to subnormal arithmetic in the substitutions
         size = vector_norm(residual)
-        correction = solve_storage(kind, key, storage, band_rows, order,
+        correction = solve_storage(linear.kind, linear.key, linear.storage, linear.band_rows,
+                                   linear.order,
                                    residual / size if size > 0.0 else residual) * size
         step = vector_norm(correction)
         slope = _dot(correction, residual)  # -dΠ/dα at α = 0: > 0 where K is definite
@@ -278,9 +273,9 @@ class StaticProblem:
         iterate costs no extra tangent.
         """
         self._prepare()
-        settings = np.array([vector_norm(reduced_load), self.tolerance,
-                             self.increment_tolerance, self._extent, self.max_iterations,
-                             float(self.line_search)])
+        settings = NewtonSettings(vector_norm(reduced_load), self.tolerance,
+                                  self.increment_tolerance, self._extent,
+                                  self.max_iterations, bool(self.line_search))
         z = np.array(z, dtype=float)
         status, iterations, norm = newton(*self._arrays, self.external_force, load_factor, z,
                                           settings)
@@ -295,22 +290,18 @@ class StaticProblem:
 
         z = np.zeros(self.elimination.T.shape[1])
         arrays = self._prepare()
-        load_compiled(newton, *arrays, self.external_force, 1.0, z, np.zeros(6))
+        load_compiled(newton, *arrays, self.external_force, 1.0, z,
+                      NewtonSettings(1.0, 1.0, 1.0, 1.0, 1, False))
         load_compiled(factorize_tangent, *arrays, z)
 
     def _prepare(self):
         """Build the compiled loops' arrays once."""
         kernel, pattern = self.model.kernel, self._pattern
         if self._arrays is None:
-            (t_indptr, t_indices, t_data, offset), displacement, force = \
-                kernel.reduction_arrays(self.elimination)
             storage = np.empty(int(np.prod(pattern.shape)))
             self._factors = Factorization(pattern, storage)  # its SuperLU slot, if any
-            self._arrays = (
-                (*kernel.compiled_arrays(), np.zeros(kernel.nnz), np.zeros(kernel.n)),
-                (t_indptr, t_indices, t_data, offset, displacement, force),
-                (pattern.kind_code, self._factors.key, pattern.band_rows, pattern.order,
-                 *pattern.operator_arrays(), storage))
+            self._arrays = (kernel.element_arrays(tangent=True, magnitude=True),
+                            kernel.reduction(self.elimination), self._factors.linear_system())
         return self._arrays
 
     def _inertia(self, z, iterations, load):
