@@ -20,7 +20,7 @@ import numpy as np
 from .._jit import njit
 from ..kernel import reduced_force_loop
 from ..linalg import solve_storage
-from .generalized_alpha import CONVERGED, FORCE_EVALUATIONS, TIME, close_step, kinetic_rate
+from .generalized_alpha import CONVERGED, FORCE_EVALUATIONS, TIME, close_step, keep_state
 
 NON_FINITE = 3
 
@@ -76,12 +76,8 @@ def advance(kernel, reduction, mass, settings, load, state, before, clock, stats
             finite = finite and np.isfinite(z_new[i]) and np.isfinite(acceleration[i])
         if not finite:
             return NON_FINITE
-        rate_before = 0.0
-        if damping != 0.0:
-            rate_before = damping * kinetic_rate(m_indptr, m_indices, m_data, v)
+        rate_before = keep_state(damping, mass, z, v, z_before, v_before)
         for i in range(m):
-            z_before[i] = z[i]
-            v_before[i] = v[i]
             v[i] = (v_half[i] + 0.5 * h * acceleration[i]) * shrink
             a[i] = acceleration[i] - damping * v[i]
             z[i] = z_new[i]

@@ -63,6 +63,19 @@ def kinetic_rate(indptr, indices, data, v):
 
 
 @njit(cache=True)
+def keep_state(damping, mass, z, v, z_before, v_before):
+    """Before a step's update: keep (z, v) as the state before the step; return the
+    dissipation rate α vᵀ M v there (0 without damping). ``mass``: any record with the
+    reduced mass's CSR ``indptr``, ``indices``, ``data``."""
+    rate = 0.0
+    if damping != 0.0:
+        rate = damping * kinetic_rate(mass.indptr, mass.indices, mass.data, v)
+    z_before[:] = z
+    v_before[:] = v
+    return rate
+
+
+@njit(cache=True)
 def close_step(clock, stats, t, h, damping, rate_before, m_indptr, m_indices, m_data, v):
     """The bookkeeping after a step from t to t + h (shared by the compiled step loops): the
     dissipated work by the trapezoidal rule on α vᵀ M_r v (``rate_before`` at t, ``v`` the new
@@ -184,12 +197,8 @@ def advance(kernel, reduction, mass, linear, settings, load, state, before, cloc
             previous = norm
         if not converged:
             return NOT_CONVERGED
-        rate_before = 0.0
-        if damping != 0.0:
-            rate_before = damping * kinetic_rate(m_indptr, m_indices, m_data, v)
+        rate_before = keep_state(damping, mass, z, v, z_before, v_before)
         for i in range(m):
-            z_before[i] = z[i]
-            v_before[i] = v[i]
             a_new = (increment[i] - h * v[i]) / (beta * h * h) - (0.5 / beta - 1.0) * a[i]
             v[i] += h * ((1.0 - gamma) * a[i] + gamma * a_new)
             a[i] = a_new
