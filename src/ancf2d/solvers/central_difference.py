@@ -20,9 +20,8 @@ import numpy as np
 from .._jit import njit
 from ..kernel import reduced_force_loop
 from ..linalg import solve_storage
-from .generalized_alpha import CONVERGED, FORCE_EVALUATIONS, TIME, close_step, keep_state
-
-NON_FINITE = 3
+from .generalized_alpha import FORCE_EVALUATIONS, TIME, close_step, keep_state
+from .status import CONVERGED, NON_FINITE
 
 
 @njit(cache=True)

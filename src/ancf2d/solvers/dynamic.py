@@ -67,12 +67,10 @@ from ..linalg import Factorization
 from .central_difference import advance as advance_central_difference
 from .convergence import vector_norm
 from .generalized_alpha import (
-    CONVERGED,
     DISSIPATED,
     FORCE_EVALUATIONS,
     JACOBIAN_EVALUATIONS,
     NEWTON_ITERATIONS,
-    NOT_CONVERGED,
     PREVIOUS_DISSIPATED,
     PREVIOUS_TIME,
     STEPS,
@@ -80,6 +78,7 @@ from .generalized_alpha import (
 )
 from .generalized_alpha import advance as advance_alpha
 from .generalized_alpha import coefficients as alpha_coefficients
+from .status import CONVERGED, NOT_CONVERGED
 
 INTEGRATORS = ("generalized-alpha", "rk45", "central-difference")
 

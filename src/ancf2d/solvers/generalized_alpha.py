@@ -34,8 +34,7 @@ from ..compiled.sparse import csr_row
 from ..kernel import affine_residual_loop, assemble
 from ..linalg import factorize_storage, solve_storage
 from .convergence import is_at_roundoff, vector_norm
-
-CONVERGED, NOT_CONVERGED, SINGULAR = 0, 1, 2
+from .status import CONVERGED, NOT_CONVERGED, SINGULAR
 
 # stats counters, in this order
 STEPS, NEWTON_ITERATIONS, JACOBIAN_EVALUATIONS, FORCE_EVALUATIONS = range(4)

@@ -39,9 +39,9 @@ from ..linalg import Factorization, factorize_storage, solve_storage
 from .convergence import is_at_roundoff, vector_norm
 from .inversion import check_inversion
 from .linear import tiny_load_answer
+from .status import CONVERGED, NON_FINITE, NOT_CONVERGED, SINGULAR
 
 EPSILON = float(np.finfo(float).eps)
-CONVERGED, FAILED = 0, 1
 CONTROLS = ("load", "arc-length", "auto")
 LINE_SEARCH = False  # the default of StaticProblem(line_search=...)
 
@@ -98,7 +98,7 @@ def newton(kernel, reduction, linear, external, load_factor, z, settings):
         csr_matvec(linear.op_indptr, linear.op_indices, linear.op_data, kernel.tangent,
                    linear.storage)
         if not factorize_storage(linear.kind, linear.key, linear.storage, linear.band_rows):
-            return FAILED, iteration - 1, norm  # a singular tangent
+            return SINGULAR, iteration - 1, norm
         # solved for the residual scaled to unit norm, so that a tiny one (a load of 1e-320 N)
         # does not lose its digits to subnormal arithmetic in the substitutions
         size = vector_norm(residual)
@@ -108,7 +108,7 @@ def newton(kernel, reduction, linear, external, load_factor, z, settings):
         step = vector_norm(correction)
         slope = _dot(correction, residual)  # -dΠ/dα at α = 0: > 0 where K is definite
         if not np.isfinite(step):
-            return FAILED, iteration - 1, norm
+            return NON_FINITE, iteration - 1, norm
         for i in range(z.shape[0]):
             z[i] -= correction[i]
         previous = norm
@@ -135,10 +135,10 @@ def newton(kernel, reduction, linear, external, load_factor, z, settings):
                 after = _dot(correction, residual) if np.isfinite(norm) else -np.inf
             step *= alpha
         if not np.isfinite(norm):
-            return FAILED, iteration, norm
+            return NON_FINITE, iteration, norm
         growth = growth + 1 if norm > previous else 0
         if growth >= 3 or norm > 1e6 * max(previous, 1.0):
-            return FAILED, iteration, norm
+            return NOT_CONVERGED, iteration, norm
         # converged: residual below the tolerance, or at its round-off floor, with a small
         # last increment; or an increment at the round-off of the coordinates themselves
         # (nothing left to improve in double precision) with a residual below √tolerance
@@ -146,7 +146,7 @@ def newton(kernel, reduction, linear, external, load_factor, z, settings):
             return CONVERGED, iteration, norm
         if is_at_roundoff(step, norm, z, extent, tolerance):
             return CONVERGED, iteration, norm
-    return FAILED, max_iterations, norm
+    return NOT_CONVERGED, max_iterations, norm
 
 
 @dataclass

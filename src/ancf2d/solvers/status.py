@@ -1,0 +1,22 @@
+"""The status codes of the compiled solver loops: one set for all of them.
+
+:class:`Status` is the enum; the module constants are its values as plain integers, which is
+what the compiled (numba) loops return.
+"""
+
+from enum import IntEnum
+
+
+class Status(IntEnum):
+    """How a compiled loop (static Newton, a time-step loop) ended."""
+
+    CONVERGED = 0  #: reached its target (converged step, end of the interval)
+    NOT_CONVERGED = 1  #: Newton did not converge within its iterations, or diverged
+    SINGULAR = 2  #: a tangent could not be factorised
+    NON_FINITE = 3  #: the state or an update became non-finite
+
+
+CONVERGED = int(Status.CONVERGED)
+NOT_CONVERGED = int(Status.NOT_CONVERGED)
+SINGULAR = int(Status.SINGULAR)
+NON_FINITE = int(Status.NON_FINITE)
