@@ -477,7 +477,7 @@ def profile(path, n=16, steps=10, repeat=20):
     # the compiled pieces at the solution, called from Python
     arrays = problems[-1]._arrays
     kernel_arrays, reduction, _ = arrays
-    d, w, elements, law, parameters, scatter, tangent, _ = kernel_arrays
+    d, w, elements, law, parameters, scatter, tangent = kernel_arrays[:7]
     z = elimination.restrict(u)
     residual = np.empty(len(z))
     none = np.zeros(1)

@@ -112,12 +112,11 @@ def assemble(kernel, displacement, force, with_tangent, with_magnitude):
     ``kernel.tangent``, with ``with_magnitude`` the force's round-off magnitudes into
     ``kernel.magnitude`` (``kernel``: an :class:`~ancf2d.compiled.abi.ElementArrays`).
     Returns the elastic energy, J. Compiled callers pass the flags as ``bool(...)``."""
-    none = np.zeros(1)
     force[:] = 0.0
-    magnitude = kernel.magnitude if with_magnitude else none
+    magnitude = kernel.magnitude if with_magnitude else kernel.placeholder
     if with_magnitude:
         magnitude[:] = 0.0
-    target = kernel.tangent if with_tangent else none
+    target = kernel.tangent if with_tangent else kernel.placeholder
     if with_tangent:
         target[:] = 0.0
     return element_loop(kernel.derivatives, kernel.weights, kernel.elements, displacement,
@@ -307,7 +306,7 @@ class ElasticKernel:
 
         return ElementArrays(self._d, self._w, self._elem, self._law_id, self._parameters,
                              self._scatter, np.zeros(self.nnz if tangent else 1),
-                             np.zeros(self.n if magnitude else 1))
+                             np.zeros(self.n if magnitude else 1), np.zeros(1))
 
     def reduction(self, elimination):
         """The elimination u = T z + g of ``elimination`` with the full vectors' buffers, as

@@ -24,6 +24,7 @@ class ElementArrays(NamedTuple):
     scatter: np.ndarray  #: (nel, 4 nb²) positions of element entries in the tangent's data
     tangent: np.ndarray  #: buffer: the tangent's CSR data (nnz)
     magnitude: np.ndarray  #: buffer: summed magnitudes of the force contributions (n)
+    placeholder: np.ndarray  #: a one-entry buffer passed for an unused magnitude or tangent
 
 
 class Reduction(NamedTuple):
@@ -108,7 +109,3 @@ class CentralSettings(NamedTuple):
     dt: float  #: s
     t_end: float  #: s
 
-
-def empty_buffer():
-    """A one-entry float buffer for an unused slot of a record."""
-    return np.zeros(1)

@@ -12,7 +12,7 @@ to the last bit.
 from .._jit import njit
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def csr_row(indptr, indices, data, x, i):
     """Row ``i`` of a CSR matrix times ``x``: Σ_p data[p] x[indices[p]]."""
     s = 0.0
@@ -21,14 +21,14 @@ def csr_row(indptr, indices, data, x, i):
     return s
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def csr_matvec(indptr, indices, data, x, out):
     """``out = A x`` for a CSR matrix A with ``out.shape[0]`` rows."""
     for i in range(out.shape[0]):
         out[i] = csr_row(indptr, indices, data, x, i)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def expand(t_indptr, t_indices, t_data, offset, z, out):
     """``out = T z + g``: the coordinates' displacement u from the free coordinates z."""
     for i in range(out.shape[0]):
@@ -38,7 +38,7 @@ def expand(t_indptr, t_indices, t_data, offset, z, out):
         out[i] = s
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def reduce(t_indptr, t_indices, t_data, vector, out):
     """``out = Tᵀ vector``: a force on all coordinates reduced to the free ones."""
     out[:] = 0.0
