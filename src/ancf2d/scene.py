@@ -78,7 +78,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from ancf2d.errors import InputError
+from ancf2d import limits
+from ancf2d.errors import InputError, quote
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -308,7 +309,9 @@ def _convert_file(value: Any, ctx: _Context) -> tuple[Path, str]:
         path = ctx.base_dir / path
     path = Path(os.path.normpath(path))
     if not path.is_file():
-        raise _Invalid(f"no such file: {path}")
+        if path.exists():
+            raise _Invalid(f"not a regular file: {quote(path)}")
+        raise _Invalid(f"no such file: {quote(path)}")
     return path, str(path)
 
 
@@ -371,14 +374,21 @@ def _fmt(value: Any, limit: int = 60) -> str:
         text = "[" + ", ".join(_fmt(v, limit) for v in value) + "]"
     elif isinstance(value, Mapping):
         text = "{ " + ", ".join(f"{k} = {_fmt(v, limit)}" for k, v in value.items()) + " }"
+    elif isinstance(value, int) and value.bit_length() > 200:
+        text = f"(an integer of {_digits(value)} digits)"
     else:
         text = str(value)
-    text = " ".join(text.split())  # one line, always
+    text = quote(" ".join(text.split()))  # one line, always
     return text if len(text) <= limit else text[: limit - 3] + "..."
 
 
+def _digits(value: int) -> int:
+    return max(1, math.ceil(abs(value).bit_length() * math.log10(2)))
+
+
 def _join(prefix: str, key: str | int) -> str:
-    return f"{prefix}.{key}" if prefix else str(key)
+    key = quote(key)  # a user's name with a newline must not break the one-line message
+    return f"{prefix}.{key}" if prefix else key
 
 
 def _last(key: str) -> str:
@@ -408,6 +418,8 @@ class Key:
         Allowed values (after conversion).
     range : Range, optional
         Numeric range check (after conversion).
+    limit : float, optional
+        Upper bound of a count (see :mod:`ancf2d.limits`), reported as "at most".
     doc : str
         What the key means, with its unit.
     """
@@ -417,6 +429,7 @@ class Key:
     default: Any = None
     choices: tuple = ()
     range: Range | None = None
+    limit: float | None = None
     doc: str = ""
 
     def validate(self, value: Any, key: str, ctx: _Context) -> tuple[Any, Any]:
@@ -431,6 +444,9 @@ class Key:
         if self.range is not None and not self.range.contains(norm):
             reason = self.range.describe(_last(key))
             raise InputError(f"{key} = {_fmt(value)}: must {reason}")
+        if self.limit is not None and norm > self.limit:
+            raise InputError(f"{key} = {_fmt(value)}: must be at most {self.limit:,} "
+                             "(the bound on this count, see README 'Limits')")
         return norm, plain
 
     def absent(self, key: str, ctx: _Context) -> tuple[Any, Any]:
@@ -706,6 +722,54 @@ def _check_dynamic_density(key: str, scene: Mapping[str, Any]) -> None:
         )
 
 
+def _check_work(key: str, scene: Mapping[str, Any]) -> None:
+    """The counts that the keys imply together (cells, steps, samples) and the memory.
+
+    Single counts are bounded by their keys' ``limit``; this bounds their products and
+    quotients, before anything is built (see :mod:`ancf2d.limits`).
+    """
+    mesh, analysis = scene["mesh"], scene["analysis"]
+    cells = nodes = None
+    shape = ""
+    if mesh["rectangle"] is not None:
+        nx, ny = mesh["rectangle"]["nx"], mesh["rectangle"]["ny"]
+        triangles = mesh["element"] in ("2312", "2332")
+        cells = nx * ny * (2 if triangles else 1)
+        nodes = (nx + 1) * (ny + 1)
+        shape, corners = f"{nx} x {ny}", 3 if triangles else 4
+        where = _join(key, "mesh.rectangle")
+    elif mesh["line"] is not None:
+        cells = mesh["line"]["n"]
+        nodes = cells + 1
+        shape, corners = f"{cells}", 2
+        where = _join(key, "mesh.line")
+    if cells is not None and cells > limits.MAX_CELLS:
+        raise InputError(f"{where}: {shape} gives {cells:,} cells, more than the "
+                         f"{limits.MAX_CELLS:,} allowed")
+    samples = 1
+    if analysis["type"] == "dynamic":
+        t_end = analysis["t_end"]
+        where_a = _join(key, "analysis")
+        steps = t_end / analysis["dt"]
+        bound = limits.MAX_TIME_STEPS if analysis["integrator"] != "rk45" else 1e15
+        if not steps <= bound:
+            raise InputError(f"{where_a}.dt = {_fmt(analysis['dt'])}: t_end / dt = {steps:.3g} "
+                             f"steps, more than the {bound:,.0f} allowed")
+        samples = t_end / analysis["output_dt"]
+        if not samples <= limits.MAX_SAMPLES:
+            raise InputError(f"{where_a}.output_dt = {_fmt(analysis['output_dt'])}: "
+                             f"t_end / output_dt = {samples:.3g} output samples, more than the "
+                             f"{limits.MAX_SAMPLES:,} allowed")
+        samples = math.ceil(samples) + 1
+    if cells is not None:
+        from ancf2d.elements import get_element
+
+        per_node = get_element(mesh["element"]).nodal_coordinates
+        need = limits.model_bytes(cells, corners * per_node, nodes * per_node, samples)
+        limits.require_memory(need, f"{where}: element {mesh['element']} on {shape} cells",
+                              "use fewer cells")
+
+
 # ------------------------------------------------------------------------------------------
 # The schema
 # ------------------------------------------------------------------------------------------
@@ -735,7 +799,8 @@ ANALYSIS_TYPES: dict[str, Table] = {
     "static": Table(
         {
             "load_steps": Key(
-                INT, default=10, range=_AT_LEAST_ONE, doc="number of load increments"
+                INT, default=10, range=_AT_LEAST_ONE, limit=limits.MAX_LOAD_STEPS,
+                doc="number of load increments",
             ),
             "tolerance": Key(
                 FLOAT,
@@ -744,7 +809,8 @@ ANALYSIS_TYPES: dict[str, Table] = {
                 doc="Newton tolerance on the relative residual",
             ),
             "max_iterations": Key(
-                INT, default=25, range=_AT_LEAST_ONE, doc="Newton iterations allowed per load step"
+                INT, default=25, range=_AT_LEAST_ONE, limit=limits.MAX_ITERATIONS,
+                doc="Newton iterations allowed per load step",
             ),
         },
         doc="quasi-static, load-incremented Newton solution",
@@ -758,7 +824,8 @@ ANALYSIS_TYPES: dict[str, Table] = {
                 doc="relative residual at rest",
             ),
             "period": Key(
-                FLOAT, range=_POSITIVE, doc="s, period of the lowest mode; skips the estimate"
+                FLOAT, range=Range(ge=limits.MIN_PERIOD, le=limits.MAX_PERIOD),
+                doc="s, period of the lowest mode; skips the estimate",
             ),
             "period_method": Key(
                 STR,
@@ -767,10 +834,12 @@ ANALYSIS_TYPES: dict[str, Table] = {
                 doc="estimate of the period: lowest eigenvalue, or an undamped trial run",
             ),
             "steps_per_period": Key(
-                INT, default=20, range=Range(ge=4), doc="pseudo-time steps per period"
+                INT, default=20, range=Range(ge=4), limit=limits.MAX_STEPS_PER_PERIOD,
+                doc="pseudo-time steps per period",
             ),
             "max_steps": Key(
-                INT, default=10000, range=_AT_LEAST_ONE, doc="pseudo-time steps allowed"
+                INT, default=10000, range=_AT_LEAST_ONE, limit=limits.MAX_PSEUDO_STEPS,
+                doc="pseudo-time steps allowed",
             ),
         },
         doc="statics by damped dynamic relaxation, D = (4 pi / T) M (Eqs. 23-24)",
@@ -800,7 +869,8 @@ ANALYSIS_TYPES: dict[str, Table] = {
                 doc="generalized-alpha Newton tolerance (relative residual)",
             ),
             "max_iterations": Key(
-                INT, default=25, range=_AT_LEAST_ONE, doc="Newton iterations per step"
+                INT, default=25, range=_AT_LEAST_ONE, limit=limits.MAX_ITERATIONS,
+                doc="Newton iterations per step",
             ),
         },
         doc="transient dynamics from rest in the undeformed state",
@@ -814,15 +884,18 @@ MESH = Table(
             {
                 "length": Key(FLOAT, required=True, range=_POSITIVE, doc="m, along x"),
                 "height": Key(FLOAT, required=True, range=_POSITIVE, doc="m, along y"),
-                "nx": Key(INT, required=True, range=_AT_LEAST_ONE, doc="elements along x"),
-                "ny": Key(INT, required=True, range=_AT_LEAST_ONE, doc="elements along y"),
+                "nx": Key(INT, required=True, range=_AT_LEAST_ONE, limit=limits.MAX_DIVISIONS,
+                          doc="elements along x"),
+                "ny": Key(INT, required=True, range=_AT_LEAST_ONE, limit=limits.MAX_DIVISIONS,
+                          doc="elements along y"),
             },
             doc="structured rectangle [0, length] x [0, height]",
         ),
         "line": Table(
             {
                 "length": Key(FLOAT, required=True, range=_POSITIVE, doc="m, along x"),
-                "n": Key(INT, required=True, range=_AT_LEAST_ONE, doc="beam elements"),
+                "n": Key(INT, required=True, range=_AT_LEAST_ONE, limit=limits.MAX_DIVISIONS,
+                         doc="beam elements"),
                 "height": Key(FLOAT, required=True, range=_POSITIVE, doc="m, cross-section height"),
             },
             doc="straight beam from (0, 0) to (length, 0); element 1222 only",
@@ -891,7 +964,7 @@ SCHEMA = Table(
         "analysis": Tagged(ANALYSIS_TYPES, tag="type", default="static", required=True),
         "probes": MapOf(Key(VEC2, required=True), doc="m, points to report"),
     },
-    checks=(_check_gravity_density, _check_dynamic_density),
+    checks=(_check_gravity_density, _check_dynamic_density, _check_work),
 )
 
 
@@ -966,15 +1039,33 @@ def parse_override(text: str) -> tuple[list[str], Any]:
     segments = [s.strip() for s in name.split(".")]
     if not sep or not all(segments):
         raise InputError(
-            f"override {text!r}: expected KEY=VALUE with a dotted KEY, e.g. mesh.rectangle.nx=8"
+            f"override {_short_repr(text)}: expected KEY=VALUE with a dotted KEY, e.g. "
+            "mesh.rectangle.nx=8"
         )
+    if len(segments) > limits.MAX_NESTING:
+        raise InputError(f"override {_short_repr(text)}: a key of more than {limits.MAX_NESTING} "
+                         "segments")
     try:
-        parsed = tomllib.loads("v = " + raw_value)
+        parsed = _parse_toml("v = " + raw_value)
     except tomllib.TOMLDecodeError:
         return segments, raw_value.strip()
+    except _TooDeep as exc:
+        raise InputError(f"override {_short_repr(text)}: {exc}") from None
     if set(parsed) != {"v"}:  # e.g. a value with a newline and a second assignment
         return segments, raw_value.strip()
     return segments, parsed["v"]
+
+
+def _short_repr(text: str, limit: int = 80) -> str:
+    return repr(text) if len(text) <= limit else repr(text[:limit]) + "..."
+
+
+def _is_index(segment: str | int) -> bool:
+    """Whether a key segment addresses an array entry: ASCII digits only ("²" is not)."""
+    if isinstance(segment, int) and not isinstance(segment, bool):
+        return segment >= 0
+    text = str(segment)
+    return text.isascii() and text.isdigit() and len(text) <= 18
 
 
 def apply_override(data: dict, dotted_key: str | Sequence[str | int], value: Any) -> None:
@@ -1004,11 +1095,11 @@ def apply_override(data: dict, dotted_key: str | Sequence[str | int], value: Any
         raise InputError("override: empty key")
     node: Any = data
     for depth, segment in enumerate(segments):
-        here = ".".join(str(s) for s in segments[:depth]) or "the scene"
+        here = ".".join(quote(s) for s in segments[:depth]) or "the scene"
         last = depth == len(segments) - 1
         if isinstance(node, list):
-            key = ".".join(str(s) for s in segments[: depth + 1])
-            if not str(segment).isdigit():
+            key = ".".join(quote(s) for s in segments[: depth + 1])
+            if not _is_index(segment):
                 raise InputError(
                     f"{key}: {here} is an array of tables; address an entry by its index, "
                     f"e.g. {here}.0.{segment}"
@@ -1030,10 +1121,10 @@ def apply_override(data: dict, dotted_key: str | Sequence[str | int], value: Any
                 node[segment] = value
             else:
                 if segment not in node:
-                    node[segment] = [] if str(segments[depth + 1]).isdigit() else {}
+                    node[segment] = [] if _is_index(segments[depth + 1]) else {}
                 node = node[segment]
         else:
-            key = ".".join(str(s) for s in segments)
+            key = ".".join(quote(s) for s in segments)
             raise InputError(f"{key}: cannot set it, {here} = {_fmt(node)} is not a table")
 
 
@@ -1064,18 +1155,91 @@ def load_scene(
         no ``"error: "`` prefix: the command line adds it.
     """
     path = Path(path)
+    name = quote(path)
+    text = read_input_file(path, limits.MAX_SCENE_BYTES, "scene file")
     try:
-        with open(path, "rb") as stream:
-            data = tomllib.load(stream)
-    except FileNotFoundError:
-        raise InputError(f"{path}: scene file not found") from None
-    except OSError as exc:
-        raise InputError(f"{path}: cannot read scene file: {exc.strerror or exc}") from None
+        data = _parse_toml(text.decode("utf-8"))
     except UnicodeDecodeError:
-        raise InputError(f"{path}: scene file is not UTF-8 text") from None
+        raise InputError(f"{name}: scene file is not UTF-8 text") from None
     except tomllib.TOMLDecodeError as exc:
-        raise InputError(f"{path}: invalid TOML: {exc}") from None
+        raise InputError(f"{name}: invalid TOML: {quote(exc)}") from None
+    except _TooDeep as exc:
+        raise InputError(f"{name}: invalid TOML: {exc}") from None
     for override in overrides:
         key, value = parse_override(override) if isinstance(override, str) else override
         apply_override(data, key, value)
+    _check_nesting(data)
     return validate_scene(data, path)
+
+
+def read_input_file(path: str | os.PathLike, max_bytes: int, what: str) -> bytes:
+    """The bytes of an input file: a regular file of at most ``max_bytes``.
+
+    A device (``/dev/zero``), a FIFO or a folder is refused before it is opened (a FIFO would
+    block, a device never end), and at most ``max_bytes + 1`` bytes are read.
+
+    Raises
+    ------
+    InputError
+        Naming the file: missing, not a regular file, too large, unreadable.
+    """
+    import stat
+
+    path = Path(path)
+    name = quote(path)
+    try:
+        info = os.stat(path)
+    except FileNotFoundError:
+        raise InputError(f"{name}: {what} not found") from None
+    except (OSError, ValueError) as exc:
+        reason = getattr(exc, "strerror", None) or exc
+        raise InputError(f"{name}: cannot read {what}: {quote(reason)}") from None
+    if not stat.S_ISREG(info.st_mode):
+        kind = "a folder" if stat.S_ISDIR(info.st_mode) else "not a regular file"
+        raise InputError(f"{name}: cannot read {what}: it is {kind}")
+    if info.st_size > max_bytes:
+        raise InputError(f"{name}: {what} is {info.st_size:,} bytes, more than the "
+                         f"{max_bytes:,} allowed")
+    try:
+        with open(path, "rb") as stream:
+            data = stream.read(max_bytes + 1)
+    except OSError as exc:
+        raise InputError(f"{name}: cannot read {what}: {quote(exc.strerror or exc)}") from None
+    if len(data) > max_bytes:
+        raise InputError(f"{name}: {what} is more than the {max_bytes:,} bytes allowed")
+    return data
+
+
+class _TooDeep(Exception):
+    """Internal: a TOML document nested beyond what its parser (or the schema) handles."""
+
+
+def _parse_toml(text: str) -> dict:
+    """``tomllib.loads`` with its non-TOML failures turned into :class:`_TooDeep` / errors.
+
+    tomllib recurses once per nesting level (RecursionError on a few hundred nested arrays)
+    and converts integer literals with ``int`` (ValueError beyond 4300 digits).
+    """
+    try:
+        return tomllib.loads(text)
+    except RecursionError:
+        raise _TooDeep(f"arrays or tables nested too deeply (at most "
+                       f"{limits.MAX_NESTING} levels)") from None
+    except tomllib.TOMLDecodeError:
+        raise
+    except ValueError as exc:  # int("1" * 100000): the digits limit of int conversion
+        raise _TooDeep("an integer literal of more than 4300 digits") from None
+
+
+def _check_nesting(data: Any) -> None:
+    """Raise InputError if tables or arrays nest beyond :data:`limits.MAX_NESTING` levels."""
+    stack = [(data, "", 0)]
+    while stack:
+        node, key, depth = stack.pop()
+        if depth > limits.MAX_NESTING:
+            raise InputError(f"{key or 'the scene'}: arrays or tables nested more than "
+                             f"{limits.MAX_NESTING} levels deep")
+        if isinstance(node, dict):
+            stack.extend((v, _join(key, k), depth + 1) for k, v in node.items())
+        elif isinstance(node, list):
+            stack.extend((v, _join(key, i), depth + 1) for i, v in enumerate(node))

@@ -1,0 +1,1 @@
+"""Writing files safely (:mod:`ancf2d.io.atomic`)."""
