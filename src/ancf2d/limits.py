@@ -14,7 +14,6 @@ smallest of the free memory, the cgroup's limit and ``RLIMIT_AS``) and raises
 
 from __future__ import annotations
 
-import os
 import resource
 
 from .errors import InputError

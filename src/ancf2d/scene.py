@@ -1227,7 +1227,7 @@ def _parse_toml(text: str) -> dict:
                        f"{limits.MAX_NESTING} levels)") from None
     except tomllib.TOMLDecodeError:
         raise
-    except ValueError as exc:  # int("1" * 100000): the digits limit of int conversion
+    except ValueError:  # int("1" * 100000): the digits limit of int conversion
         raise _TooDeep("an integer literal of more than 4300 digits") from None
 
 
