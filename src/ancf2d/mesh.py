@@ -37,16 +37,20 @@ they cannot be facets and are ignored. A line mesh without point groups gets the
 
 from __future__ import annotations
 
+import contextlib
+import io
 import numbers
-import os
 import re
 import secrets
+import warnings
 from pathlib import Path
 
 import numpy as np
 import skfem
 
-from ancf2d.errors import InputError
+from ancf2d import limits
+from ancf2d.errors import InputError, quote
+from ancf2d.io.inputs import check_input_file
 
 __all__ = [
     "cell_kind",
@@ -299,13 +303,35 @@ def _read_meshio(path: Path):
 
     failures = []
     for fmt in formats:
-        try:
-            if reader_map is not None and fmt in reader_map:
-                return reader_map[fmt](str(path))
-            return meshio.read(path, file_format=fmt)  # pragma: no cover
+        printed = io.StringIO()
+        try:  # meshio prints its warnings (through rich) on stderr: keep them
+            with contextlib.redirect_stderr(printed), contextlib.redirect_stdout(printed):
+                if reader_map is not None and fmt in reader_map:
+                    mio = reader_map[fmt](str(path))
+                else:  # pragma: no cover
+                    mio = meshio.read(path, file_format=fmt)
         except (Exception, SystemExit) as exc:  # any reader failure
             failures.append(f"as {fmt}: {_first_line(exc)}")
-    raise InputError(f"{path}: cannot read mesh file ({'; '.join(failures)})")
+            continue
+        _meshio_warnings(path, printed.getvalue())
+        return mio
+    raise InputError(f"{quote(path)}: cannot read mesh file ({quote('; '.join(failures))})")
+
+
+def _meshio_warnings(path: Path, text: str) -> None:
+    """Turn what meshio printed while reading into an error (a truncated file) or warnings."""
+    lines = [" ".join(line.split()) for line in text.splitlines() if line.strip()]
+    for line in lines:
+        if "not closed" in line:  # "$Elements not closed by $EndElements": cut short
+            raise InputError(f"{quote(path)}: mesh file is truncated or damaged (meshio: "
+                             f"{quote(line.removeprefix('Warning: '))})")
+    for line in lines:
+        warnings.warn(f"{quote(path)}: {quote(line.removeprefix('Warning: '))}",
+                      MeshFileWarning, stacklevel=3)
+
+
+class MeshFileWarning(UserWarning):
+    """Something in a mesh file that meshio read past (reported, not an error)."""
 
 
 def _physical_groups(mio) -> dict[str, list[list[np.ndarray]]]:
@@ -376,6 +402,19 @@ def _unique_cells(cells: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return cells[first[order]], rank[inverse]
 
 
+def _check_coordinates(path: Path, points: np.ndarray) -> None:
+    """Every coordinate finite and at most :data:`limits.MAX_COORDINATE` in magnitude."""
+    with np.errstate(invalid="ignore"):
+        bad = ~(np.abs(points) <= limits.MAX_COORDINATE)  # NaN compares False
+    if bad.any():
+        index = int(np.flatnonzero(bad.any(axis=1))[0])
+        value = points[index][bad[index]][0]
+        reason = "is not finite" if not np.isfinite(value) else \
+            f"exceeds {limits.MAX_COORDINATE:g} m in magnitude"
+        raise InputError(f"{quote(path)}: point {index} has a coordinate {float(value)!r} that "
+                         f"{reason}")
+
+
 def load_mesh(path):
     """Read a mesh file into a scikit-fem mesh.
 
@@ -413,9 +452,7 @@ def load_mesh(path):
         cells, is not planar, has degenerate or non-convex cells, or a boundary group holds
         a line cell that is not an edge of the mesh.
     """
-    path = Path(path)
-    if not path.is_file():
-        raise InputError(f"{path}: mesh file not found")
+    path = check_input_file(path, limits.MAX_MESH_BYTES, "mesh file")
     mio = _read_meshio(path)
     types = _check_cell_types(path, mio)
     dim = 2 if types & {"triangle", "quad"} else 1
@@ -427,6 +464,7 @@ def load_mesh(path):
     points = np.asarray(mio.points, dtype=np.float64)
     if points.ndim != 2 or points.shape[1] < dim:
         raise InputError(f"{path}: points have shape {points.shape}, expected (n, 2) or (n, 3)")
+    _check_coordinates(path, points)
 
     # gather the main cells over all blocks
     blocks = [(k, b.data) for k, b in enumerate(mio.cells) if b.type == main_type]
@@ -651,7 +689,9 @@ def generate_strip(
     owner = not gmsh.isInitialized()
     if owner:
         gmsh.initialize([], readConfigFiles=False, interruptible=False)
-    tmp = path.parent / f".{path.stem}.{os.getpid()}.{secrets.token_hex(4)}.tmp.msh"
+    from ancf2d.io.atomic import Outputs
+
+    outputs = Outputs()
     try:
         gmsh.option.setNumber("General.Terminal", 0)
         gmsh.model.add(f"ancf2d-strip-{secrets.token_hex(4)}")
@@ -665,11 +705,10 @@ def generate_strip(
             ) from None
         _check_generated(gmsh, cells, path)
         gmsh.option.setNumber("Mesh.MshFileVersion", msh_version)
-        gmsh.write(str(tmp))
-        os.replace(tmp, path)
+        gmsh.write(str(outputs.file(path, suffix=".msh")))  # gmsh picks the format by suffix
+        outputs.commit()
     finally:
-        if tmp.exists():
-            tmp.unlink()
+        outputs.discard()
         if owner:
             gmsh.finalize()
         else:

@@ -187,7 +187,7 @@ class Outputs:
     def __init__(self) -> None:
         self._staged: list[_Staged] = []
         self._created: list[Path] = []
-        self._done = False
+        self._committed = False
 
     def _prepare(self, target) -> Path:
         target = Path(target)
@@ -249,16 +249,18 @@ class Outputs:
                 else:
                     os.chmod(staged.temporary, 0o666 & ~_umask())
                     os.replace(staged.temporary, staged.target)
-            self._done = True
+            self._committed = True
         finally:
-            if not self._done:
+            if not self._committed:
                 self.discard()
             if previous is not None:
                 signal.pthread_sigmask(signal.SIG_SETMASK, previous)
         return [staged.target for staged in self._staged]
 
     def discard(self) -> None:
-        """Remove every temporary and the folders this set created (if left empty)."""
+        """Remove every temporary and the folders this set created; nothing after a commit."""
+        if self._committed:
+            return
         for staged in self._staged:
             if staged.folder:
                 shutil.rmtree(staged.temporary, ignore_errors=True)
@@ -270,7 +272,7 @@ class Outputs:
             except OSError:
                 pass
         self._staged.clear()
-        self._done = True
+        self._created.clear()
 
     def __enter__(self) -> Outputs:
         return self
