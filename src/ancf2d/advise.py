@@ -172,10 +172,8 @@ from __future__ import annotations
 import copy
 import json
 import math
-import os
 import re
 import sys
-import tempfile
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -1296,25 +1294,10 @@ def dumps_toml(data, comment=""):
 
 
 def _write_atomic(path, write):
-    """Write through a temporary file in the target folder and a rename."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    handle, temporary = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.",
-                                         suffix=".tmp")
-    os.close(handle)
-    try:
-        write(temporary)
-        os.chmod(temporary, 0o666 & ~_umask())
-        os.replace(temporary, path)
-    except BaseException:
-        Path(temporary).unlink(missing_ok=True)
-        raise
+    """Write through a temporary file in the target folder and a rename (see io.atomic)."""
+    from .io.atomic import write_with
 
-
-def _umask():
-    mask = os.umask(0)
-    os.umask(mask)
-    return mask
+    write_with(path, write)
 
 
 def write_scene(path, raw, comment=""):
@@ -1471,11 +1454,19 @@ def run_advise(args, stdout=None):
 
     Raises :class:`~ancf2d.errors.InputError` for bad input.
     """
+    from .io.atomic import Outputs, check_file_target, writing
     from .progress import ProgressBar
     from .scene import load_scene
 
     stdout = stdout or sys.stdout
     scene = load_scene(args.scene, args.set)
+    chart = args.chart
+    if chart is None and args.write:
+        chart = str(Path(args.write).with_suffix(".png"))
+    if args.write is not None:  # checked before the runs, not after them
+        check_file_target(args.write, "--write")
+    if chart is not None:
+        check_file_target(chart, "--chart")
     bar = ProgressBar(args.max_time, label="advise", enabled=False if args.json else None)
 
     def progress(elapsed, label):
@@ -1488,20 +1479,21 @@ def run_advise(args, stdout=None):
     finally:
         bar.close()
     report = advisor.report()
-    chart = args.chart
-    if chart is None and args.write:
-        chart = str(Path(args.write).with_suffix(".png"))
-    if args.write and advisor.best is not None:
-        raw = advisor.chosen_scene()
-        chosen = report["chosen"]
-        comment = (f"written by ancf2d advise from {scene.path}\n"
-                   f"probe {report['probe']}, tol {report['tol']:g}: estimated error "
-                   f"{chosen['estimated_error']:.3e}, solver time {chosen['wall_time_s']:.4g} s")
-        write_scene(args.write, raw, comment)
-        report["written"] = str(args.write)
-    if chart:
-        plot_chart(report, chart)
-        report["chart"] = str(chart)
+    with Outputs():  # the scene and the chart are renamed together at the end, or neither
+        if args.write and advisor.best is not None:
+            raw = advisor.chosen_scene()
+            chosen = report["chosen"]
+            comment = (f"written by ancf2d advise from {scene.path}\n"
+                       f"probe {report['probe']}, tol {report['tol']:g}: estimated error "
+                       f"{chosen['estimated_error']:.3e}, solver time "
+                       f"{chosen['wall_time_s']:.4g} s")
+            with writing("--write", args.write):
+                write_scene(args.write, raw, comment)
+            report["written"] = str(args.write)
+        if chart:
+            with writing("--chart", chart):
+                plot_chart(report, chart)
+            report["chart"] = str(chart)
     if args.json:
         json.dump(report, stdout, indent=2)
         stdout.write("\n")

@@ -12,7 +12,10 @@ imported only when a command needs them, so that ``ancf2d --help`` starts at onc
 
 import argparse
 import json
+import signal
 import sys
+
+from .errors import one_line
 
 EXIT_INPUT = 2
 EXIT_SOLVER = 3
@@ -115,38 +118,64 @@ def _summary(results):
     return "\n".join(lines)
 
 
-def _run(args):
+def _run(args, session):
+    from .io.atomic import Outputs, writing
     from .progress import ProgressBar
     from .result import solve
-    from .results import write_json_atomic
     from .scene import load_scene
 
+    activity = session.activity
+    activity("reading the scene")
     scene = load_scene(args.scene, args.set)
     for note in scene.notes:
-        print(f"note: {note}", file=sys.stderr)
-    wants_output = bool(args.vtk or args.png or args.gif)
-    if wants_output:
-        _check_output_args(args, scene)
+        print(one_line(f"note: {note}"), file=sys.stderr)
+    _check_output_args(args, scene)
     bar = None
+    progress = None
     if scene.analysis.type == "dynamic":
         bar = ProgressBar(scene.analysis.t_end, label="t", enabled=None if not args.json else False)
+        t_end = scene.analysis.t_end
+
+        def progress(t):
+            activity.at = f"at t = {t:.6g} s of {t_end:.6g} s"
+            bar(t)
+
+    activity(f"solving {scene.analysis.type}")
     try:
-        result = solve(scene, progress=bar)
+        result = solve(scene, progress=progress)
     finally:
         if bar is not None:
             bar.close()
     results, model = result.to_json(), result.model
     state = result.trajectory if result.is_transient else result.displacement
-    if args.output:
-        write_json_atomic(args.output, results)
-    written = _write_outputs(args, scene, model, state) if wants_output else []
+    text = _strict_json(results)
+    with Outputs():  # every output is renamed at the end of this block, or none is written
+        if args.output:
+            activity(f"writing --output {args.output}")
+            from .io.atomic import write_text_atomic
+
+            with writing("--output", args.output):
+                write_text_atomic(args.output, text)
+        written = _write_outputs(args, scene, model, state, activity)
+        activity("committing the outputs")
+    activity("printing the results")
     if args.json:
-        json.dump(results, sys.stdout, indent=2)
-        sys.stdout.write("\n")
+        sys.stdout.write(text)
     else:
         print(_summary(results))
         for line in written:
             print(line)
+
+
+def _strict_json(results):
+    """The results as strict JSON text; non-finite numbers are a solver failure (exit 3)."""
+    from .errors import SolverError
+
+    try:
+        return json.dumps(results, indent=2, allow_nan=False) + "\n"
+    except ValueError:
+        raise SolverError("the solution holds non-finite numbers (NaN or inf); nothing "
+                          "written") from None
 
 
 def _check_output_args(args, scene):
@@ -154,22 +183,25 @@ def _check_output_args(args, scene):
     import importlib.util
 
     from .errors import InputError
+    from .io.atomic import check_file_target
 
+    if args.output is not None:
+        check_file_target(args.output, "--output")
     if args.gif and scene.analysis.type != "dynamic":
         raise InputError(f"--gif needs a dynamic analysis (analysis.type = "
                          f"{scene.analysis.type!r})")
-    if args.vtk:
+    if args.vtk is not None:
         from .output.vtk import check_output_dir
 
         check_output_dir(args.vtk, key="--vtk")
-    if args.png or args.gif:
+    if args.png is not None or args.gif is not None:
         from .output.render import ANIMATION_SUFFIXES, check_picture_path, parse_size
 
         if args.size is not None:
             args.size = parse_size(args.size)
-        if args.png:
+        if args.png is not None:
             check_picture_path(args.png, key="--png")
-        if args.gif:
+        if args.gif is not None:
             check_picture_path(args.gif, ANIMATION_SUFFIXES, key="--gif")
         for module, purpose in (("pyvista", "pictures"), ("imageio", "picture files")):
             if importlib.util.find_spec(module) is None:
@@ -177,40 +209,43 @@ def _check_output_args(args, scene):
                 raise InputError(f"{flag}: {purpose} need {module} (pip install {module})")
 
 
-def _write_outputs(args, scene, model, state):
-    """Write --vtk, --png, --gif; returns one line per file for the summary."""
+def _write_outputs(args, scene, model, state, activity):
+    """Write --vtk, --png, --gif (staged); returns one line per file for the summary."""
     from pathlib import Path
 
-    from .errors import InputError
+    from .io.atomic import writing
 
     dynamic = scene.analysis.type == "dynamic"
     name = Path(args.scene).stem
     title = scene.title or f"{Path(args.scene).name}: element {model.family.code}"
     lines = []
-    try:
-        if args.vtk:
-            from .output.vtk import write_vtk
+    if args.vtk:
+        from .output.vtk import write_vtk
 
+        activity(f"writing --vtk {args.vtk}")
+        with writing("--vtk", args.vtk):
             path = write_vtk(args.vtk, model, state, name=name, subdivide=args.subdivide)
-            frames = f" ({len(state.displacement)} frames)" if dynamic else ""
-            lines.append(f"vtk: {path}{frames}")
-        if args.png or args.gif:
-            from .output import render
+        frames = f" ({len(state.displacement)} frames)" if dynamic else ""
+        lines.append(f"vtk: {path}{frames}")
+    if args.png or args.gif:
+        from .output import render
 
-            options = dict(field=args.field, title=title, subdivide=args.subdivide)
-            if args.png:
-                size = args.size or render.DEFAULT_SIZE
+        options = dict(field=args.field, title=title, subdivide=args.subdivide)
+        if args.png:
+            size = args.size or render.DEFAULT_SIZE
+            activity(f"writing --png {args.png}")
+            with writing("--png", args.png):
                 if dynamic:
                     render.render_filmstrip(args.png, model, state, size=size, **options)
                 else:
                     render.render_png(args.png, model, state, size=size, **options)
-                lines.append(f"png: {args.png}")
-            if args.gif:
-                size = args.size or render.DEFAULT_ANIMATION_SIZE
+            lines.append(f"png: {args.png}")
+        if args.gif:
+            size = args.size or render.DEFAULT_ANIMATION_SIZE
+            activity(f"writing --gif {args.gif}")
+            with writing("--gif", args.gif):
                 count = render.render_animation(args.gif, model, state, size=size, **options)
-                lines.append(f"animation: {args.gif} ({count} frames)")
-    except OSError as error:
-        raise InputError(f"cannot write output: {error}") from None
+            lines.append(f"animation: {args.gif} ({count} frames)")
     return lines
 
 
@@ -222,26 +257,53 @@ def _elements():
 
 
 def main(argv=None):
-    """Entry point of the console script; returns the exit status."""
+    """Entry point of the console script; returns the exit status.
+
+    Signals, pipes, warnings and messages follow one policy (:mod:`ancf2d.io.shell`).
+    """
     args = _parser().parse_args(argv)
     from .errors import InputError, SolverError
+    from .io.shell import EXIT_PIPE, Interrupted, PipeClosed, Session, StdoutError
 
-    try:
-        if args.command == "run":
-            _run(args)
-        elif args.command == "advise":
-            from .advise import run_advise
+    def fail(message, status):
+        print(one_line(f"error: {message}"), file=sys.stderr)
+        return status
 
-            return run_advise(args)
-        elif args.command == "elements":
-            _elements()
-    except InputError as error:
-        print(f"error: {error}", file=sys.stderr)
-        return EXIT_INPUT
-    except SolverError as error:
-        print(f"error: solver failed: {error}", file=sys.stderr)
-        return EXIT_SOLVER
-    return 0
+    with Session() as session:
+        try:
+            status = 0
+            if args.command == "run":
+                _run(args, session)
+            elif args.command == "advise":
+                from .advise import run_advise
+
+                session.activity("advising")
+                status = run_advise(args)
+            elif args.command == "elements":
+                _elements()
+            sys.stdout.flush()
+        except InputError as error:
+            return fail(error, EXIT_INPUT)
+        except SolverError as error:
+            return fail(f"solver failed: {error}", EXIT_SOLVER)
+        except (Interrupted, KeyboardInterrupt) as error:
+            signum = getattr(error, "signum", signal.SIGINT)
+            return fail(f"interrupted by {signal.Signals(signum).name} while "
+                        f"{session.activity.describe()}; no output written", 128 + signum)
+        except MemoryError:
+            return fail(f"out of memory while {session.activity.describe()}; use fewer cells",
+                        EXIT_INPUT)
+        except PipeClosed:
+            session.silence_stdout()
+            return EXIT_PIPE
+        except StdoutError as error:
+            session.silence_stdout()
+            return fail(f"cannot write to standard output: "
+                        f"{error.error.strerror or error.error}", EXIT_INPUT)
+        line = session.warning_line()
+    if line:
+        print(line, file=sys.stderr)
+    return status
 
 
 if __name__ == "__main__":

@@ -19,6 +19,7 @@ guessed from permission bits: root, read-only mounts and ACLs answer differently
 
 from __future__ import annotations
 
+import contextvars
 import os
 import re
 import secrets
@@ -43,6 +44,7 @@ __all__ = [
 
 #: Marker in the names of our temporaries.
 MARK = "ancf2d"
+_CURRENT: contextvars.ContextVar[Outputs | None] = contextvars.ContextVar("outputs", default=None)
 _STALE = re.compile(rf"^\..+\.{MARK}-(?P<pid>\d+)-[0-9a-f]{{8}}\.tmp")
 
 
@@ -177,11 +179,14 @@ class Outputs:
 
     Use as a context manager: on a clean exit every staged output is committed (renamed onto
     its target), on an exception (or an interrupt) every temporary is removed, together with
-    the folders this set created, and no target is touched::
+    the folders this set created, and no target is touched. While the set is open, the
+    module's writers (:func:`atomic_file`, :func:`atomic_folder`, :func:`write_with`, and so
+    every writer of ancf2d) stage into it instead of renaming at once::
 
-        with Outputs() as outputs:
-            write_json(outputs.file("r.json"), results)
-            write_vtu(outputs.folder("out") / "a.vtu", ...)
+        with Outputs():
+            write_text_atomic("r.json", text)      # staged
+            write_vtk("out", model, state)         # staged
+        # both renamed here, or neither
     """
 
     def __init__(self) -> None:
@@ -275,9 +280,11 @@ class Outputs:
         self._created.clear()
 
     def __enter__(self) -> Outputs:
+        self._token = _CURRENT.set(self)
         return self
 
     def __exit__(self, kind, value, traceback) -> None:
+        _CURRENT.reset(self._token)
         if kind is None:
             self.commit()
         else:
@@ -286,34 +293,62 @@ class Outputs:
 
 @contextmanager
 def atomic_file(path, suffix: str | None = None) -> Iterator[Path]:
-    """Yield a temporary path next to ``path``; on success rename it onto ``path``."""
+    """Yield a temporary path next to ``path``; on success rename it onto ``path``.
+
+    Inside an open :class:`Outputs` set the file is staged there (renamed at its commit).
+    """
+    current = _CURRENT.get()
+    if current is not None:
+        yield current.file(path, suffix)
+        return
     with Outputs() as outputs:
         yield outputs.file(path, suffix)
 
 
 @contextmanager
 def atomic_folder(path) -> Iterator[Path]:
-    """Yield a temporary folder next to ``path``; on success move it (or its files) there."""
+    """Yield a temporary folder next to ``path``; on success move it (or its files) there.
+
+    Inside an open :class:`Outputs` set the folder is staged there (moved at its commit).
+    """
+    current = _CURRENT.get()
+    if current is not None:
+        yield current.folder(path)
+        return
     with Outputs() as outputs:
         yield outputs.folder(path)
 
 
-def write_text_atomic(path, text: str, outputs: Outputs | None = None) -> Path:
-    """Write ``text`` (UTF-8) to ``path`` atomically, or stage it in ``outputs``."""
-    return write_bytes_atomic(path, text.encode("utf-8"), outputs)
+def write_text_atomic(path, text: str) -> Path:
+    """Write ``text`` (UTF-8) to ``path`` atomically (staged inside an :class:`Outputs`)."""
+    return write_bytes_atomic(path, text.encode("utf-8"))
 
 
-def write_bytes_atomic(path, data: bytes, outputs: Outputs | None = None) -> Path:
-    """Write ``data`` to ``path`` atomically, or stage it in ``outputs``."""
-    return write_with(path, lambda temporary: Path(temporary).write_bytes(data), outputs)
+def write_bytes_atomic(path, data: bytes) -> Path:
+    """Write ``data`` to ``path`` atomically (staged inside an :class:`Outputs`)."""
+    return write_with(path, lambda temporary: Path(temporary).write_bytes(data))
 
 
-def write_with(path, write: Callable[[Path], object], outputs: Outputs | None = None,
-               suffix: str | None = None) -> Path:
-    """Call ``write(temporary)`` and rename the result onto ``path`` (or stage it)."""
-    if outputs is not None:
-        write(outputs.file(path, suffix))
-        return Path(path)
+def write_with(path, write: Callable[[Path], object], suffix: str | None = None) -> Path:
+    """Call ``write(temporary)`` and rename the result onto ``path`` (or stage it).
+
+    ``suffix`` ends the temporary's name (default: the target's), for writers that choose a
+    format by the file name.
+    """
     with atomic_file(path, suffix) as temporary:
         write(temporary)
     return Path(path)
+
+
+@contextmanager
+def writing(key: str, path) -> Iterator[None]:
+    """Turn an ``OSError`` while writing the output ``path`` into a one-line InputError.
+
+    The message names the option and the target (not the temporary): ``--vtk out: cannot
+    write: No space left on device``.
+    """
+    try:
+        yield
+    except OSError as error:
+        raise InputError(f"{_name(key, path)}: cannot write: "
+                         f"{quote(error.strerror or error)}") from None

@@ -20,13 +20,12 @@ Files are written atomically (a temporary file in the same folder, then a rename
 
 import importlib.util
 import os
-import tempfile
 from pathlib import Path
 
 import numpy as np
 
 from ..errors import InputError
-from .vtk import Subdivision, _check_writable_parent, _umask
+from .vtk import Subdivision
 
 #: Default picture size, pixels (width, height).
 DEFAULT_SIZE = (1200, 600)
@@ -68,9 +67,9 @@ def check_picture_path(path, suffixes=PICTURE_SUFFIXES, key="--png"):
     if suffix == ".mp4" and not mp4_available():
         raise InputError(f"{key} {path}: writing .mp4 needs imageio-ffmpeg "
                          "(pip install imageio-ffmpeg), or use .gif")
-    if path.is_dir():
-        raise InputError(f"{key} {path}: is a folder")
-    _check_writable_parent(path, key)
+    from ..io.atomic import check_file_target
+
+    check_file_target(path, key)
 
 
 def parse_size(text):
@@ -212,20 +211,11 @@ def _screenshot(plotter):
 
 
 def _write_atomic(path, write):
-    """Call ``write(temporary_path)`` and rename the result onto ``path``."""
+    """Call ``write(temporary_path)`` and rename the result onto ``path`` (see io.atomic)."""
+    from ..io.atomic import write_with
+
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    handle, temporary = tempfile.mkstemp(dir=path.parent, prefix=f".{path.stem}.",
-                                         suffix=path.suffix)
-    os.close(handle)
-    try:
-        os.chmod(temporary, 0o666 & ~_umask())  # mkstemp makes it private
-        write(temporary)
-        os.replace(temporary, path)
-    except BaseException:
-        Path(temporary).unlink(missing_ok=True)
-        raise
-    return path
+    return write_with(path, write, suffix=path.suffix)
 
 
 def _write_png(path, image):

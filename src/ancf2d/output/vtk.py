@@ -35,11 +35,7 @@ Sxx = E (λ − 1)/λ (the 2nd Piola-Kirchhoff stress of the beam's energy ½ E 
 volume), σxx = E (λ − 1), the other components zero, von Mises = |σxx|.
 """
 
-import os
-import shutil
-import tempfile
 import xml.etree.ElementTree as ET
-from contextlib import contextmanager
 from pathlib import Path
 
 import numpy as np
@@ -237,54 +233,9 @@ class Subdivision:
 # -- files ------------------------------------------------------------------------------------
 def check_output_dir(directory, key="--vtk"):
     """Raise :class:`InputError` unless ``directory`` can be created or written to."""
-    directory = Path(directory)
-    if directory.exists() and not directory.is_dir():
-        raise InputError(f"{key} {directory}: exists and is not a folder")
-    _check_writable_parent(directory, key)
+    from ..io.atomic import check_folder_target
 
-
-def _check_writable_parent(path, key):
-    parent = Path(os.path.abspath(path)).parent
-    while not parent.exists():
-        parent = parent.parent
-    if not parent.is_dir():
-        raise InputError(f"{key} {path}: {parent} is not a folder")
-    if not os.access(parent, os.W_OK | os.X_OK):
-        raise InputError(f"{key} {path}: cannot write in {parent}")
-
-
-def _umask():
-    mask = os.umask(0)
-    os.umask(mask)
-    return mask
-
-
-@contextmanager
-def atomic_directory(directory):
-    """Yield a temporary folder next to ``directory``; on success move its files there.
-
-    A new ``directory`` is the renamed temporary folder; into an existing one each file is moved
-    by an atomic rename (files of the same name are replaced, others are left alone). On an
-    error the temporary folder is removed and ``directory`` is untouched.
-    """
-    directory = Path(directory)
-    directory.parent.mkdir(parents=True, exist_ok=True)
-    temporary = Path(tempfile.mkdtemp(dir=directory.parent, prefix=f".{directory.name}.",
-                                      suffix=".tmp"))
-    try:
-        os.chmod(temporary, 0o777 & ~_umask())  # mkdtemp makes it private
-        yield temporary
-        for item in temporary.iterdir():
-            os.chmod(item, 0o666 & ~_umask())
-        if directory.is_dir():
-            for item in sorted(temporary.iterdir()):
-                os.replace(item, directory / item.name)
-            temporary.rmdir()
-        else:
-            os.rename(temporary, directory)
-    except BaseException:
-        shutil.rmtree(temporary, ignore_errors=True)
-        raise
+    check_folder_target(directory, key)
 
 
 def write_vtu(path, model, displacement, subdivide=4, subdivision=None):
@@ -329,10 +280,12 @@ def write_vtk(directory, model, state, name="state", subdivide=4):
     pathlib.Path
         The ``.vtu`` or ``.pvd`` file written.
     """
+    from ..io.atomic import atomic_folder
+
     directory = Path(directory)
     check_output_dir(directory, key="vtk")
     sub = Subdivision(model, subdivide)
-    with atomic_directory(directory) as temporary:
+    with atomic_folder(directory) as temporary:
         if hasattr(state, "displacement"):
             width = max(4, len(str(len(state.displacement) - 1)))
             entries = []
