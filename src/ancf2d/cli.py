@@ -185,6 +185,9 @@ def _check_output_args(args, scene):
     from .errors import InputError
     from .io.atomic import check_file_target
 
+    for flag in ("output", "vtk", "png", "gif"):
+        if getattr(args, flag) is not None and not getattr(args, flag).strip():
+            raise InputError(f"--{flag}: empty file name")
     if args.output is not None:
         check_file_target(args.output, "--output")
     if args.gif and scene.analysis.type != "dynamic":
