@@ -19,6 +19,7 @@ import numpy as np
 import scipy.linalg as la
 import scipy.sparse as sp
 
+from . import limits
 from .errors import InputError
 
 
@@ -229,6 +230,9 @@ def eliminate(C, d, n):
         eye = sp.identity(n, format="csr")
         return Elimination(eye, np.zeros(n), np.arange(n), np.array([], int), 0)
     involved = np.flatnonzero(np.diff(C.indptr))
+    limits.require_memory(limits.dense_bytes(m, len(involved)),
+                          f"support: eliminating {m:,} constraint rows on {len(involved):,} "
+                          "coordinates (a dense QR)", "support fewer nodes, or use fewer cells")
     dense = C[:, involved].toarray()
     q, r, piv = la.qr(dense, pivoting=True, mode="economic")
     diag = np.abs(np.diag(r))
@@ -270,7 +274,9 @@ def check_restrained(model, C):
     """
     modes = model.rigid_modes()
     product = np.asarray(C @ modes) if C.shape[0] else np.zeros((1, 3))
-    _, s, vt = np.linalg.svd(product)
+    if product.shape[0] < 3:  # zero rows keep vt 3 x 3 (and add zero singular values)
+        product = np.vstack([product, np.zeros((3 - product.shape[0], 3))])
+    _, s, vt = np.linalg.svd(product, full_matrices=False)  # not the m x m left factor
     scale = s.max(initial=0.0)
     free = [vt[i] for i in range(3) if i >= len(s) or s[i] <= 1e-10 * scale or scale == 0.0]
     if free:
