@@ -74,3 +74,15 @@ def meshes():
     """The builders, as ``meshes.quad_strip(...)`` etc."""
     return SimpleNamespace(quad_strip=quad_strip, tri_strip=tri_strip, line=line,
                            signed_areas=signed_areas)
+
+
+def pytest_addoption(parser):
+    parser.addoption("--fuzz-long", action="store_true", default=False,
+                     help="run the fuzz suite (test_fuzz.py) with many more examples and the "
+                          "slow fault cases (GIF on a full disk)")
+
+
+@pytest.fixture(scope="session")
+def fuzz_long(request):
+    """Whether ``--fuzz-long`` was given."""
+    return request.config.getoption("--fuzz-long")

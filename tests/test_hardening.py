@@ -519,16 +519,22 @@ def test_stdout_on_a_full_device(tmp_path):
     assert err.count("\n") == 1 and "standard output" in err and "No space left" in err
 
 
-def test_full_disk(tmp_path, mounts):
-    """A tiny tmpfs: the VTK series and the GIF fail on ENOSPC with one line, nothing left."""
+@pytest.mark.parametrize("flag, target", [("--vtk", "vtk"), ("--gif", "a.gif")])
+def test_full_disk(tmp_path, mounts, fuzz_long, flag, target):
+    """A tiny tmpfs: the VTK series and the GIF fail on ENOSPC with one line, nothing left.
+
+    The GIF case (pyvista off-screen, ~10 s) runs under ``--fuzz-long`` only.
+    """
+    if flag == "--gif" and not fuzz_long:
+        pytest.skip("slow (pictures): run with --fuzz-long")
     tiny = _mount_tmpfs(tmp_path / "tiny", "size=64k")
     mounts.append(tiny)
     scene = _scene(tmp_path, DYNAMIC.replace("t_end = 0.05", "t_end = 0.5"))
-    for flag, target in (("--vtk", tiny / "vtk"), ("--gif", tiny / "a.gif")):
-        proc = _subprocess("run", scene, "-o", tiny / "r.json", flag, target,
-                           stdout=subprocess.DEVNULL)
-        _, err = proc.communicate(timeout=300)
-        assert proc.returncode == 2, err
-        assert err.count("\n") == 1 and flag in err and "No space left" in err, err
-        assert "Exception ignored" not in err
-        assert list(tiny.iterdir()) == []
+    target = tiny / target
+    proc = _subprocess("run", scene, "-o", tiny / "r.json", flag, target, "--size", "64x32",
+                       stdout=subprocess.DEVNULL)
+    _, err = proc.communicate(timeout=300)
+    assert proc.returncode == 2, err
+    assert err.count("\n") == 1 and flag in err and "No space left" in err, err
+    assert "Exception ignored" not in err
+    assert list(tiny.iterdir()) == []
