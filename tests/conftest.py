@@ -86,3 +86,27 @@ def pytest_addoption(parser):
 def fuzz_long(request):
     """Whether ``--fuzz-long`` was given."""
     return request.config.getoption("--fuzz-long")
+
+
+def pytest_configure(config):
+    try:
+        from hypothesis import settings
+    except ImportError:  # pragma: no cover - the test extra installs it
+        return
+    # examples per fuzz test (test_fuzz.py scales these per test): a few seconds by default
+    settings.register_profile("ancf2d-ci", max_examples=20)
+    settings.register_profile("ancf2d-long", max_examples=400)
+    settings.load_profile("ancf2d-long" if config.getoption("--fuzz-long") else "ancf2d-ci")
+
+
+def pytest_terminal_summary(terminalreporter):
+    import sys
+
+    fuzz = sys.modules.get("test_fuzz")
+    if fuzz is None or not fuzz.COUNTS:
+        return
+    terminalreporter.section("fuzz counts")
+    for name, counts in fuzz.COUNTS.items():
+        detail = ", ".join(f"{key} {value}" for key, value in sorted(counts.items())
+                           if key != "runs")
+        terminalreporter.write_line(f"{name}: {counts['runs']} runs ({detail})")
