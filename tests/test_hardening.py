@@ -270,7 +270,7 @@ def test_output_paths_are_checked_before_the_solve(tmp_path, flags, needle, monk
     def no_solve(*args, **kwargs):
         raise AssertionError("solved before checking the outputs")
 
-    monkeypatch.setattr("ancf2d.result.solve", no_solve)
+    monkeypatch.setattr("ancf2d.problem.problem_from_scene", no_solve)
     argv = ["run", _scene(tmp_path)] + [f.format(d=tmp_path) for f in flags]
     _error(argv, needle)
 
@@ -296,7 +296,8 @@ def test_unwritable_folder_is_found_before_the_solve(tmp_path, monkeypatch, moun
         target = tmp_path / "ro"
         target.mkdir()
         target.chmod(0o555)
-    monkeypatch.setattr("ancf2d.result.solve", lambda *a, **k: pytest.fail("solved"))
+    monkeypatch.setattr("ancf2d.problem.problem_from_scene",
+                        lambda *a, **k: pytest.fail("solved"))
     _error(["run", _scene(tmp_path), "-o", target / "r.json"], "cannot write in")
     _error(["run", _scene(tmp_path), "--vtk", target], "cannot write in")
     _error(["run", _scene(tmp_path), "--vtk", target / "new"], "cannot write in")
@@ -406,9 +407,9 @@ def test_non_finite_results_are_a_solver_failure(tmp_path, monkeypatch):
 def test_library_warnings_are_kept_off_stderr(tmp_path, monkeypatch):
     import warnings
 
-    import ancf2d.result as result
+    import ancf2d.problem as problem
 
-    original = result.solve
+    original = problem.problem_from_scene
 
     def noisy(*args, **kwargs):
         with np.errstate(over="warn"):
@@ -416,7 +417,7 @@ def test_library_warnings_are_kept_off_stderr(tmp_path, monkeypatch):
         warnings.warn("rtol is too small", UserWarning, stacklevel=1)
         return original(*args, **kwargs)
 
-    monkeypatch.setattr(result, "solve", noisy)
+    monkeypatch.setattr(problem, "problem_from_scene", noisy)
     status, out, err = run_cli(["run", _scene(tmp_path), "--json"])
     check_contract(status, out, err)
     assert status == 0
@@ -427,7 +428,7 @@ def test_library_warnings_are_kept_off_stderr(tmp_path, monkeypatch):
         warnings.warn("rtol is too small", UserWarning, stacklevel=1)
         raise InputError("load.0.at: outside")
 
-    monkeypatch.setattr(result, "solve", noisy_fail)
+    monkeypatch.setattr(problem, "problem_from_scene", noisy_fail)
     status, out, err = run_cli(["run", _scene(tmp_path), "--json"])
     check_contract(status, out, err)
     assert status == 2 and "rtol" not in err
@@ -438,15 +439,23 @@ def test_library_warnings_are_kept_off_stderr(tmp_path, monkeypatch):
 
 @pytest.mark.parametrize("signum, status", [(signal.SIGINT, 130), (signal.SIGTERM, 143)])
 def test_signal_during_the_solve(tmp_path, monkeypatch, signum, status):
-    import ancf2d.result as result
+    import ancf2d.problem as problem
 
-    def interrupted_solve(scene, progress=None, **kwargs):
-        progress(0.02)
-        os.kill(os.getpid(), signum)
-        time.sleep(5)  # the handler interrupts this
-        pytest.fail("not interrupted")
+    original = problem.problem_from_scene
 
-    monkeypatch.setattr(result, "solve", interrupted_solve)
+    def interrupted(scene, progress=None):
+        built = original(scene, progress=progress)
+
+        def solve():
+            progress(0.02)
+            os.kill(os.getpid(), signum)
+            time.sleep(5)  # the handler interrupts this
+            pytest.fail("not interrupted")
+
+        built.solve = solve
+        return built
+
+    monkeypatch.setattr(problem, "problem_from_scene", interrupted)
     out = tmp_path / "r.json"
     code, out_text, err = run_cli(["run", _scene(tmp_path, DYNAMIC), "-o", out,
                                    "--vtk", tmp_path / "vtk"])
@@ -454,6 +463,25 @@ def test_signal_during_the_solve(tmp_path, monkeypatch, signum, status):
     assert err.count("\n") == 1 and signal.Signals(signum).name in err
     assert "while solving dynamic (at t = 0.02 s of 0.05 s)" in err
     assert not out.exists() and not (tmp_path / "vtk").exists()
+
+
+def test_interrupted_statics_say_the_load_factor(tmp_path, monkeypatch):
+    import ancf2d.solvers.static as static
+
+    original = static.StaticProblem._newton
+    calls = []
+
+    def newton(self, *args):
+        calls.append(1)
+        if len(calls) == 3:  # two load steps converged, the third interrupted
+            os.kill(os.getpid(), signal.SIGINT)
+            time.sleep(5)
+        return original(self, *args)
+
+    monkeypatch.setattr(static.StaticProblem, "_newton", newton)
+    code, out, err = run_cli(["run", _scene(tmp_path), "--set", "analysis.load_steps=4"])
+    assert code == 130
+    assert "while solving static (last converged load factor 0.5)" in err, err
 
 
 @pytest.mark.parametrize("signum, status", [(signal.SIGINT, 130), (signal.SIGTERM, 143)])

@@ -120,8 +120,8 @@ def _summary(results):
 
 def _run(args, session):
     from .io.atomic import Outputs, writing
+    from .problem import problem_from_scene
     from .progress import ProgressBar
-    from .result import solve
     from .scene import load_scene
 
     activity = session.activity
@@ -140,9 +140,16 @@ def _run(args, session):
             activity.at = f"at t = {t:.6g} s of {t_end:.6g} s"
             bar(t)
 
-    activity(f"solving {scene.analysis.type}")
+    activity("setting up the model")
     try:
-        result = solve(scene, progress=progress)
+        problem = problem_from_scene(scene, progress=progress)
+        activity(f"solving {scene.analysis.type}")
+        solver = problem.solver
+        if hasattr(solver, "load_factor"):  # statics: the last converged load factor
+            activity.at = lambda: f"last converged load factor {solver.load_factor:.6g}"
+        elif hasattr(solver, "stats") and hasattr(solver.stats, "pseudo_time_steps"):
+            activity.at = lambda: f"after {solver.stats.pseudo_time_steps} pseudo-time steps"
+        result = problem.solve()
     finally:
         if bar is not None:
             bar.close()

@@ -76,19 +76,25 @@ class _Stdout:
 class Activity:
     """What the command is doing, for the message of an interrupt.
 
-    ``what`` is a phrase (``"solving"``, ``"writing --vtk out"``); ``at`` the simulated time
-    (s) or load factor reached, when a solver reports it.
+    ``what`` is a phrase (``"solving"``, ``"writing --vtk out"``); ``at`` where the solver
+    is (the simulated time, the load factor), a string or a function giving one, when known.
     """
 
     def __init__(self) -> None:
         self.what = "starting"
-        self.at: str | None = None
+        self.at = None
 
     def __call__(self, what: str) -> None:
         self.what, self.at = what, None
 
     def describe(self) -> str:
-        return self.what + (f" ({self.at})" if self.at else "")
+        at = self.at
+        if callable(at):
+            try:
+                at = at()
+            except Exception:  # noqa: BLE001 - a half-built solver: say nothing about it
+                at = None
+        return self.what + (f" ({at})" if at else "")
 
 
 class Session:
