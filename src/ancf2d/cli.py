@@ -127,8 +127,7 @@ def _run(args, session):
     activity = session.activity
     activity("reading the scene")
     scene = load_scene(args.scene, args.set)
-    for note in scene.notes:
-        print(one_line(f"note: {note}"), file=sys.stderr)
+    session.notes += [one_line(f"note: {note}") for note in scene.notes]  # printed on success
     _check_output_args(args, scene)
     bar = None
     progress = None
@@ -310,8 +309,8 @@ def main(argv=None):
             session.silence_stdout()
             return fail(f"cannot write to standard output: "
                         f"{error.error.strerror or error.error}", EXIT_INPUT)
-        line = session.warning_line()
-    if line:
+        lines = session.notes + [session.warning_line()]
+    for line in filter(None, lines):  # a failed command prints its error line only
         print(line, file=sys.stderr)
     return status
 

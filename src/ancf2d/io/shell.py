@@ -106,11 +106,14 @@ class Session:
         Set by the command as it goes.
     caught : list of warnings.WarningMessage
         The warnings kept off stderr.
+    notes : list of str
+        Lines for stderr if the command succeeds (``note: ...``).
     """
 
     def __init__(self) -> None:
         self.activity = Activity()
         self.caught: list[warnings.WarningMessage] = []
+        self.notes: list[str] = []
 
     def _raise(self, signum, frame):
         raise Interrupted(signum)
