@@ -216,7 +216,8 @@ def _run_scene_text(name, text, extra=(), mesh_text=None, time_limit=TIME_LIMIT)
         if mesh_text is not None:
             (folder / "m.msh").write_text(mesh_text)
         out = folder / "out" / "r.json"
-        status, stdout, err = run_cli(["run", scene, "--json", "-o", out, *extra],
+        vtk = folder / "out" / "vtk"
+        status, stdout, err = run_cli(["run", scene, "--json", "-o", out, "--vtk", vtk, *extra],
                                       time_limit=time_limit)
         if status is None:  # the harness's alarm after the run had ended
             return None
@@ -224,6 +225,10 @@ def _run_scene_text(name, text, extra=(), mesh_text=None, time_limit=TIME_LIMIT)
         results = check_contract(status, stdout, err, output=out, allow_interrupt=True)
         if status == INTERRUPTED:
             assert "interrupted by SIGINT" in err
+        if status == 0:
+            assert any(vtk.iterdir())
+        else:  # nothing at all: not the files, not the folder the run would have created
+            assert not (folder / "out").exists()
         return results
 
 

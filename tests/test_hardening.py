@@ -198,7 +198,8 @@ def test_file_name_with_newline(tmp_path):
 @pytest.mark.parametrize("override", [
     "load.².force=[0, 1]", "support.٣.fix=pin", "load.0x1.force=[0,1]",
     "load.99999999999999999999999.force=[0, 1]", "probes.²=[0.1, 0.01]",
-    "mesh.rectangle.nx=\x00", "mesh.rect\nangle.nx=3",
+    "mesh.rectangle.nx=\x00", "mesh.rect\nangle.nx=3", "analysis.type=[]",
+    "load.0={force = [1, 2]}", "mesh.rectangle={}",
 ])
 def test_odd_set_lines(tmp_path, override):
     _error(["run", _scene(tmp_path), "--set", override])

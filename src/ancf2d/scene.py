@@ -1327,13 +1327,15 @@ def set_key(data: dict, dotted_key: str | Sequence[str | int], value: Any) -> li
             spec = spec.variants[present[0]]
         if isinstance(spec, Tagged):
             if segment == spec.tag:
-                chosen = spec.variants.get(node.get(spec.tag))
+                tag = node.get(spec.tag)
+                chosen = spec.variants.get(tag) if isinstance(tag, str) else None
                 if chosen is not None:
                     for name in [n for n in node if n != spec.tag and n not in chosen.keys]:
                         if any(name in t.keys for t in spec.variants.values()):
                             drop(node, path, name)
                 break
-            spec = spec.variants.get(node.get(spec.tag, spec.default))
+            tag = node.get(spec.tag, spec.default)
+            spec = spec.variants.get(tag) if isinstance(tag, str) else None
             if spec is None:
                 break
         if not isinstance(spec, Table):
