@@ -16,6 +16,7 @@ a small budget; ``pytest --fuzz-long`` runs many more examples and prints the co
 import copy
 import json
 import math
+import os
 import tempfile
 from collections import Counter
 from pathlib import Path
@@ -290,6 +291,39 @@ def test_set_lines_keep_the_contract(case):
     base, lines = case
     extra = [part for line in lines for part in ("--set", line)]
     _run_scene_text("--set lines", toml_document(BASES[base]), extra)
+
+
+ODD_NAME = st.text(st.characters(codec="utf-8", exclude_categories=["Cs"],
+                                 exclude_characters="/\x00"), max_size=8).filter(
+    lambda name: name not in (".", ".."))
+ARGS = st.lists(st.one_of(
+    st.tuples(st.sampled_from(["--subdivide", "--size", "--field"]), ODD_TEXT),
+    st.tuples(st.sampled_from(["--subdivide"]), st.integers(-3, 70).map(str)),
+    st.tuples(st.sampled_from(["--vtk", "-o"]), ODD_NAME),
+    st.tuples(st.sampled_from(["--bogus", "--json", "--", "-"]), st.just("")),
+), max_size=3)
+
+
+@settings(max_examples=BUDGET // 2, **_SETTINGS)
+@given(ARGS, st.sampled_from(range(len(BASES))))
+def test_command_line_arguments_keep_the_contract(args, base):
+    """Odd option values and names (the run's own -o/--vtk come first and are overridden)."""
+    extra = [part for flag, value in args for part in ((flag, value) if value else (flag,))]
+    with tempfile.TemporaryDirectory() as folder:
+        cwd = os.getcwd()
+        os.chdir(folder)  # odd output names are relative: they land here
+        try:
+            scene = Path(folder) / "scene.toml"
+            scene.write_text(toml_document(BASES[base]))
+            status, out, err = run_cli(["run", scene, *extra], time_limit=TIME_LIMIT)
+        finally:
+            os.chdir(cwd)
+        if status is None:
+            return
+        _record("arguments", status, err)
+        check_contract(status, out, err, json_out=False, allow_interrupt=True)
+        if status != 0:
+            assert sorted(p.name for p in Path(folder).iterdir()) == ["scene.toml"]
 
 
 # ------------------------------------------------------------------------ mesh files

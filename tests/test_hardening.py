@@ -191,6 +191,11 @@ def test_names_with_control_characters_stay_on_one_line(tmp_path, addition, need
     _error(["run", _scene(tmp_path, text)], needle)
 
 
+def test_odd_arguments_stay_on_one_line(tmp_path):
+    _error(["run", _scene(tmp_path), "--bogus\nflag"], "--bogus\\nflag")
+    _error(["run", _scene(tmp_path), "--subdivide", "x\ny"], "x\\ny")
+
+
 def test_file_name_with_newline(tmp_path):
     _error(["run", tmp_path / "no\nsuch.toml"], "no\\nsuch.toml")
 

@@ -23,7 +23,7 @@ EXIT_SOLVER = 3
 
 class _Parser(argparse.ArgumentParser):
     def error(self, message):
-        self.exit(EXIT_INPUT, f"error: {message} (see 'ancf2d --help')\n")
+        self.exit(EXIT_INPUT, one_line(f"error: {message} (see 'ancf2d --help')") + "\n")
 
 
 #: Colour fields of --png/--gif (kept here so that --help needs no pyvista).
