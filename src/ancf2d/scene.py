@@ -499,8 +499,9 @@ class Key:
             reason = self.range.describe(_last(key))
             raise InputError(f"{key} = {_fmt(value)}: must {reason}")
         if self.limit is not None and norm > self.limit:
-            raise InputError(f"{key} = {_fmt(value)}: must be at most {self.limit:,} "
-                             "(the bound on this count, see README 'Limits')")
+            bound = f"{self.limit:,}" if isinstance(self.limit, int) else f"{self.limit:g}"
+            raise InputError(f"{key} = {_fmt(value)}: must be at most {bound} "
+                             "(the bound on it, see README 'Limits')")
         return norm, plain
 
     def absent(self, key: str, ctx: _Context) -> tuple[Any, Any]:
@@ -801,6 +802,10 @@ def _check_work(key: str, scene: Mapping[str, Any]) -> None:
         raise InputError(f"{where}: {shape} gives {cells:,} cells, more than the "
                          f"{limits.MAX_CELLS:,} allowed")
     samples = 1
+    period = analysis.get("period")
+    if period is not None and period < limits.MIN_PERIOD:
+        raise InputError(f"{_join(key, 'analysis.period')} = {_fmt(period)}: must be at least "
+                         f"{limits.MIN_PERIOD:g} s (the bound on it, see README 'Limits')")
     if analysis["type"] == "dynamic":
         t_end = analysis["t_end"]
         where_a = _join(key, "analysis")
@@ -878,8 +883,9 @@ ANALYSIS_TYPES: dict[str, Table] = {
                 doc="relative residual at rest",
             ),
             "period": Key(
-                FLOAT, range=Range(ge=limits.MIN_PERIOD, le=limits.MAX_PERIOD),
-                doc="s, period of the lowest mode; skips the estimate",
+                FLOAT, range=_POSITIVE, limit=limits.MAX_PERIOD,
+                doc="s, period of the lowest mode; skips the estimate (at least "
+                    "limits.MIN_PERIOD, checked with the counts)",
             ),
             "period_method": Key(
                 STR,
