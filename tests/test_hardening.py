@@ -287,7 +287,7 @@ def test_advise_outputs_are_checked_before_the_runs(tmp_path, monkeypatch):
     def no_advise(*args, **kwargs):
         raise AssertionError("advised before checking the outputs")
 
-    monkeypatch.setattr("ancf2d.advise.advise", no_advise)
+    monkeypatch.setattr("ancf2d.advise.search.advise", no_advise)
     scene = _scene(tmp_path)
     _error(["advise", scene, "--tol", "0.01", "--write", tmp_path / "adir"], "--write")
     _error(["advise", scene, "--tol", "0.01", "--write", ""], "--write")
