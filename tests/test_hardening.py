@@ -363,6 +363,18 @@ def test_outputs_commit_together_and_discard_together(tmp_path):
     assert not our_temporaries(tmp_path)
 
 
+def test_folder_created_meanwhile_by_another_run(tmp_path):
+    """A concurrent run creates the --vtk folder between our staging and our commit."""
+    outputs = Outputs()
+    staged = outputs.folder(tmp_path / "vtk")
+    (staged / "ours.vtu").write_text("ours")
+    (tmp_path / "vtk").mkdir()
+    (tmp_path / "vtk" / "theirs.vtu").write_text("theirs")
+    outputs.commit()
+    assert sorted(p.name for p in (tmp_path / "vtk").iterdir()) == ["ours.vtu", "theirs.vtu"]
+    assert not our_temporaries(tmp_path)
+
+
 def test_stale_temporaries_of_dead_runs_are_removed(tmp_path):
     dead = subprocess.run([sys.executable, "-c", "import os; print(os.getpid())"],
                           capture_output=True, text=True).stdout.strip()

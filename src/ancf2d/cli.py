@@ -164,6 +164,7 @@ def _run(args, session):
                 write_text_atomic(args.output, text)
         written = _write_outputs(args, scene, model, state, activity)
         activity("committing the outputs")
+    activity.written = True
     activity("printing the results")
     if args.json:
         sys.stdout.write(text)
@@ -297,8 +298,10 @@ def main(argv=None):
             return fail(f"solver failed: {error}", EXIT_SOLVER)
         except (Interrupted, KeyboardInterrupt) as error:
             signum = getattr(error, "signum", signal.SIGINT)
+            done = "the outputs were written" if session.activity.written else \
+                "no output written"
             return fail(f"interrupted by {signal.Signals(signum).name} while "
-                        f"{session.activity.describe()}; no output written", 128 + signum)
+                        f"{session.activity.describe()}; {done}", 128 + signum)
         except MemoryError:
             return fail(f"out of memory while {session.activity.describe()}; use fewer cells",
                         EXIT_INPUT)

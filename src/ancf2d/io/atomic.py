@@ -245,12 +245,16 @@ class Outputs:
                 if staged.folder:
                     for item in staged.temporary.iterdir():
                         os.chmod(item, 0o666 & ~_umask())
-                    if staged.target.is_dir():
-                        for item in sorted(staged.temporary.iterdir()):
-                            os.replace(item, staged.target / item.name)
-                        staged.temporary.rmdir()
-                    else:
-                        os.rename(staged.temporary, staged.target)
+                    if not staged.target.is_dir():
+                        try:
+                            os.rename(staged.temporary, staged.target)
+                            continue
+                        except OSError:  # a concurrent run created it meanwhile: merge
+                            if not staged.target.is_dir():
+                                raise
+                    for item in sorted(staged.temporary.iterdir()):
+                        os.replace(item, staged.target / item.name)
+                    staged.temporary.rmdir()
                 else:
                     os.chmod(staged.temporary, 0o666 & ~_umask())
                     os.replace(staged.temporary, staged.target)

@@ -83,6 +83,7 @@ class Activity:
     def __init__(self) -> None:
         self.what = "starting"
         self.at = None
+        self.written = False  # the outputs are committed: an interrupt no longer undoes them
 
     def __call__(self, what: str) -> None:
         self.what, self.at = what, None
