@@ -79,10 +79,10 @@ def _error(argv, *needles, output=None):
     ("analysis.max_iterations=9223372036854775808", "analysis.max_iterations"),
     ("analysis.load_steps=9223372036854775808", "analysis.load_steps"),
 ])
-def test_huge_counts_are_refused_before_work(tmp_path, override, needle):
-    started = time.perf_counter()
+def test_huge_counts_are_refused_before_work(tmp_path, monkeypatch, override, needle):
+    monkeypatch.setattr("ancf2d.problem.problem_from_scene",
+                        lambda *a, **k: pytest.fail("a model was built"))
     _error(["run", _scene(tmp_path), "--set", override], needle)
-    assert time.perf_counter() - started < 5  # refused, not attempted (generous: cold imports)
 
 
 @pytest.mark.parametrize("override, needle", [
@@ -159,9 +159,11 @@ def test_scene_path_must_be_a_regular_file(tmp_path):
 def test_scene_fifo_does_not_block(tmp_path):
     fifo = tmp_path / "scene.toml"
     os.mkfifo(fifo)
-    started = time.perf_counter()
-    _error(["run", fifo], "not a regular file")
-    assert time.perf_counter() - started < 5
+    # in a subprocess: a regression would block on open() forever; this one is killed
+    proc = subprocess.run([sys.executable, "-m", "ancf2d.cli", "run", str(fifo)],
+                          capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 2 and "not a regular file" in proc.stderr
+    assert proc.stderr.count("\n") == 1
 
 
 def test_mesh_file_device_is_refused(tmp_path):
