@@ -268,7 +268,8 @@ ODD_KEY = st.lists(st.one_of(ODD_TEXT, st.sampled_from(
 SET_VALUE = st.one_of(
     st.integers(1, 6).map(str), st.floats(1e-3, 10.0).map(repr),  # plausible: many solve
     st.sampled_from(['"left"', '"right"', '"pin"', '"x"', '"static"', '"relaxation"',
-                     '"dynamic"', '"rk45"', "[0.5, 0.05]", "[0.0, -1.0]", "2432", "2412"]),
+                     '"dynamic"', '"rk45"', '"buckling"', '"arc-length"', "[0.5, 0.05]",
+                     "[0.0, -1.0]", "2432", "2412"]),
     SCALAR.map(toml_value), ODD_TEXT, HOSTILE.map(toml_value))
 
 

@@ -102,6 +102,12 @@ def _summary(results):
             ux, uy = probe["displacement"][-1]
             lines.append(f"{name:<12} {probe['t'][-1]:8.4g} {ux:14.8g} {uy:14.8g}")
         return "\n".join(lines)
+    if results["analysis"] == "buckling":
+        lines.append(head + f"{stats['modes']} critical load factors, "
+                     f"{stats['wall_time_s']:.3f} s")
+        for index, factor in enumerate(results["buckling"]["load_factors"], 1):
+            lines.append(f"mode {index}: critical load factor {factor:.10g}")
+        return "\n".join(lines)
     if results["analysis"] == "relaxation":
         lines.append(head + f"{stats['pseudo_time_steps']} pseudo-time steps, period "
                      f"{stats['period_s']:.4g} s, {stats['wall_time_s']:.3f} s")
@@ -109,6 +115,11 @@ def _summary(results):
         lines.append(head + f"{stats['load_steps']} load steps, {stats['newton_iterations']} "
                      f"Newton iterations, {stats['cutbacks']} cut-backs, "
                      f"{stats['wall_time_s']:.3f} s")
+        if stats.get("arc_length_steps"):
+            lines.append(f"{stats['control']}: {stats['arc_length_steps']} arc-length steps")
+        if stats.get("stable") is False:
+            lines.append(f"unstable: the tangent has {stats['negative_eigenvalues']} negative "
+                         "eigenvalue(s) at this equilibrium")
     if results["probes"]:
         lines.append(f"{'probe':<12} {'x':>12} {'y':>12} {'ux':>14} {'uy':>14}")
         for name, probe in results["probes"].items():
@@ -155,6 +166,9 @@ def _run(args, session):
     results, model = result.to_json(), result.model
     state = result.trajectory if result.is_transient else result.displacement
     text = _strict_json(results)
+    frames = result.mode_frames()  # buckling: every mode into --vtk
+    if frames is not None and len(frames.t) == 1:
+        frames = None
     with Outputs():  # every output is renamed at the end of this block, or none is written
         if args.output:
             activity(f"writing --output {args.output}")
@@ -162,7 +176,7 @@ def _run(args, session):
 
             with writing("--output", args.output):
                 write_text_atomic(args.output, text)
-        written = _write_outputs(args, scene, model, state, activity)
+        written = _write_outputs(args, scene, model, state, activity, frames)
         activity("committing the outputs")
     activity.written = True
     activity("printing the results")
@@ -219,8 +233,12 @@ def _check_output_args(args, scene):
                 raise InputError(f"{flag}: {purpose} need {module} (pip install {module})")
 
 
-def _write_outputs(args, scene, model, state, activity):
-    """Write --vtk, --png, --gif (staged); returns one line per file for the summary."""
+def _write_outputs(args, scene, model, state, activity, frames=None):
+    """Write --vtk, --png, --gif (staged); returns one line per file for the summary.
+
+    ``frames`` (buckling with several modes) goes to --vtk instead of ``state``, one frame per
+    mode.
+    """
     from pathlib import Path
 
     from .io.atomic import writing
@@ -234,9 +252,13 @@ def _write_outputs(args, scene, model, state, activity):
 
         activity(f"writing --vtk {args.vtk}")
         with writing("--vtk", args.vtk):
-            path = write_vtk(args.vtk, model, state, name=name, subdivide=args.subdivide)
-        frames = f" ({len(state.displacement)} frames)" if dynamic else ""
-        lines.append(f"vtk: {path}{frames}")
+            if frames is not None:
+                path = write_vtk(args.vtk, model, frames, name=name, subdivide=args.subdivide)
+                lines.append(f"vtk: {path} ({len(frames.t)} modes)")
+            else:
+                path = write_vtk(args.vtk, model, state, name=name, subdivide=args.subdivide)
+                count = f" ({len(state.displacement)} frames)" if dynamic else ""
+                lines.append(f"vtk: {path}{count}")
     if args.png or args.gif:
         from .output import render
 

@@ -22,8 +22,10 @@ from .errors import InputError
 MAX_CELLS = 1_000_000
 #: Elements along one side of a structured mesh (``nx``, ``ny``, ``n``).
 MAX_DIVISIONS = 1_000_000
-#: Load increments of a static analysis.
+#: Load increments (and arc-length steps) of a static analysis.
 MAX_LOAD_STEPS = 100_000
+#: Buckling modes asked for.
+MAX_MODES = 1_000
 #: Newton iterations per load step or time step.
 MAX_ITERATIONS = 10_000
 #: Time steps of a transient run (t_end / dt).

@@ -5,7 +5,7 @@ A :class:`Candidate` is one element family with its refinement sequences (packag
 aspect at most the family's ``base_aspect`` (the element registry), the beam by n = 2 2^k,
 time steps halved (or ``rtol`` divided by ten). A :class:`Spec` is one model to run, a
 :class:`Run` the solved model, a :class:`Level` one estimated level of a candidate's mesh
-sequence. :func:`solve_probe` runs one model.
+sequence. :func:`solve_probe` runs one model (through :func:`ancf2d.problem.problem_from_scene`).
 """
 
 from __future__ import annotations
