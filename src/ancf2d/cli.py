@@ -131,7 +131,6 @@ def _summary(results):
 
 def _run(args, session):
     from .io.atomic import Outputs, writing
-    from .problem import problem_from_scene
     from .progress import ProgressBar
     from .scene import load_scene
 
@@ -151,6 +150,8 @@ def _run(args, session):
             bar(t)
 
     activity("setting up the model")
+    from .problem import problem_from_scene  # heavy (numba): only once the input is valid
+
     try:
         problem = problem_from_scene(scene, progress=progress)
         activity(f"solving {scene.analysis.type}")
