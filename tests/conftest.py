@@ -80,6 +80,8 @@ def pytest_addoption(parser):
     parser.addoption("--fuzz-long", action="store_true", default=False,
                      help="run the fuzz suite (test_fuzz.py) with many more examples and the "
                           "slow fault cases (GIF on a full disk)")
+    parser.addoption("--fuzz-examples", type=int, default=400, metavar="N",
+                     help="examples per fuzz test under --fuzz-long (default 400)")
 
 
 @pytest.fixture(scope="session")
@@ -95,7 +97,7 @@ def pytest_configure(config):
         return
     # examples per fuzz test (test_fuzz.py scales these per test): a few seconds by default
     settings.register_profile("ancf2d-ci", max_examples=20)
-    settings.register_profile("ancf2d-long", max_examples=400)
+    settings.register_profile("ancf2d-long", max_examples=config.getoption("--fuzz-examples"))
     settings.load_profile("ancf2d-long" if config.getoption("--fuzz-long") else "ancf2d-ci")
 
 
