@@ -800,8 +800,10 @@ def _check_work(key: str, scene: Mapping[str, Any]) -> None:
     cells = nodes = None
     shape = ""
     if mesh["rectangle"] is not None:
+        from ancf2d.elements import get_element
+
         nx, ny = mesh["rectangle"]["nx"], mesh["rectangle"]["ny"]
-        triangles = mesh["element"] in ("2312", "2332")
+        triangles = get_element(mesh["element"]).cell == "tri"  # two per rectangle
         cells = nx * ny * (2 if triangles else 1)
         nodes = (nx + 1) * (ny + 1)
         shape, corners = f"{nx} x {ny}", 3 if triangles else 4
