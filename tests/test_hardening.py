@@ -586,3 +586,35 @@ def test_full_disk(tmp_path, mounts, fuzz_long, flag, target):
     assert err.count("\n") == 1 and flag in err and "No space left" in err, err
     assert "Exception ignored" not in err
     assert list(tiny.iterdir()) == []
+
+
+def test_advise_writes_scene_and_chart_together_or_neither(tmp_path, monkeypatch):
+    """A chart that fails to write (a full disk) leaves no --write scene either."""
+    import ancf2d.advise.report as report_module
+    import ancf2d.advise.search as search
+
+    class Advisor:  # what run_advise reads of a finished search
+        best = object()
+
+        def report(self):
+            return {"probe": "tip", "tol": 0.01, "chosen": {"estimated_error": 1e-3,
+                                                           "wall_time_s": 0.1}}
+
+        def chosen_scene(self):
+            return {"title": "chosen"}
+
+    def failing_chart(report, path):
+        def write(temporary):
+            Path(temporary).write_bytes(b"\x89PNG half")
+            raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
+
+        report_module._write_atomic(path, write)
+
+    monkeypatch.setattr(search, "advise", lambda *a, **k: Advisor())
+    monkeypatch.setattr(report_module, "plot_chart", failing_chart)
+    out = tmp_path / "chosen.toml"
+    err = _error(["advise", _scene(tmp_path), "--tol", "0.01", "--json", "--write", out],
+                 "--chart", "No space left")
+    assert not out.exists() and not out.with_suffix(".png").exists()
+    assert not our_temporaries(tmp_path)
+    assert "chosen.toml" not in err
