@@ -270,6 +270,7 @@ def test_truncated_mesh_file_is_an_error(tmp_path):
     (["--vtk", "{d}/afile"], "not a folder"),
     (["--png", "{d}/adir"], "--png"),
     (["--png", "{d}/afile/x.png"], "is not a folder"),
+    (["--vtk", "{d}/same", "-o", "{d}/./same"], "name the same path"),  # found by the fuzz
 ])
 def test_output_paths_are_checked_before_the_solve(tmp_path, flags, needle, monkeypatch):
     (tmp_path / "adir").mkdir()
@@ -374,6 +375,16 @@ def test_folder_created_meanwhile_by_another_run(tmp_path):
     (tmp_path / "vtk" / "theirs.vtu").write_text("theirs")
     outputs.commit()
     assert sorted(p.name for p in (tmp_path / "vtk").iterdir()) == ["ours.vtu", "theirs.vtu"]
+    assert not our_temporaries(tmp_path)
+
+
+def test_a_commit_that_cannot_rename_is_one_input_error(tmp_path):
+    outputs = Outputs()
+    outputs.file(tmp_path / "r.json").write_text("{}")
+    (tmp_path / "r.json").mkdir()  # something else took the name meanwhile
+    (tmp_path / "r.json" / "x").write_text("x")
+    with pytest.raises(InputError, match="r.json: cannot write"):
+        outputs.commit()
     assert not our_temporaries(tmp_path)
 
 

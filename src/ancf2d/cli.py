@@ -210,6 +210,14 @@ def _check_output_args(args, scene):
     for flag in ("output", "vtk", "png", "gif"):
         if getattr(args, flag) is not None and not getattr(args, flag).strip():
             raise InputError(f"--{flag}: empty file name")
+    given = [(f"--{flag}", getattr(args, flag)) for flag in ("output", "vtk", "png", "gif")
+             if getattr(args, flag) is not None]
+    import os
+
+    for index, (flag, path) in enumerate(given):
+        for other, other_path in given[:index]:
+            if os.path.abspath(path) == os.path.abspath(other_path):
+                raise InputError(f"{other} and {flag} name the same path {one_line(path)}")
     if args.output is not None:
         check_file_target(args.output, "--output")
     if args.gif and scene.analysis.type != "dynamic":

@@ -242,22 +242,11 @@ class Outputs:
             previous = None
         try:
             for staged in self._staged:
-                if staged.folder:
-                    for item in staged.temporary.iterdir():
-                        os.chmod(item, 0o666 & ~_umask())
-                    if not staged.target.is_dir():
-                        try:
-                            os.rename(staged.temporary, staged.target)
-                            continue
-                        except OSError:  # a concurrent run created it meanwhile: merge
-                            if not staged.target.is_dir():
-                                raise
-                    for item in sorted(staged.temporary.iterdir()):
-                        os.replace(item, staged.target / item.name)
-                    staged.temporary.rmdir()
-                else:
-                    os.chmod(staged.temporary, 0o666 & ~_umask())
-                    os.replace(staged.temporary, staged.target)
+                try:
+                    self._commit_one(staged)
+                except OSError as error:
+                    raise InputError(f"{quote(str(staged.target))}: cannot write: "
+                                     f"{quote(error.strerror or error)}") from None
             self._committed = True
         finally:
             if not self._committed:
@@ -265,6 +254,25 @@ class Outputs:
             if previous is not None:
                 signal.pthread_sigmask(signal.SIG_SETMASK, previous)
         return [staged.target for staged in self._staged]
+
+    @staticmethod
+    def _commit_one(staged: _Staged) -> None:
+        if not staged.folder:
+            os.chmod(staged.temporary, 0o666 & ~_umask())
+            os.replace(staged.temporary, staged.target)
+            return
+        for item in staged.temporary.iterdir():
+            os.chmod(item, 0o666 & ~_umask())
+        if not staged.target.is_dir():
+            try:
+                os.rename(staged.temporary, staged.target)
+                return
+            except OSError:  # a concurrent run created it meanwhile: merge into it
+                if not staged.target.is_dir():
+                    raise
+        for item in sorted(staged.temporary.iterdir()):
+            os.replace(item, staged.target / item.name)
+        staged.temporary.rmdir()
 
     def discard(self) -> None:
         """Remove every temporary and the folders this set created; nothing after a commit."""
