@@ -7,7 +7,8 @@ seen too); :func:`check_contract` asserts the contract of ``ancf2d run``:
 
 * exit status 0, 2 or 3 (or 130 for a run the harness interrupted on purpose);
 * on failure exactly one line on stderr, starting ``error: ``; on success only ``warning: `` /
-  ``note: `` lines; never a traceback;
+  ``note: `` lines (besides the compiled code's one-time ``ancf2d: `` notices); never a
+  traceback;
 * on success with ``--json``: strict JSON (no NaN/Infinity), every number finite, and the
   ``-o`` file equal to it;
 * on failure no output file; never a temporary of ours left in the output folder.
@@ -124,7 +125,9 @@ def check_contract(status, out, err, *, json_out=True, output=None, allow_interr
     assert status in allowed, f"exit status {status}; stderr:\n{err}"
     assert "Traceback" not in err and "Traceback" not in out, err
     assert "Exception ignored" not in err, err
-    lines = err.splitlines()
+    # the one-time notices of the compiled code ("ancf2d: compiling the solver, first run
+    # only ...", a cache fallback) come before any work: progress, not part of the answer
+    lines = [line for line in err.splitlines() if not line.startswith("ancf2d: ")]
     if output is not None:
         assert not our_temporaries(Path(output).parent), our_temporaries(Path(output).parent)
     if status != 0:

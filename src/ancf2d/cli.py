@@ -5,6 +5,8 @@
 
 ``ancf2d advise SCENE.toml --tol REL [--probe NAME] [--json] [--write OUT.toml] ...``
 
+``ancf2d warmup``: compile the solver loops ahead of the first run (see :mod:`ancf2d.warmup`).
+
 Exit status: 0 success; 2 bad input (one line ``error: ...`` on stderr naming the key, value or
 file); 3 the solver failed (the message says what was last converged). Heavy modules are
 imported only when a command needs them, so that ``ancf2d --help`` starts at once.
@@ -80,6 +82,10 @@ def _parser():
         "advise", help="find the cheapest model that meets an accuracy target",
         description="Refine every element family that fits the scene, estimate each level's "
                     "error from the sequence, and report the cheapest trusted model."))
+    commands.add_parser(
+        "warmup", help="compile the solver ahead of the first run",
+        description="Compile (or load from numba's cache) every compiled solver loop by "
+                    "solving tiny scenes: the first run after installing then starts at once.")
     commands.add_parser("elements", help="list the element families",
                         description="List the element families by dncm code: cells and "
                                     "nodal coordinates.")
@@ -139,15 +145,16 @@ def _run(args, session):
     scene = load_scene(args.scene, args.set)
     session.notes += [one_line(f"note: {note}") for note in scene.notes]  # printed on success
     _check_output_args(args, scene)
-    bar = None
-    progress = None
-    if scene.analysis.type == "dynamic":
-        bar = ProgressBar(scene.analysis.t_end, label="t", enabled=None if not args.json else False)
-        t_end = scene.analysis.t_end
+    analysis = scene.analysis.type
+    total, label = {"dynamic": (getattr(scene.analysis, "t_end", 0.0), "t"),
+                    "static": (1.0, "load factor"),
+                    "relaxation": (1.0, "relaxation")}.get(analysis, (0.0, ""))
+    bar = ProgressBar(total, label=label, enabled=None if not args.json else False)
 
-        def progress(t):
-            activity.at = f"at t = {t:.6g} s of {t_end:.6g} s"
-            bar(t)
+    def progress(value, *rest, **options):
+        if analysis == "dynamic":  # where an interrupt finds the run
+            activity.at = f"at t = {value:.6g} s of {total:.6g} s"
+        return bar(value, *rest, **options)
 
     activity("setting up the model")
     from .problem import problem_from_scene  # heavy (numba): only once the input is valid
@@ -162,8 +169,7 @@ def _run(args, session):
             activity.at = lambda: f"after {solver.stats.pseudo_time_steps} pseudo-time steps"
         result = problem.solve()
     finally:
-        if bar is not None:
-            bar.close()
+        bar.close()
     results, model = result.to_json(), result.model
     state = result.trajectory if result.is_transient else result.displacement
     text = _strict_json(results)
@@ -297,6 +303,13 @@ def _elements():
         print(f"{code}  {family.cell:<5} {family.description}")
 
 
+def _warmup():
+    from .warmup import warmup
+
+    for analysis, integrator, seconds in warmup():
+        print(f"{analysis + (' ' + integrator if integrator else ''):<30} {seconds:8.2f} s")
+
+
 def main(argv=None):
     """Entry point of the console script; returns the exit status.
 
@@ -310,11 +323,18 @@ def main(argv=None):
         print(one_line(f"error: {message}"), file=sys.stderr)
         return status
 
+    if args.command in ("run", "advise", "warmup"):
+        from ._jit import announce_compilation
+
+        announce_compilation()  # one line on stderr, only when something must be compiled
+
     with Session() as session:
         try:
             status = 0
             if args.command == "run":
                 _run(args, session)
+            elif args.command == "warmup":
+                _warmup()
             elif args.command == "advise":
                 from .advise import run_advise
 

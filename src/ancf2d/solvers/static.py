@@ -29,8 +29,8 @@ import time
 from dataclasses import dataclass, field
 
 import numpy as np
-from numba import njit
 
+from .._jit import load_compiled, njit
 from ..errors import SolverError
 from ..kernel import element_loop
 from ..linalg import Factorization, factorize_storage, solve_storage
@@ -56,7 +56,7 @@ def _residual_and_floor(kernel, reduction, external, load_factor, z, residual):
         displacement[i] = s
     force[:] = 0.0
     magnitude[:] = 0.0
-    element_loop(d, w, elements, displacement, law, parameters, False, force, magnitude,
+    element_loop(d, w, elements, displacement, law, parameters, bool(False), force, magnitude,  # noqa: UP018
                  no_scatter, none)
     residual[:] = 0.0
     scale = np.zeros(residual.shape[0])
@@ -105,8 +105,8 @@ def newton(kernel, reduction, linear, external, load_factor, z, settings):
         # tangent at the current u (left in ``displacement`` by the residual)
         tangent[:] = 0.0
         force[:] = 0.0
-        element_loop(d, w, elements, displacement, law, parameters, True, force, none, scatter,
-                     tangent)
+        element_loop(d, w, elements, displacement, law, parameters, bool(True),  # noqa: UP018
+                     force, none, scatter, tangent)
         for i in range(storage.shape[0]):
             s = 0.0
             for p in range(op_indptr[i], op_indptr[i + 1]):
@@ -230,13 +230,16 @@ class StaticProblem:
         a load step fails at the smallest increment.
     max_arc_steps : int
         Arc-length steps allowed before giving up.
+    progress : callable, optional
+        ``progress(load_factor, note, force=True)`` before each load step and at the end
+        (:class:`ancf2d.progress.ProgressBar`).
 
     After :meth:`solve`, ``path`` holds a :class:`PathPoint` for every converged step.
     """
 
     def __init__(self, model, elimination, external_force, load_steps=10, tolerance=1e-10,
                  max_iterations=25, min_step=1e-4, increment_tolerance=None,
-                 line_search=LINE_SEARCH, control="load", max_arc_steps=500):
+                 line_search=LINE_SEARCH, control="load", max_arc_steps=500, progress=None):
         if control not in CONTROLS:
             raise ValueError(f"control = {control!r}: must be one of {', '.join(CONTROLS)}")
         self.line_search = bool(line_search)
@@ -255,6 +258,7 @@ class StaticProblem:
         self.increment_tolerance = (increment_tolerance if increment_tolerance is not None
                                     else max(np.sqrt(self.tolerance), 1e-12) * extent)
         self.stats = StaticStats()
+        self.progress = progress  # progress(load factor, note) before and after each step
         self.load_factor = 0.0  # the last converged load factor
         self._pattern = model.kernel.reduced_pattern(elimination)
         self._arrays = None
@@ -281,6 +285,17 @@ class StaticProblem:
                                           settings)
         self.stats.newton_iterations += iterations
         return z, iterations, norm, status == CONVERGED
+
+    def prepare(self):
+        """Build the compiled loops' arrays and load their code (part of the set-up, so that
+        ``stats.wall_time_s`` is the solve alone): the Newton loop and the tangent
+        factorisation of the stability count."""
+        from .continuation import factorize_tangent
+
+        z = np.zeros(self.elimination.T.shape[1])
+        arrays = self._prepare()
+        load_compiled(newton, *arrays, self.external_force, 1.0, z, np.zeros(6))
+        load_compiled(factorize_tangent, *arrays, z)
 
     def _prepare(self):
         """Build the compiled loops' arrays once."""
@@ -348,6 +363,7 @@ class StaticProblem:
         easy = 0
         while load < 1.0 - 1e-14:
             step = min(step, 1.0 - load)
+            self._report(load, f"Newton at load factor {load + step:.4g}")
             trial, iterations, norm, ok = self._newton(z, load + step, reduced_load)
             if ok:
                 z, load = trial, load + step
@@ -372,6 +388,7 @@ class StaticProblem:
                     f"increment of {2 * step:.3g}; last converged load factor {load:.6g} "
                     f"after {self.stats.load_steps} load steps; {self.diagnosis(z)}",
                     load_factor=load, displacement=elim.expand(z))
+        self._report(1.0, "")
         self.stats.wall_time_s = time.perf_counter() - start
         return elim.expand(z)
 
@@ -404,6 +421,12 @@ class StaticProblem:
         return (text + ": a limit point or bifurcation of the load path (or a material "
                 "instability) stops load control; try analysis.control = \"arc-length\" or "
                 "\"auto\", or analysis.type = \"relaxation\"")
+
+    def _report(self, load, note):
+        if self.progress is not None:
+            stats = self.stats
+            self.progress(load, f"{stats.load_steps} steps, {stats.newton_iterations} Newton "
+                                f"iterations{'; ' + note if note else ''}", force=True)
 
 
 def smallest_jacobian(model, u):
