@@ -54,6 +54,11 @@ DYNAMIC = SMALL.replace("[analysis]\nload_steps = 1\n",
 RELAXATION = SMALL.replace("[analysis]\nload_steps = 1\n", '[analysis]\ntype = "relaxation"\n')
 
 
+def _lines(err):
+    """stderr's lines without the compiled code's one-time notices (``ancf2d: ...``)."""
+    return [line for line in err.splitlines() if not line.startswith("ancf2d: ")]
+
+
 def _scene(tmp_path, text=SMALL, name="scene.toml"):
     path = tmp_path / name
     path.write_text(text)
@@ -163,7 +168,7 @@ def test_scene_fifo_does_not_block(tmp_path):
     proc = subprocess.run([sys.executable, "-m", "ancf2d.cli", "run", str(fifo)],
                           capture_output=True, text=True, timeout=120)
     assert proc.returncode == 2 and "not a regular file" in proc.stderr
-    assert proc.stderr.count("\n") == 1
+    assert len(_lines(proc.stderr)) == 1
 
 
 def test_mesh_file_device_is_refused(tmp_path):
@@ -452,7 +457,8 @@ def test_library_warnings_are_kept_off_stderr(tmp_path, monkeypatch):
     status, out, err = run_cli(["run", _scene(tmp_path), "--json"])
     check_contract(status, out, err)
     assert status == 0
-    assert err.count("\n") == 1 and err.startswith("warning: RuntimeWarning: overflow")
+    assert len(_lines(err)) == 1
+    assert _lines(err)[0].startswith("warning: RuntimeWarning: overflow")
     assert "(and 1 more)" in err
 
     def noisy_fail(*args, **kwargs):
@@ -491,7 +497,7 @@ def test_signal_during_the_solve(tmp_path, monkeypatch, signum, status):
     code, out_text, err = run_cli(["run", _scene(tmp_path, DYNAMIC), "-o", out,
                                    "--vtk", tmp_path / "vtk"])
     assert code == status
-    assert err.count("\n") == 1 and signal.Signals(signum).name in err
+    assert len(_lines(err)) == 1 and signal.Signals(signum).name in err
     assert "while solving dynamic (at t = 0.02 s of 0.05 s)" in err
     assert not out.exists() and not (tmp_path / "vtk").exists()
 
@@ -534,7 +540,7 @@ def test_signal_during_the_vtk_writing(tmp_path, monkeypatch, signum, status):
     code, out_text, err = run_cli(["run", _scene(tmp_path, DYNAMIC), "-o", out,
                                    "--vtk", tmp_path / "vtk"])
     assert code == status, err
-    assert err.count("\n") == 1 and "while writing --vtk" in err
+    assert len(_lines(err)) == 1 and "while writing --vtk" in err
     assert not out.exists() and not (tmp_path / "vtk").exists()
     assert not our_temporaries(tmp_path)
 
@@ -554,7 +560,8 @@ def test_sigterm_from_outside_mid_run(tmp_path):
     proc.send_signal(signal.SIGTERM)
     _, err = proc.communicate(timeout=60)
     assert proc.returncode == 143, err
-    assert err.count("\n") == 1 and err.startswith("error: interrupted by SIGTERM"), err
+    assert len(_lines(err)) == 1, err
+    assert _lines(err)[0].startswith("error: interrupted by SIGTERM"), err
     assert not (tmp_path / "r.json").exists() and not (tmp_path / "vtk").exists()
     assert not our_temporaries(tmp_path)
 
@@ -565,7 +572,7 @@ def test_closed_stdout_is_a_quiet_exit(tmp_path):
     proc = _subprocess("run", _scene(tmp_path), "--json", stdout=write)
     os.close(write)
     _, err = proc.communicate(timeout=60)
-    assert proc.returncode == 141 and err == "", err
+    assert proc.returncode == 141 and _lines(err) == [], err
 
 
 def test_stdout_on_a_full_device(tmp_path):
@@ -575,7 +582,7 @@ def test_stdout_on_a_full_device(tmp_path):
         proc = _subprocess("run", _scene(tmp_path), "--json", stdout=full)
         _, err = proc.communicate(timeout=60)
     assert proc.returncode == 2, err
-    assert err.count("\n") == 1 and "standard output" in err and "No space left" in err
+    assert len(_lines(err)) == 1 and "standard output" in err and "No space left" in err
 
 
 @pytest.mark.parametrize("flag, target", [("--vtk", "vtk"), ("--gif", "a.gif")])
@@ -594,7 +601,7 @@ def test_full_disk(tmp_path, mounts, fuzz_long, flag, target):
                        stdout=subprocess.DEVNULL)
     _, err = proc.communicate(timeout=300)
     assert proc.returncode == 2, err
-    assert err.count("\n") == 1 and flag in err and "No space left" in err, err
+    assert len(_lines(err)) == 1 and flag in err and "No space left" in err, err
     assert "Exception ignored" not in err
     assert list(tiny.iterdir()) == []
 
