@@ -6,6 +6,8 @@
 ``ancf2d advise SCENE.toml --tol REL [--probe NAME] [--json] [--write OUT.toml] ...``
 
 ``ancf2d warmup``: compile the solver loops ahead of the first run (see :mod:`ancf2d.warmup`).
+``ancf2d sweep SCENE.toml --vary KEY=V1,V2,... [--zip] [--out DIR] [--json] [--workers N]``
+``[--scheduler ADDRESS] [--dashboard]`` (see :mod:`ancf2d.sweeps`)
 
 Exit status: 0 success; 2 bad input (one line ``error: ...`` on stderr naming the key, value or
 file); 3 the solver failed (the message says what was last converged). Heavy modules are
@@ -86,6 +88,13 @@ def _parser():
         "warmup", help="compile the solver ahead of the first run",
         description="Compile (or load from numba's cache) every compiled solver loop by "
                     "solving tiny scenes: the first run after installing then starts at once.")
+    from .sweeps import add_arguments as add_sweep_arguments
+
+    add_sweep_arguments(commands.add_parser(
+        "sweep", help="solve many variants of a scene on dask (a local or existing cluster)",
+        description="Run every combination of the varied scene keys as a case on "
+                    "dask.distributed; --out keeps each case's results and the table, and a "
+                    "rerun runs only the missing cases."))
     commands.add_parser("elements", help="list the element families",
                         description="List the element families by dncm code: cells and "
                                     "nodal coordinates.")
@@ -340,6 +349,11 @@ def main(argv=None):
 
                 session.activity("advising")
                 status = run_advise(args)
+            elif args.command == "sweep":
+                from .sweeps import run_sweep
+
+                session.activity("sweeping")
+                status = run_sweep(args)
             elif args.command == "elements":
                 _elements()
             sys.stdout.flush()

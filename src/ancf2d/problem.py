@@ -116,7 +116,8 @@ def _static(model, elimination, loads, analysis, progress):
     return StaticProblem(model, elimination, loads[0], load_steps=analysis.load_steps,
                          tolerance=analysis.tolerance, max_iterations=analysis.max_iterations,
                          control=analysis.control, line_search=analysis.line_search,
-                         max_arc_steps=analysis.max_arc_steps, progress=progress)
+                         max_arc_steps=analysis.max_arc_steps, progress=progress,
+                         allow_inverted=analysis.allow_inverted)
 
 
 def _buckling(model, elimination, loads, analysis, progress):
@@ -131,7 +132,8 @@ def _relaxation(model, elimination, loads, analysis, progress):
     return RelaxationProblem(model, elimination, loads[0], tolerance=analysis.tolerance,
                              period=analysis.period, period_method=analysis.period_method,
                              max_steps=analysis.max_steps,
-                             steps_per_period=analysis.steps_per_period, progress=progress)
+                             steps_per_period=analysis.steps_per_period, progress=progress,
+                             allow_inverted=analysis.allow_inverted)
 
 
 def _dynamic(model, elimination, loads, analysis, progress):

@@ -1,7 +1,8 @@
 """The ``ancf2d advise`` command line: its arguments and the run that prints and writes.
 
 ``ancf2d advise SCENE.toml --tol REL [--probe NAME] [--json] [--write OUT.toml] [--chart PNG]
-[--max-dofs N] [--max-time S] [--elements LIST] [--set KEY=VALUE ...]``; see the package
+[--max-dofs N] [--max-time S] [--elements LIST] [--set KEY=VALUE ...] [--workers N |
+--scheduler ADDRESS]``; see the package
 docstring. Only the standard library is imported at the top, so that ``ancf2d --help`` starts
 at once.
 """
@@ -42,6 +43,14 @@ def add_arguments(parser):
                         help="comma-separated families to consider, e.g. 2432,1222")
     parser.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                         help="override a scene key before advising (repeatable)")
+    from ..sweeps import positive_int
+
+    where = parser.add_mutually_exclusive_group()
+    where.add_argument("--workers", type=positive_int, metavar="N",
+                       help="run each round's candidate runs together on a local dask cluster "
+                            "of N worker processes (see 'ancf2d sweep')")
+    where.add_argument("--scheduler", metavar="ADDRESS",
+                       help="run them on an existing dask cluster, e.g. tcp://10.0.0.5:8786")
     return parser
 
 
@@ -71,9 +80,13 @@ def run_advise(args, stdout=None):
         bar.label = f"advise {label:<24}"
         bar(elapsed)
 
+    from ..sweeps import engine
+
     try:
-        advisor = advise(scene, args.tol, probe=args.probe, elements=args.elements,
-                         max_dofs=args.max_dofs, max_time=args.max_time, progress=progress)
+        with engine(getattr(args, "workers", None), getattr(args, "scheduler", None)) as client:
+            advisor = advise(scene, args.tol, probe=args.probe, elements=args.elements,
+                             max_dofs=args.max_dofs, max_time=args.max_time,
+                             progress=progress, client=client)
     finally:
         bar.close()
     report = advisor.report()
