@@ -137,11 +137,13 @@ def test_dense_elimination_is_estimated_before_the_qr(monkeypatch):
 
     from ancf2d.constraints import eliminate
 
-    C = sp.identity(50, format="csr")
-    eliminate(C, np.zeros(50), 60)  # fits
+    # 49 rows coupling 50 coordinates in a chain: one block eliminated by a dense QR
+    C = sp.diags([np.ones(49), -np.ones(49)], [0, 1], shape=(49, 60), format="csr")
+    eliminate(C, np.zeros(49), 60)  # fits
     monkeypatch.setattr(limits, "available_memory", lambda: 1000.0)
     with pytest.raises(InputError, match="dense QR.*would need about"):
-        eliminate(C, np.zeros(50), 60)
+        eliminate(C, np.zeros(49), 60)
+    eliminate(sp.identity(50, format="csr"), np.zeros(50), 60)  # selections: nothing dense
 
 
 def test_available_memory_is_positive_or_unknown():
