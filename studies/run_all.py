@@ -22,9 +22,10 @@ figure                                 study
 
 Usage: ``python studies/run_all.py [--quick] [--out DIR] [--only NAME ...] [--workers N |
 --scheduler ADDRESS]`` (default ``results/``). The full run takes several minutes on two cores;
-``--quick`` about a minute. Studies built on :func:`ancf2d.sweep` (their ``run`` takes a
-``client``) share one dask client: a LocalCluster of ``--workers`` processes started when the
-first of them runs, or the existing cluster at ``--scheduler``.
+``--quick`` a few minutes (the advise study, which draws no figure, about 40 s of them).
+Studies built on :func:`ancf2d.sweep` (their ``run`` takes a ``client``) share one dask client:
+a LocalCluster of ``--workers`` processes started when the first of them runs, or the existing
+cluster at ``--scheduler``.
 """
 
 import argparse
@@ -38,7 +39,7 @@ from pathlib import Path
 HERE = Path(__file__).resolve().parent
 STUDIES = ("table1_small_cantilever", "table2_elastica", "locking", "work_precision",
            "pendulum", "ellipsograph", "stability", "work_precision_dynamics",
-           "stability_statics", "load_deflection")
+           "stability_statics", "load_deflection", "advise")
 
 
 def load_study(name):

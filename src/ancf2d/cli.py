@@ -1,7 +1,8 @@
 """The ``ancf2d`` command line.
 
-``ancf2d run SCENE.toml [--json] [--set KEY=VALUE ...] [--output FILE]``
-``[--vtk DIR] [--png FILE] [--gif FILE] [--subdivide K] [--field NAME] [--size WxH]``
+``ancf2d run SCENE.toml [--json] [--set KEY=VALUE ...] [--unset KEY ...] [--output FILE]``
+``[--vtk DIR] [--png FILE] [--gif FILE] [--subdivide K] [--field NAME] [--scale S] [--fps N]``
+``[--size WxH]``
 
 ``ancf2d advise SCENE.toml --tol REL [--probe NAME] [--json] [--write OUT.toml] ...``
 
@@ -27,7 +28,8 @@ EXIT_SOLVER = 3
 
 class _Parser(argparse.ArgumentParser):
     def error(self, message):
-        self.exit(EXIT_INPUT, one_line(f"error: {message} (see 'ancf2d --help')") + "\n")
+        # a subcommand's parser points to its own help (``ancf2d run --help``)
+        self.exit(EXIT_INPUT, one_line(f"error: {message} (see '{self.prog} --help')") + "\n")
 
 
 #: Colour fields of --png/--gif (kept here so that --help needs no pyvista).
@@ -42,6 +44,24 @@ def _subdivide(text):
     if not 1 <= value <= 64:
         raise argparse.ArgumentTypeError(f"{value} is out of range 1 ... 64")
     return value
+
+
+def _positive(text, upper, what):
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+    if not 0.0 < value <= upper:
+        raise argparse.ArgumentTypeError(f"{text} is out of range: {what}")
+    return value
+
+
+def _scale(text):
+    return _positive(text, 1e9, "a magnification > 0")
+
+
+def _fps(text):
+    return _positive(text, 50.0, "frames per second in (0, 50] (GIF players show no more)")
 
 
 def _parser():
@@ -59,23 +79,34 @@ def _parser():
     run.add_argument("--json", action="store_true", help="print only the results JSON")
     run.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                      help="override a scene key, e.g. mesh.rectangle.nx=8 (repeatable)")
+    run.add_argument("--unset", action="append", default=[], metavar="KEY",
+                     help="remove a scene key before the overrides, e.g. analysis.load_steps "
+                          "(repeatable)")
     run.add_argument("-o", "--output", metavar="FILE", help="also write the results JSON here")
     out = run.add_argument_group("pictures and files (see README, 'Output')")
     out.add_argument("--vtk", metavar="DIR",
-                     help="write the deformed state(s) for ParaView into DIR: SCENE.vtu, or "
-                          "SCENE.pvd with one .vtu per output sample (dynamic)")
+                     help="write the deformed state(s) for ParaView into DIR: SCENE.vtu "
+                          "(statics: and SCENE_path.pvd over the load steps), or SCENE.pvd "
+                          "with one .vtu per output sample (dynamic)")
     out.add_argument("--png", metavar="FILE",
                      help="picture of the deformed shape over the undeformed outline (dynamic: "
                           "several instants in one picture)")
     out.add_argument("--gif", metavar="FILE",
-                     help="animation of a dynamic run, a frame per output sample (.gif; .mp4 "
+                     help="animation of a dynamic run in real time (see --fps) (.gif; .mp4 "
                           "with imageio-ffmpeg)")
-    out.add_argument("--subdivide", metavar="K", type=_subdivide, default=4,
+    out.add_argument("--subdivide", metavar="K", type=_subdivide, default=None,
                      help="draw each element as K x K sub-cells (beam: K along the axis); "
-                          "default 4")
+                          "default: from the curvature (pictures: and the cells' size in "
+                          "pixels)")
     out.add_argument("--field", default="von_mises", choices=_COLOR_FIELDS,
                      help="colour of --png/--gif (default von_mises: von Mises of the Cauchy "
                           "stress, Pa)")
+    out.add_argument("--scale", metavar="S", type=_scale, default=1.0,
+                     help="magnify the displacements of --png/--gif by S (stated in the "
+                          "caption); default 1, true scale")
+    out.add_argument("--fps", metavar="N", type=_fps, default=None,
+                     help="frames per second of --gif (every output sample shown); default: "
+                          "real time, at most 50 frames/s (samples skipped where needed)")
     out.add_argument("--size", "--png-size", dest="size", metavar="WxH", default=None,
                      help="pixels of --png (default 1200x600) and --gif (default 800x400)")
     from .advise import add_arguments as add_advise_arguments
@@ -98,6 +129,7 @@ def _parser():
     commands.add_parser("elements", help="list the element families",
                         description="List the element families by dncm code: cells and "
                                     "nodal coordinates.")
+    parser.commands = commands.choices  # name -> its parser, for errors in its own words
     return parser
 
 
@@ -151,7 +183,7 @@ def _run(args, session):
 
     activity = session.activity
     activity("reading the scene")
-    scene = load_scene(args.scene, args.set)
+    scene = load_scene(args.scene, args.set, unset=args.unset)
     session.notes += [one_line(f"note: {note}") for note in scene.notes]  # printed on success
     _check_output_args(args, scene)
     analysis = scene.analysis.type
@@ -177,6 +209,7 @@ def _run(args, session):
         elif hasattr(solver, "stats") and hasattr(solver.stats, "pseudo_time_steps"):
             activity.at = lambda: f"after {solver.stats.pseudo_time_steps} pseudo-time steps"
         result = problem.solve()
+        path = _equilibrium_path(problem) if args.vtk else None
     finally:
         bar.close()
     results, model = result.to_json(), result.model
@@ -192,7 +225,7 @@ def _run(args, session):
 
             with writing("--output", args.output):
                 write_text_atomic(args.output, text)
-        written = _write_outputs(args, scene, model, state, activity, frames)
+        written = _write_outputs(args, scene, model, state, activity, results, path, frames)
         activity("committing the outputs")
     activity.written = True
     activity("printing the results")
@@ -213,6 +246,20 @@ def _strict_json(results):
     except ValueError:
         raise SolverError("the solution holds non-finite numbers (NaN or inf); nothing "
                           "written") from None
+
+
+def _equilibrium_path(problem):
+    """Statics: (load factors, displacements u) from the undeformed state through every
+    converged step of the solver's path; None for other analyses."""
+    import numpy as np
+
+    points = getattr(problem.solver, "path", None) if problem.analysis == "static" else None
+    if not points:
+        return None
+    expand = problem.elimination.expand
+    loads = [0.0] + [point.load_factor for point in points]
+    states = [np.zeros(problem.model.n)] + [expand(point.z) for point in points]
+    return loads, states
 
 
 def _check_output_args(args, scene):
@@ -257,12 +304,13 @@ def _check_output_args(args, scene):
                 raise InputError(f"{flag}: {purpose} need {module} (pip install {module})")
 
 
-def _write_outputs(args, scene, model, state, activity, frames=None):
+def _write_outputs(args, scene, model, state, activity, results, path=None, frames=None):
     """Write --vtk, --png, --gif (staged); returns one line per file for the summary.
 
-    ``frames`` (buckling with several modes) goes to --vtk instead of ``state``, one frame per
-    mode.
-    """
+    The pictures' caption says what ran, from ``results`` (the results JSON). ``path``
+    (statics: load factors and displacements of the equilibrium path) also goes to --vtk as
+    ``NAME_path.pvd``; ``frames`` (buckling with several modes) goes to --vtk instead of
+    ``state``, one frame per mode."""
     from pathlib import Path
 
     from .io.atomic import writing
@@ -277,16 +325,24 @@ def _write_outputs(args, scene, model, state, activity, frames=None):
         activity(f"writing --vtk {args.vtk}")
         with writing("--vtk", args.vtk):
             if frames is not None:
-                path = write_vtk(args.vtk, model, frames, name=name, subdivide=args.subdivide)
-                lines.append(f"vtk: {path} ({len(frames.t)} modes)")
+                written = write_vtk(args.vtk, model, frames, name=name,
+                                    subdivide=args.subdivide)
+                lines.append(f"vtk: {written} ({len(frames.t)} modes)")
             else:
-                path = write_vtk(args.vtk, model, state, name=name, subdivide=args.subdivide)
+                written = write_vtk(args.vtk, model, state, name=name,
+                                    subdivide=args.subdivide, path=path)
                 count = f" ({len(state.displacement)} frames)" if dynamic else ""
-                lines.append(f"vtk: {path}{count}")
+                lines.append(f"vtk: {written}{count}")
+        if path is not None:
+            lines.append(f"vtk: {written.parent / (name + '_path.pvd')} (the undeformed "
+                         f"state and {len(path[0]) - 1} converged steps)")
     if args.png or args.gif:
         from .output import render
 
-        options = dict(field=args.field, title=title, subdivide=args.subdivide)
+        caption = render.caption_from_results(results, scale=args.scale)
+        options = dict(field=args.field, title=title, subdivide=args.subdivide,
+                       scale=args.scale, caption=caption,
+                       markers=render.markers_from_scene(scene, model))
         if args.png:
             size = args.size or render.DEFAULT_SIZE
             activity(f"writing --png {args.png}")
@@ -300,7 +356,8 @@ def _write_outputs(args, scene, model, state, activity, frames=None):
             size = args.size or render.DEFAULT_ANIMATION_SIZE
             activity(f"writing --gif {args.gif}")
             with writing("--gif", args.gif):
-                count = render.render_animation(args.gif, model, state, size=size, **options)
+                count = render.render_animation(args.gif, model, state, size=size,
+                                                fps=args.fps, **options)
             lines.append(f"animation: {args.gif} ({count} frames)")
     return lines
 
@@ -324,7 +381,11 @@ def main(argv=None):
 
     Signals, pipes, warnings and messages follow one policy (:mod:`ancf2d.io.shell`).
     """
-    args = _parser().parse_args(argv)
+    parser = _parser()
+    args, extra = parser.parse_known_args(argv)
+    if extra:  # argparse reports them from the top parser; point to the subcommand's help
+        parser.commands.get(args.command, parser).error(
+            f"unrecognized arguments: {' '.join(extra)}")
     from .errors import InputError, SolverError
     from .io.shell import EXIT_PIPE, Interrupted, PipeClosed, Session, StdoutError
 

@@ -74,11 +74,14 @@ def run_advise(args, stdout=None):
         check_file_target(args.write, "--write")
     if chart is not None:
         check_file_target(chart, "--chart")
-    bar = ProgressBar(args.max_time, label="advise", enabled=False if args.json else None)
+    bar = ProgressBar(None, label="advise", enabled=False if args.json else None,
+                      unit="levels done")
+    done = [0]  # the levels run so far: their number is not known in advance
 
     def progress(elapsed, label):
-        bar.label = f"advise {label:<24}"
-        bar(elapsed)
+        done[0] += 1
+        bar.label = f"advise {label}:"
+        bar(done[0])
 
     from ..sweeps import engine
 
