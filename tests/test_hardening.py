@@ -599,7 +599,8 @@ def test_full_disk(tmp_path, mounts, fuzz_long, flag, target):
     mounts.append(tiny)
     scene = _scene(tmp_path, DYNAMIC.replace("t_end = 0.05", "t_end = 0.5"))
     target = tiny / target
-    proc = _subprocess("run", scene, "-o", tiny / "r.json", flag, target, "--size", "64x32",
+    # 64 KiB hold the results (19 KB) but not the VTK series nor a 320 x 160 GIF (170 KB)
+    proc = _subprocess("run", scene, "-o", tiny / "r.json", flag, target, "--size", "320x160",
                        stdout=subprocess.DEVNULL)
     _, err = proc.communicate(timeout=300)
     assert proc.returncode == 2, err
