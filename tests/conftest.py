@@ -74,3 +74,41 @@ def meshes():
     """The builders, as ``meshes.quad_strip(...)`` etc."""
     return SimpleNamespace(quad_strip=quad_strip, tri_strip=tri_strip, line=line,
                            signed_areas=signed_areas)
+
+
+def pytest_addoption(parser):
+    parser.addoption("--fuzz-long", action="store_true", default=False,
+                     help="run the fuzz suite (test_fuzz.py) with many more examples and the "
+                          "slow fault cases (GIF on a full disk)")
+    parser.addoption("--fuzz-examples", type=int, default=400, metavar="N",
+                     help="examples per fuzz test under --fuzz-long (default 400)")
+
+
+@pytest.fixture(scope="session")
+def fuzz_long(request):
+    """Whether ``--fuzz-long`` was given."""
+    return request.config.getoption("--fuzz-long")
+
+
+def pytest_configure(config):
+    try:
+        from hypothesis import settings
+    except ImportError:  # pragma: no cover - the test extra installs it
+        return
+    # examples per fuzz test (test_fuzz.py scales these per test): a few seconds by default
+    settings.register_profile("ancf2d-ci", max_examples=20)
+    settings.register_profile("ancf2d-long", max_examples=config.getoption("--fuzz-examples"))
+    settings.load_profile("ancf2d-long" if config.getoption("--fuzz-long") else "ancf2d-ci")
+
+
+def pytest_terminal_summary(terminalreporter):
+    import sys
+
+    fuzz = sys.modules.get("test_fuzz")
+    if fuzz is None or not fuzz.COUNTS:
+        return
+    terminalreporter.section("fuzz counts")
+    for name, counts in fuzz.COUNTS.items():
+        detail = ", ".join(f"{key} {value}" for key, value in sorted(counts.items())
+                           if key != "runs")
+        terminalreporter.write_line(f"{name}: {counts['runs']} runs ({detail})")

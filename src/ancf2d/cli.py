@@ -17,7 +17,10 @@ imported only when a command needs them, so that ``ancf2d --help`` starts at onc
 
 import argparse
 import json
+import signal
 import sys
+
+from .errors import one_line
 
 EXIT_INPUT = 2
 EXIT_SOLVER = 3
@@ -26,7 +29,7 @@ EXIT_SOLVER = 3
 class _Parser(argparse.ArgumentParser):
     def error(self, message):
         # a subcommand's parser points to its own help (``ancf2d run --help``)
-        self.exit(EXIT_INPUT, f"error: {message} (see '{self.prog} --help')\n")
+        self.exit(EXIT_INPUT, one_line(f"error: {message} (see '{self.prog} --help')") + "\n")
 
 
 #: Colour fields of --png/--gif (kept here so that --help needs no pyvista).
@@ -173,45 +176,76 @@ def _summary(results):
     return "\n".join(lines)
 
 
-def _run(args):
-    from .problem import problem_from_scene
+def _run(args, session):
+    from .io.atomic import Outputs, writing
     from .progress import ProgressBar
-    from .results import write_json_atomic
     from .scene import load_scene
 
+    activity = session.activity
+    activity("reading the scene")
     scene = load_scene(args.scene, args.set, unset=args.unset)
-    for note in scene.notes:
-        print(f"note: {note}", file=sys.stderr)
-    wants_output = bool(args.vtk or args.png or args.gif)
-    if wants_output:
-        _check_output_args(args, scene)
+    session.notes += [one_line(f"note: {note}") for note in scene.notes]  # printed on success
+    _check_output_args(args, scene)
     analysis = scene.analysis.type
     total, label = {"dynamic": (getattr(scene.analysis, "t_end", 0.0), "t"),
                     "static": (1.0, "load factor"),
                     "relaxation": (1.0, "relaxation")}.get(analysis, (0.0, ""))
     bar = ProgressBar(total, label=label, enabled=None if not args.json else False)
+
+    def progress(value, *rest, **options):
+        if analysis == "dynamic":  # where an interrupt finds the run
+            activity.at = f"at t = {value:.6g} s of {total:.6g} s"
+        return bar(value, *rest, **options)
+
+    activity("setting up the model")
+    from .problem import problem_from_scene  # heavy (numba): only once the input is valid
+
     try:
-        problem = problem_from_scene(scene, progress=bar)
+        problem = problem_from_scene(scene, progress=progress)
+        activity(f"solving {scene.analysis.type}")
+        solver = problem.solver
+        if hasattr(solver, "load_factor"):  # statics: the last converged load factor
+            activity.at = lambda: f"last converged load factor {solver.load_factor:.6g}"
+        elif hasattr(solver, "stats") and hasattr(solver.stats, "pseudo_time_steps"):
+            activity.at = lambda: f"after {solver.stats.pseudo_time_steps} pseudo-time steps"
         result = problem.solve()
         path = _equilibrium_path(problem) if args.vtk else None
     finally:
         bar.close()
     results, model = result.to_json(), result.model
     state = result.trajectory if result.is_transient else result.displacement
-    if args.output:
-        write_json_atomic(args.output, results)
+    text = _strict_json(results)
     frames = result.mode_frames()  # buckling: every mode into --vtk
     if frames is not None and len(frames.t) == 1:
         frames = None
-    written = (_write_outputs(args, scene, model, state, results, path, frames)
-               if wants_output else [])
+    with Outputs():  # every output is renamed at the end of this block, or none is written
+        if args.output:
+            activity(f"writing --output {args.output}")
+            from .io.atomic import write_text_atomic
+
+            with writing("--output", args.output):
+                write_text_atomic(args.output, text)
+        written = _write_outputs(args, scene, model, state, activity, results, path, frames)
+        activity("committing the outputs")
+    activity.written = True
+    activity("printing the results")
     if args.json:
-        json.dump(results, sys.stdout, indent=2)
-        sys.stdout.write("\n")
+        sys.stdout.write(text)
     else:
         print(_summary(results))
         for line in written:
             print(line)
+
+
+def _strict_json(results):
+    """The results as strict JSON text; non-finite numbers are a solver failure (exit 3)."""
+    from .errors import SolverError
+
+    try:
+        return json.dumps(results, indent=2, allow_nan=False) + "\n"
+    except ValueError:
+        raise SolverError("the solution holds non-finite numbers (NaN or inf); nothing "
+                          "written") from None
 
 
 def _equilibrium_path(problem):
@@ -233,22 +267,36 @@ def _check_output_args(args, scene):
     import importlib.util
 
     from .errors import InputError
+    from .io.atomic import check_file_target
 
+    for flag in ("output", "vtk", "png", "gif"):
+        if getattr(args, flag) is not None and not getattr(args, flag).strip():
+            raise InputError(f"--{flag}: empty file name")
+    given = [(f"--{flag}", getattr(args, flag)) for flag in ("output", "vtk", "png", "gif")
+             if getattr(args, flag) is not None]
+    import os
+
+    for index, (flag, path) in enumerate(given):
+        for other, other_path in given[:index]:
+            if os.path.abspath(path) == os.path.abspath(other_path):
+                raise InputError(f"{other} and {flag} name the same path {one_line(path)}")
+    if args.output is not None:
+        check_file_target(args.output, "--output")
     if args.gif and scene.analysis.type != "dynamic":
         raise InputError(f"--gif needs a dynamic analysis (analysis.type = "
                          f"{scene.analysis.type!r})")
-    if args.vtk:
+    if args.vtk is not None:
         from .output.vtk import check_output_dir
 
         check_output_dir(args.vtk, key="--vtk")
-    if args.png or args.gif:
+    if args.png is not None or args.gif is not None:
         from .output.render import ANIMATION_SUFFIXES, check_picture_path, parse_size
 
         if args.size is not None:
             args.size = parse_size(args.size)
-        if args.png:
+        if args.png is not None:
             check_picture_path(args.png, key="--png")
-        if args.gif:
+        if args.gif is not None:
             check_picture_path(args.gif, ANIMATION_SUFFIXES, key="--gif")
         for module, purpose in (("pyvista", "pictures"), ("imageio", "picture files")):
             if importlib.util.find_spec(module) is None:
@@ -256,8 +304,8 @@ def _check_output_args(args, scene):
                 raise InputError(f"{flag}: {purpose} need {module} (pip install {module})")
 
 
-def _write_outputs(args, scene, model, state, results, path=None, frames=None):
-    """Write --vtk, --png, --gif; returns one line per file for the summary.
+def _write_outputs(args, scene, model, state, activity, results, path=None, frames=None):
+    """Write --vtk, --png, --gif (staged); returns one line per file for the summary.
 
     The pictures' caption says what ran, from ``results`` (the results JSON). ``path``
     (statics: load factors and displacements of the equilibrium path) also goes to --vtk as
@@ -265,16 +313,17 @@ def _write_outputs(args, scene, model, state, results, path=None, frames=None):
     ``state``, one frame per mode."""
     from pathlib import Path
 
-    from .errors import InputError
+    from .io.atomic import writing
 
     dynamic = scene.analysis.type == "dynamic"
     name = Path(args.scene).stem
     title = scene.title or f"{Path(args.scene).name}: element {model.family.code}"
     lines = []
-    try:
-        if args.vtk:
-            from .output.vtk import write_vtk
+    if args.vtk:
+        from .output.vtk import write_vtk
 
+        activity(f"writing --vtk {args.vtk}")
+        with writing("--vtk", args.vtk):
             if frames is not None:
                 written = write_vtk(args.vtk, model, frames, name=name,
                                     subdivide=args.subdivide)
@@ -284,30 +333,32 @@ def _write_outputs(args, scene, model, state, results, path=None, frames=None):
                                     subdivide=args.subdivide, path=path)
                 count = f" ({len(state.displacement)} frames)" if dynamic else ""
                 lines.append(f"vtk: {written}{count}")
-            if path is not None:
-                lines.append(f"vtk: {written.parent / (name + '_path.pvd')} (the undeformed "
-                             f"state and {len(path[0]) - 1} converged steps)")
-        if args.png or args.gif:
-            from .output import render
+        if path is not None:
+            lines.append(f"vtk: {written.parent / (name + '_path.pvd')} (the undeformed "
+                         f"state and {len(path[0]) - 1} converged steps)")
+    if args.png or args.gif:
+        from .output import render
 
-            caption = render.caption_from_results(results, scale=args.scale)
-            options = dict(field=args.field, title=title, subdivide=args.subdivide,
-                           scale=args.scale, caption=caption,
-                           markers=render.markers_from_scene(scene, model))
-            if args.png:
-                size = args.size or render.DEFAULT_SIZE
+        caption = render.caption_from_results(results, scale=args.scale)
+        options = dict(field=args.field, title=title, subdivide=args.subdivide,
+                       scale=args.scale, caption=caption,
+                       markers=render.markers_from_scene(scene, model))
+        if args.png:
+            size = args.size or render.DEFAULT_SIZE
+            activity(f"writing --png {args.png}")
+            with writing("--png", args.png):
                 if dynamic:
                     render.render_filmstrip(args.png, model, state, size=size, **options)
                 else:
                     render.render_png(args.png, model, state, size=size, **options)
-                lines.append(f"png: {args.png}")
-            if args.gif:
-                size = args.size or render.DEFAULT_ANIMATION_SIZE
+            lines.append(f"png: {args.png}")
+        if args.gif:
+            size = args.size or render.DEFAULT_ANIMATION_SIZE
+            activity(f"writing --gif {args.gif}")
+            with writing("--gif", args.gif):
                 count = render.render_animation(args.gif, model, state, size=size,
                                                 fps=args.fps, **options)
-                lines.append(f"animation: {args.gif} ({count} frames)")
-    except OSError as error:
-        raise InputError(f"cannot write output: {error}") from None
+            lines.append(f"animation: {args.gif} ({count} frames)")
     return lines
 
 
@@ -326,40 +377,71 @@ def _warmup():
 
 
 def main(argv=None):
-    """Entry point of the console script; returns the exit status."""
+    """Entry point of the console script; returns the exit status.
+
+    Signals, pipes, warnings and messages follow one policy (:mod:`ancf2d.io.shell`).
+    """
     parser = _parser()
     args, extra = parser.parse_known_args(argv)
     if extra:  # argparse reports them from the top parser; point to the subcommand's help
         parser.commands.get(args.command, parser).error(
             f"unrecognized arguments: {' '.join(extra)}")
     from .errors import InputError, SolverError
+    from .io.shell import EXIT_PIPE, Interrupted, PipeClosed, Session, StdoutError
+
+    def fail(message, status):
+        print(one_line(f"error: {message}"), file=sys.stderr)
+        return status
 
     if args.command in ("run", "advise", "warmup"):
         from ._jit import announce_compilation
 
         announce_compilation()  # one line on stderr, only when something must be compiled
-    try:
-        if args.command == "run":
-            _run(args)
-        elif args.command == "warmup":
-            _warmup()
-        elif args.command == "advise":
-            from .advise import run_advise
 
-            return run_advise(args)
-        elif args.command == "sweep":
-            from .sweeps import run_sweep
+    with Session() as session:
+        try:
+            status = 0
+            if args.command == "run":
+                _run(args, session)
+            elif args.command == "warmup":
+                _warmup()
+            elif args.command == "advise":
+                from .advise import run_advise
 
-            return run_sweep(args)
-        elif args.command == "elements":
-            _elements()
-    except InputError as error:
-        print(f"error: {error}", file=sys.stderr)
-        return EXIT_INPUT
-    except SolverError as error:
-        print(f"error: solver failed: {error}", file=sys.stderr)
-        return EXIT_SOLVER
-    return 0
+                session.activity("advising")
+                status = run_advise(args)
+            elif args.command == "sweep":
+                from .sweeps import run_sweep
+
+                session.activity("sweeping")
+                status = run_sweep(args)
+            elif args.command == "elements":
+                _elements()
+            sys.stdout.flush()
+        except InputError as error:
+            return fail(error, EXIT_INPUT)
+        except SolverError as error:
+            return fail(f"solver failed: {error}", EXIT_SOLVER)
+        except (Interrupted, KeyboardInterrupt) as error:
+            signum = getattr(error, "signum", signal.SIGINT)
+            done = "the outputs were written" if session.activity.written else \
+                "no output written"
+            return fail(f"interrupted by {signal.Signals(signum).name} while "
+                        f"{session.activity.describe()}; {done}", 128 + signum)
+        except MemoryError:
+            return fail(f"out of memory while {session.activity.describe()}; use fewer cells",
+                        EXIT_INPUT)
+        except PipeClosed:
+            session.silence_stdout()
+            return EXIT_PIPE
+        except StdoutError as error:
+            session.silence_stdout()
+            return fail(f"cannot write to standard output: "
+                        f"{error.error.strerror or error.error}", EXIT_INPUT)
+        lines = session.notes + [session.warning_line()]
+    for line in filter(None, lines):  # a failed command prints its error line only
+        print(line, file=sys.stderr)
+    return status
 
 
 if __name__ == "__main__":

@@ -20,6 +20,7 @@ import scipy.linalg as la
 import scipy.sparse as sp
 from scipy.sparse.csgraph import connected_components
 
+from . import limits
 from .errors import InputError
 
 _J = np.array([[0.0, -1.0], [1.0, 0.0]])
@@ -262,6 +263,10 @@ def eliminate(C, d, n):
         if not involved.size:  # rows of zeros: redundant, or contradictory if d != 0
             residual2 += float(d[block_rows] @ d[block_rows])
             continue
+        limits.require_memory(limits.dense_bytes(len(block_rows), involved.size),
+                              f"support: eliminating {len(block_rows):,} coupled constraint "
+                              f"rows on {involved.size:,} coordinates (a dense QR)",
+                              "support fewer nodes, or use fewer cells")
         dep, off, coupling, coupled, res2 = _eliminate_block(block[:, involved].toarray(),
                                                              d[block_rows])
         residual2 += res2

@@ -59,6 +59,7 @@ def run_advise(args, stdout=None):
 
     Raises :class:`~ancf2d.errors.InputError` for bad input.
     """
+    from ..io.atomic import Outputs, check_file_target, writing
     from ..progress import ProgressBar
     from ..scene import load_scene
     from .report import format_table, plot_chart, write_scene
@@ -66,6 +67,13 @@ def run_advise(args, stdout=None):
 
     stdout = stdout or sys.stdout
     scene = load_scene(args.scene, args.set)
+    chart = args.chart
+    if chart is None and args.write:
+        chart = str(Path(args.write).with_suffix(".png"))
+    if args.write is not None:  # checked before the runs, not after them
+        check_file_target(args.write, "--write")
+    if chart is not None:
+        check_file_target(chart, "--chart")
     bar = ProgressBar(None, label="advise", enabled=False if args.json else None,
                       unit="levels done")
     done = [0]  # the levels run so far: their number is not known in advance
@@ -85,20 +93,21 @@ def run_advise(args, stdout=None):
     finally:
         bar.close()
     report = advisor.report()
-    chart = args.chart
-    if chart is None and args.write:
-        chart = str(Path(args.write).with_suffix(".png"))
-    if args.write and advisor.best is not None:
-        raw = advisor.chosen_scene()
-        chosen = report["chosen"]
-        comment = (f"written by ancf2d advise from {scene.path}\n"
-                   f"probe {report['probe']}, tol {report['tol']:g}: estimated error "
-                   f"{chosen['estimated_error']:.3e}, solver time {chosen['wall_time_s']:.4g} s")
-        write_scene(args.write, raw, comment)
-        report["written"] = str(args.write)
-    if chart:
-        plot_chart(report, chart)
-        report["chart"] = str(chart)
+    with Outputs():  # the scene and the chart are renamed together at the end, or neither
+        if args.write and advisor.best is not None:
+            raw = advisor.chosen_scene()
+            chosen = report["chosen"]
+            comment = (f"written by ancf2d advise from {scene.path}\n"
+                       f"probe {report['probe']}, tol {report['tol']:g}: estimated error "
+                       f"{chosen['estimated_error']:.3e}, solver time "
+                       f"{chosen['wall_time_s']:.4g} s")
+            with writing("--write", args.write):
+                write_scene(args.write, raw, comment)
+            report["written"] = str(args.write)
+        if chart:
+            with writing("--chart", chart):
+                plot_chart(report, chart)
+            report["chart"] = str(chart)
     if args.json:
         json.dump(report, stdout, indent=2)
         stdout.write("\n")

@@ -10,10 +10,7 @@ from __future__ import annotations
 
 import json
 import math
-import os
 import re
-import tempfile
-from pathlib import Path
 
 __all__ = ["build_report", "dumps_toml", "format_table", "level_dict", "plot_chart",
            "write_scene"]
@@ -179,25 +176,10 @@ def dumps_toml(data, comment=""):
 
 
 def _write_atomic(path, write):
-    """Write through a temporary file in the target folder and a rename."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    handle, temporary = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.",
-                                         suffix=".tmp")
-    os.close(handle)
-    try:
-        write(temporary)
-        os.chmod(temporary, 0o666 & ~_umask())
-        os.replace(temporary, path)
-    except BaseException:
-        Path(temporary).unlink(missing_ok=True)
-        raise
+    """Write through a temporary file in the target folder and a rename (see io.atomic)."""
+    from ..io.atomic import write_with
 
-
-def _umask():
-    mask = os.umask(0)
-    os.umask(mask)
-    return mask
+    write_with(path, write)
 
 
 def write_scene(path, raw, comment=""):

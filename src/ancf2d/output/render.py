@@ -26,7 +26,6 @@ Files are written atomically (a temporary file in the same folder, then a rename
 
 import importlib.util
 import os
-import tempfile
 from dataclasses import dataclass
 from dataclasses import field as dc_field
 from pathlib import Path
@@ -34,7 +33,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import InputError
-from .vtk import Subdivision, _check_writable_parent, _umask, choose_subdivision
+from .vtk import Subdivision, choose_subdivision
 
 #: Default picture size, pixels (width, height).
 DEFAULT_SIZE = (1200, 600)
@@ -89,9 +88,9 @@ def check_picture_path(path, suffixes=PICTURE_SUFFIXES, key="--png"):
     if suffix == ".mp4" and not mp4_available():
         raise InputError(f"{key} {path}: writing .mp4 needs imageio-ffmpeg "
                          "(pip install imageio-ffmpeg), or use .gif")
-    if path.is_dir():
-        raise InputError(f"{key} {path}: is a folder")
-    _check_writable_parent(path, key)
+    from ..io.atomic import check_file_target
+
+    check_file_target(path, key)
 
 
 def parse_size(text):
@@ -538,20 +537,11 @@ def _subdivision(model, subdivide, displacements, size, scale):
 
 
 def _write_atomic(path, write):
-    """Call ``write(temporary_path)`` and rename the result onto ``path``."""
+    """Call ``write(temporary_path)`` and rename the result onto ``path`` (see io.atomic)."""
+    from ..io.atomic import write_with
+
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    handle, temporary = tempfile.mkstemp(dir=path.parent, prefix=f".{path.stem}.",
-                                         suffix=path.suffix)
-    os.close(handle)
-    try:
-        os.chmod(temporary, 0o666 & ~_umask())  # mkstemp makes it private
-        write(temporary)
-        os.replace(temporary, path)
-    except BaseException:
-        Path(temporary).unlink(missing_ok=True)
-        raise
-    return path
+    return write_with(path, write, suffix=path.suffix)
 
 
 def _write_png(path, image, text=None):

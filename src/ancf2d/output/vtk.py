@@ -42,11 +42,7 @@ frames add the point data ``velocity`` (vx, vy, 0), m/s; every sub-cell carries 
 ``element_id`` (its mesh element, from 0) and ``element_code`` (e.g. 2432).
 """
 
-import os
-import shutil
-import tempfile
 import xml.etree.ElementTree as ET
-from contextlib import contextmanager
 from pathlib import Path
 
 import numpy as np
@@ -378,54 +374,9 @@ def choose_subdivision(model, displacements, pixels_per_metre=None, scale=1.0, m
 # -- files ------------------------------------------------------------------------------------
 def check_output_dir(directory, key="--vtk"):
     """Raise :class:`InputError` unless ``directory`` can be created or written to."""
-    directory = Path(directory)
-    if directory.exists() and not directory.is_dir():
-        raise InputError(f"{key} {directory}: exists and is not a folder")
-    _check_writable_parent(directory, key)
+    from ..io.atomic import check_folder_target
 
-
-def _check_writable_parent(path, key):
-    parent = Path(os.path.abspath(path)).parent
-    while not parent.exists():
-        parent = parent.parent
-    if not parent.is_dir():
-        raise InputError(f"{key} {path}: {parent} is not a folder")
-    if not os.access(parent, os.W_OK | os.X_OK):
-        raise InputError(f"{key} {path}: cannot write in {parent}")
-
-
-def _umask():
-    mask = os.umask(0)
-    os.umask(mask)
-    return mask
-
-
-@contextmanager
-def atomic_directory(directory):
-    """Yield a temporary folder next to ``directory``; on success move its files there.
-
-    A new ``directory`` is the renamed temporary folder; into an existing one each file is moved
-    by an atomic rename (files of the same name are replaced, others are left alone). On an
-    error the temporary folder is removed and ``directory`` is untouched.
-    """
-    directory = Path(directory)
-    directory.parent.mkdir(parents=True, exist_ok=True)
-    temporary = Path(tempfile.mkdtemp(dir=directory.parent, prefix=f".{directory.name}.",
-                                      suffix=".tmp"))
-    try:
-        os.chmod(temporary, 0o777 & ~_umask())  # mkdtemp makes it private
-        yield temporary
-        for item in temporary.iterdir():
-            os.chmod(item, 0o666 & ~_umask())
-        if directory.is_dir():
-            for item in sorted(temporary.iterdir()):
-                os.replace(item, directory / item.name)
-            temporary.rmdir()
-        else:
-            os.rename(temporary, directory)
-    except BaseException:
-        shutil.rmtree(temporary, ignore_errors=True)
-        raise
+    check_folder_target(directory, key)
 
 
 def write_vtu(path, model, displacement, subdivide=4, subdivision=None, velocity=None):
@@ -490,6 +441,8 @@ def write_vtk(directory, model, state, name="state", subdivide=4, path=None):
     pathlib.Path
         The ``.vtu`` or ``.pvd`` file written.
     """
+    from ..io.atomic import atomic_folder
+
     directory = Path(directory)
     check_output_dir(directory, key="vtk")
     series = hasattr(state, "displacement")
@@ -499,7 +452,7 @@ def write_vtk(directory, model, state, name="state", subdivide=4, path=None):
     if subdivide is None:
         subdivide = choose_subdivision(model, shown)
     sub = Subdivision(model, subdivide)
-    with atomic_directory(directory) as temporary:
+    with atomic_folder(directory) as temporary:
         if series:
             velocities = list(getattr(state, "velocity", None) or []) or None
             main = _series(temporary, model, sub, name, state.t, state.displacement, velocities)
