@@ -1,5 +1,9 @@
 r"""Exact reference solutions for a planar cantilever under a dead tip load.
 
+One concept, exact solutions (over 600 lines because each needs its derivation: the elastica
+by elliptic integrals, Reissner's beam, Timoshenko, the column elastica and its buckling
+loads); nothing here depends on the rest of the package.
+
 Problem and conventions
 -----------------------
 A straight cantilever of length :math:`L` lies along the :math:`x` axis and is clamped at

@@ -1,5 +1,8 @@
 """Parameter sweeps on dask.distributed: many cases of one scene, warm workers, resumable.
 
+One concept, the client side of a sweep (cases, hashes, the engine, the table and its
+command line); what runs on a worker is :mod:`ancf2d.sweep_worker`.
+
 ``ancf2d sweep SCENE.toml --vary KEY=V1,V2,... [--vary ...] [--zip] [--out DIR] [--json]``
 ``[--workers N | --scheduler ADDRESS] [--dashboard] [--set KEY=VALUE ...]``
 

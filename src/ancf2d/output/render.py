@@ -1,5 +1,8 @@
 """Off-screen pictures of solved states with pyvista: PNG, filmstrip PNG, GIF/MP4 animation.
 
+One concept (a picture of a solved scene: its view, caption, colour map, supports and loads,
+labels, frames); over 600 lines for the layout rules each picture needs.
+
 Every picture shows the deformed body (subdivided cells, see :class:`~.vtk.Subdivision`; by
 default as fine as the curvature and the cells' size in pixels ask,
 :func:`~.vtk.choose_subdivision`) in the x-y plane, coloured by a field with a colour bar and
