@@ -25,7 +25,8 @@ import scipy.sparse as sp
 
 from ._jit import load_compiled, njit
 from .compiled.sparse import csr_row, expand, reduce
-from .laws import evaluate_point
+from .kinematics import beam_axis_point, deformation_jacobian_point
+from .laws import THIN_BEAM, evaluate_point
 from .linalg import ReducedPattern
 
 
@@ -104,6 +105,31 @@ def element_loop(derivatives, weights, elements, displacement, law, parameters, 
                 if index >= 0:
                     target[index] += flat[k]
     return energy
+
+
+@njit(cache=True)
+def min_jacobian_loop(derivatives, elements, displacement, beam):
+    """Smallest det F (plane) or stretch |r'| (``beam``) over every element and quadrature
+    point at the coordinate displacement u (the kernel's derivative vectors)."""
+    nel, nq, m, nb = derivatives.shape
+    smallest = np.inf
+    for e in range(nel):
+        for q in range(nq):
+            d = derivatives[e, q]
+            h00 = h01 = h10 = h11 = 0.0
+            for a in range(nb):
+                dof = elements[e, a]
+                ux, uy = displacement[2 * dof], displacement[2 * dof + 1]
+                h00 += d[0, a] * ux
+                h01 += d[0, a] * uy
+                h10 += d[1, a] * ux
+                h11 += d[1, a] * uy
+            if beam:
+                value = beam_axis_point(h00, h01, h10, h11)[1]
+            else:
+                value = deformation_jacobian_point(h00, h01, h10, h11)
+            smallest = min(smallest, value)
+    return smallest
 
 
 @njit(cache=True)
@@ -232,6 +258,13 @@ class ElasticKernel:
         vector = np.zeros(self.n)
         load_compiled(element_loop, self._d, self._w, self._elem, vector, self._law_id,
                       self._parameters, True, vector, self._none, self._scatter, self._none)
+
+    def min_jacobian(self, displacement):
+        """Smallest det F (plane) or stretch |r'| (beam) over the quadrature points at the
+        coordinate displacement u, in one compiled pass."""
+        return float(min_jacobian_loop(self._d, self._elem,
+                                       np.ascontiguousarray(displacement, dtype=float),
+                                       self.law.law_id == THIN_BEAM))
 
     def gradients(self, displacement):
         """Displacement part h (nel, nq, 2, 2) of the derivative vectors at every point."""

@@ -359,9 +359,11 @@ class ReducedPattern:
 
     def operator_arrays(self):
         """CSR arrays (indptr, indices, data) of the operator from A's data to the storage."""
-        op = self._operator
-        return (op.indptr.astype(np.int64), op.indices.astype(np.int64),
-                np.ascontiguousarray(op.data, dtype=float))
+        if getattr(self, "_operator_arrays", None) is None:
+            op = self._operator
+            self._operator_arrays = (op.indptr.astype(np.int64), op.indices.astype(np.int64),
+                                     np.ascontiguousarray(op.data, dtype=float))
+        return self._operator_arrays
 
     def factorize(self, data):
         """Factorise reduced storage ``data`` (consumed); returns a :class:`Factorization`.

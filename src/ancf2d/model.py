@@ -19,7 +19,7 @@ from skfem import BilinearForm, CellBasis, FacetBasis, LinearForm
 from .elements.registry import ElementFamily
 from .errors import InputError
 from .kernel import ElasticKernel
-from .kinematics import beam_axis, deformation_jacobian, director_offset
+from .kinematics import director_offset
 from .laws import PlaneStressStVenantKirchhoff, ThinBeam
 from .mesh import check_cells
 
@@ -344,11 +344,7 @@ class Model:
         coordinate displacement u: <= 0 means an element turned inside out (or a beam folded
         onto itself), which the St. Venant-Kirchhoff law does not prevent under strong
         compression; such a state has lost its physical meaning."""
-        h = self.kernel.gradients(displacement)
-        rows = (h[..., 0, 0], h[..., 0, 1], h[..., 1, 0], h[..., 1, 1])
-        if self.is_beam:
-            return float(np.min(beam_axis(*rows)[1]))
-        return float(np.min(deformation_jacobian(*rows)))
+        return self.kernel.min_jacobian(displacement)
 
     def strain_energy(self, displacement):
         """Elastic strain energy, J, at the coordinate displacement u."""
