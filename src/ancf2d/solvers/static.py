@@ -75,7 +75,8 @@ def newton(kernel, reduction, linear, external, load_factor, z, settings):
 
     ``kernel``, ``reduction``, ``linear``, ``settings``: the records of
     :mod:`ancf2d.compiled.abi` (ElementArrays with tangent and magnitude buffers, Reduction,
-    LinearSystem, NewtonSettings). Returns (status, iterations, relative residual).
+    LinearSystem, NewtonSettings). Returns (status, iterations, relative residual, size of the
+    last correction in m).
 
     The line search (Crisfield, Non-linear Finite Element Analysis of Solids and Structures,
     vol. 1, 1991, Sec. 9.5) looks along the Newton correction d for the minimum of the total
@@ -98,7 +99,7 @@ def newton(kernel, reduction, linear, external, load_factor, z, settings):
         csr_matvec(linear.op_indptr, linear.op_indices, linear.op_data, kernel.tangent,
                    linear.storage)
         if not factorize_storage(linear.kind, linear.key, linear.storage, linear.band_rows):
-            return SINGULAR, iteration - 1, norm
+            return SINGULAR, iteration - 1, norm, np.inf
         # solved for the residual scaled to unit norm, so that a tiny one (a load of 1e-320 N)
         # does not lose its digits to subnormal arithmetic in the substitutions
         size = vector_norm(residual)
@@ -108,7 +109,7 @@ def newton(kernel, reduction, linear, external, load_factor, z, settings):
         step = vector_norm(correction)
         slope = _dot(correction, residual)  # -dΠ/dα at α = 0: > 0 where K is definite
         if not np.isfinite(step):
-            return NON_FINITE, iteration - 1, norm
+            return NON_FINITE, iteration - 1, norm, np.inf
         for i in range(z.shape[0]):
             z[i] -= correction[i]
         previous = norm
@@ -135,18 +136,18 @@ def newton(kernel, reduction, linear, external, load_factor, z, settings):
                 after = _dot(correction, residual) if np.isfinite(norm) else -np.inf
             step *= alpha
         if not np.isfinite(norm):
-            return NON_FINITE, iteration, norm
+            return NON_FINITE, iteration, norm, np.inf
         growth = growth + 1 if norm > previous else 0
         if growth >= 3 or norm > 1e6 * max(previous, 1.0):
-            return NOT_CONVERGED, iteration, norm
+            return NOT_CONVERGED, iteration, norm, step
         # converged: residual below the tolerance, or at its round-off floor, with a small
         # last increment; or an increment at the round-off of the coordinates themselves
         # (nothing left to improve in double precision) with a residual below √tolerance
         if norm <= max(tolerance, floor / scale) and step <= increment_tolerance:
-            return CONVERGED, iteration, norm
+            return CONVERGED, iteration, norm, step
         if is_at_roundoff(step, norm, z, extent, tolerance):
-            return CONVERGED, iteration, norm
-    return NOT_CONVERGED, max_iterations, norm
+            return CONVERGED, iteration, norm, step
+    return NOT_CONVERGED, max_iterations, norm, np.inf
 
 
 @dataclass
@@ -256,6 +257,7 @@ class StaticProblem:
         self.stats = StaticStats()
         self.progress = progress  # progress(load factor, note) before and after each step
         self.load_factor = 0.0  # the last converged load factor
+        self._last_step = np.inf  # size of Newton's last correction, m
         self._pattern = model.kernel.reduced_pattern(elimination)
         self._arrays = None
 
@@ -277,7 +279,8 @@ class StaticProblem:
                                   self.increment_tolerance, self._extent,
                                   self.max_iterations, bool(self.line_search))
         z = np.array(z, dtype=float)
-        status, iterations, norm = newton(*self._arrays, self.external_force, load_factor, z,
+        status, iterations, norm, self._last_step = newton(*self._arrays, self.external_force,
+                                                           load_factor, z,
                                           settings)
         self.stats.newton_iterations += iterations
         return z, iterations, norm, status == CONVERGED
@@ -305,11 +308,15 @@ class StaticProblem:
         return self._arrays
 
     def _inertia(self, z, iterations, load):
-        """Negative eigenvalues of the tangent after a converged load step: from Newton's last
+        """Negative eigenvalues of the tangent after a converged load step, from Newton's last
         factorisation (at the iterate before the last update) after two or more iterations;
         factorised at the converged state itself after one iteration (the last factorisation
-        was then at the previous state) and at the answer (λ = 1)."""
-        if iterations <= 1 or load >= 1.0 - 1e-14:
+        was then at the previous state), and at the answer (λ = 1) unless Newton's last
+        correction was below 1e-8 of the coordinates: the tangent then differs from the one
+        factorised by that much, and so could only change its inertia for an eigenvalue that
+        is zero to within 1e-8 of the matrix, a state singular to the precision of the count."""
+        settled = self._last_step <= 1e-8 * (float(np.linalg.norm(z)) + self._extent)
+        if iterations <= 1 or (load >= 1.0 - 1e-14 and not settled):
             from .continuation import factorize_tangent
 
             if not factorize_tangent(*self._prepare(), z):
