@@ -16,6 +16,7 @@ from types import SimpleNamespace
 import meshio
 import numpy as np
 import pytest
+from _scenes import BEAM_SCENE
 
 from ancf2d.cli import _COLOR_FIELDS, main
 from ancf2d.errors import InputError
@@ -31,27 +32,6 @@ PENDULUM = ROOT / "studies" / "scenes" / "pendulum.toml"
 SHORT = "analysis.t_end=0.05"  # 6 output samples of the pendulum (output_dt = 0.01)
 CODES = ("2312", "2412", "2332", "2432")
 
-BEAM_SCENE = """\
-[mesh]
-element = "1222"
-line = { length = 0.5, n = 4, height = 0.05 }
-
-[material]
-E = 2.0e6
-nu = 0.3
-thickness = 0.01
-
-[[support]]
-on = "left"
-fix = "clamp"
-
-[[load]]
-at = [0.5, 0.0]
-force = [0.0, -0.8]
-
-[analysis]
-load_steps = 5
-"""
 
 
 def _model(code=None, path=SMALL, overrides=()):

@@ -12,6 +12,7 @@ from pathlib import Path
 import meshio
 import numpy as np
 import pytest
+from _scenes import BEAM_SCENE
 
 from ancf2d.cli import main
 from ancf2d.output import Subdivision, write_vtk
@@ -33,27 +34,6 @@ ROOT = Path(__file__).resolve().parents[1]
 SMALL = ROOT / "studies" / "scenes" / "small_cantilever.toml"
 ELASTICA = ROOT / "studies" / "scenes" / "elastica.toml"
 PENDULUM = ROOT / "studies" / "scenes" / "pendulum.toml"
-BEAM_SCENE = """\
-[mesh]
-element = "1222"
-line = { length = 0.5, n = 4, height = 0.05 }
-
-[material]
-E = 2.0e6
-nu = 0.3
-thickness = 0.01
-
-[[support]]
-on = "left"
-fix = "clamp"
-
-[[load]]
-at = [0.5, 0.0]
-force = [0.0, -0.8]
-
-[analysis]
-load_steps = 5
-"""
 
 
 def _run(capfd, *argv):

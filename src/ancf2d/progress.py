@@ -25,7 +25,25 @@ def _duration(seconds):
     return f"{hours}:{minutes:02d}:{seconds:02d}"
 
 
-class ProgressBar:
+class _RedrawnLine:
+    """A line on ``self.stream`` drawn over its previous version (``\\r``)."""
+
+    _shown = 0
+
+    def _draw(self, text):
+        # blank what a longer previous line left behind
+        self.stream.write("\r" + text + " " * max(self._shown - len(text), 0))
+        self._shown = len(text)
+        self.stream.flush()
+
+    def close(self):
+        """End the bar's line."""
+        if self.enabled:
+            self.stream.write("\n")
+            self.stream.flush()
+
+
+class ProgressBar(_RedrawnLine):
     """Progress of a quantity from 0 to ``total`` (e.g. simulated time in s), with an ETA.
 
     Parameters
@@ -104,20 +122,10 @@ class ProgressBar:
                 and (self.total is None or value < self.total)):
             return
         self._last = now
-        text = self.line(value, now - self._start, self._columns(), note)
-        # blank what a longer previous line left behind
-        self.stream.write("\r" + text + " " * max(self._shown - len(text), 0))
-        self._shown = len(text)
-        self.stream.flush()
-
-    def close(self):
-        """End the bar's line."""
-        if self.enabled:
-            self.stream.write("\n")
-            self.stream.flush()
+        self._draw(self.line(value, now - self._start, self._columns(), note))
 
 
-class CountBar:
+class CountBar(_RedrawnLine):
     """Progress of a count of tasks (sweep cases): done / total, failures, ETA.
 
     Shown only when ``stream`` is a terminal (or ``enabled``); called as ``bar(done, failed)``.
@@ -163,12 +171,4 @@ class CountBar:
             text = (f"{self.label}{tail}")[:room]
         else:
             text = f"{self.label} [{bar}]{tail}"
-        self.stream.write("\r" + text + " " * max(self._shown - len(text), 0))
-        self._shown = len(text)
-        self.stream.flush()
-
-    def close(self):
-        """End the bar's line."""
-        if self.enabled:
-            self.stream.write("\n")
-            self.stream.flush()
+        self._draw(text)
