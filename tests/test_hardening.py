@@ -132,6 +132,18 @@ def test_memory_estimate_says_what_a_run_would_need(tmp_path, monkeypatch):
     assert "MiB available" in err
 
 
+def test_memory_estimate_covers_meshes_read_from_files(tmp_path, monkeypatch):
+    mesh = Path(__file__).resolve().parents[1] / "meshes" / "cantilever_quads_8x1.msh"
+    args = ["run", _scene(tmp_path), "--set", f"mesh.file='{mesh}'"]
+    code, out, err = run_cli(args)
+    assert code == 0, err  # fits
+    monkeypatch.setattr(limits, "available_memory", lambda: 1e4)
+    err = _error(args, "would need about", "available", "mesh.file", "8 cells")
+    monkeypatch.setattr(limits, "MAX_CELLS", 7)
+    monkeypatch.setattr(limits, "available_memory", lambda: None)
+    _error(args, "mesh.file", "8 cells, more than the 7 allowed")
+
+
 def test_dense_elimination_is_estimated_before_the_qr(monkeypatch):
     import scipy.sparse as sp
 

@@ -51,6 +51,8 @@ def build_model(scene) -> Model:
         where = f"the mesh file {scene.mesh.file}" if scene.mesh.file else "the mesh"
         raise InputError(f"mesh.element = {family.code!r}: needs {_CELL_NAMES[family.cell]} "
                          f"cells, but {where} has {_CELL_NAMES[kind]} cells")
+    if scene.mesh.file is not None:
+        _check_file_mesh_size(scene, family, mesh)
     m = scene.material
     material = Material(m.E, m.nu, m.thickness, m.density)
     height = None
@@ -60,6 +62,25 @@ def build_model(scene) -> Model:
                              "height; use mesh.line")
         height = scene.mesh.line.height
     return Model(mesh, family, material, section_height=height)
+
+
+def _check_file_mesh_size(scene, family, mesh):
+    """The bounds that scene validation checks for built-in meshes, for a mesh read from a
+    file: at most ``limits.MAX_CELLS`` cells and a model that fits in memory."""
+    from . import limits
+
+    cells, nodes = mesh.t.shape[1], mesh.p.shape[1]
+    where = f"mesh.file = {str(scene.mesh.file)!r}"
+    if cells > limits.MAX_CELLS:
+        raise InputError(f"{where}: {cells:,} cells, more than the {limits.MAX_CELLS:,} "
+                         f"allowed")
+    samples = 1
+    if scene.analysis.type == "dynamic":
+        samples = int(scene.analysis.t_end / scene.analysis.output_dt) + 2
+    per_node = family.nodal_coordinates
+    need = limits.model_bytes(cells, mesh.t.shape[0] * per_node, nodes * per_node, samples)
+    limits.require_memory(need, f"{where}: element {family.code} on {cells:,} cells",
+                          "use a coarser mesh")
 
 
 def build_constraints(model, scene) -> Constraints:
