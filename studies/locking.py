@@ -54,13 +54,12 @@ Usage: ``python studies/locking.py [--quick] [--out DIR]``; writes ``locking.jso
 ``locking.md`` and ``locking.png`` into DIR (default ``results/``).
 """
 
-import argparse
 import math
-import sys
 from pathlib import Path
 
 import numpy as np
 import skfem
+from _cli import study_main
 
 from ancf2d.constraints import Constraints, boundary_rows, check_restrained, eliminate
 from ancf2d.elements import get_element
@@ -329,12 +328,7 @@ def markdown(results):
 
 
 def main(argv=None):
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--quick", action="store_true", help="coarse meshes only (for tests)")
-    parser.add_argument("--out", type=Path, default=Path("results"), help="output folder")
-    args = parser.parse_args(argv)
-    results = run(quick=args.quick, out=args.out)
-    sys.stdout.write(markdown(results))
+    study_main(__doc__, run, markdown, argv)
 
 
 if __name__ == "__main__":

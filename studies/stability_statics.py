@@ -27,14 +27,13 @@ Usage::
 Writes ``stability_statics.json``, ``stability_statics.md`` and ``stability_statics.png``.
 """
 
-import argparse
 import json
 import math
-import sys
 import time
 from pathlib import Path
 
 import numpy as np
+from _cli import study_main
 
 from ancf2d.errors import SolverError
 from ancf2d.problem import problem_from_scene
@@ -316,12 +315,7 @@ def plot(results, path):
 
 
 def main(argv=None):
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--quick", action="store_true", help="coarse meshes only (for tests)")
-    parser.add_argument("--out", type=Path, default=Path("results"), help="output folder")
-    args = parser.parse_args(argv)
-    results = run(quick=args.quick, out=args.out)
-    sys.stdout.write(markdown(results))
+    study_main(__doc__, run, markdown, argv)
 
 
 if __name__ == "__main__":

@@ -44,13 +44,12 @@ Usage: ``python studies/table1_small_cantilever.py [--quick] [--out DIR]``; writ
 ``table1.json`` and ``table1.md`` into DIR (default ``results/``).
 """
 
-import argparse
 import math
-import sys
 import tempfile
 from pathlib import Path
 
 import numpy as np
+from _cli import study_main
 
 from ancf2d.mesh import generate_strip, load_mesh
 from ancf2d.references import timoshenko_tip_deflection
@@ -233,12 +232,7 @@ def markdown(results):
 
 
 def main(argv=None):
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--quick", action="store_true", help="coarse meshes only (for tests)")
-    parser.add_argument("--out", type=Path, default=Path("results"), help="output folder")
-    args = parser.parse_args(argv)
-    results = run(quick=args.quick, out=args.out)
-    sys.stdout.write(markdown(results))
+    study_main(__doc__, run, markdown, argv)
 
 
 if __name__ == "__main__":

@@ -41,10 +41,10 @@ Usage: ``python studies/work_precision.py [--quick] [--out DIR]``; writes
 ``results/``).
 """
 
-import argparse
 import math
-import sys
 from pathlib import Path
+
+from _cli import study_main
 
 from ancf2d.errors import SolverError
 from ancf2d.references import elastica_reissner
@@ -243,12 +243,7 @@ def plot(results, path):
 
 
 def main(argv=None):
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--quick", action="store_true", help="coarse meshes only (for tests)")
-    parser.add_argument("--out", type=Path, default=Path("results"), help="output folder")
-    args = parser.parse_args(argv)
-    results = run(quick=args.quick, out=args.out)
-    sys.stdout.write(markdown(results))
+    study_main(__doc__, run, markdown, argv)
 
 
 if __name__ == "__main__":
