@@ -9,8 +9,8 @@ mesh (an element that does not fit its cells, an unknown boundary name, a point 
 body, a structure that is not held) are raised here, naming the scene key. Below this layer the
 solvers take plain keyword arguments.
 
-A new analysis type adds its keys to :mod:`ancf2d.scene`, one builder to :data:`_SOLVERS` here
-and one solver module.
+A new analysis type adds its keys to :mod:`ancf2d.scene.schema`, one builder to
+:data:`_SOLVERS` here and one solver module.
 """
 
 from __future__ import annotations
