@@ -155,7 +155,7 @@ def tip_rotation(result, element):
     """Rotation of the tip: the beam's slope; the strip's end face (bottom to top corner)."""
     model = result.model
     if element == "1222":
-        slope = model.shape_matrix([[CL, 0.0]], derivative=0, key="tip") @ \
+        slope = model.shape_matrix([[CL, 0.0]], derivative=0) @ \
             result.displacement.reshape(-1, 2)
         return float(math.atan2(slope[0, 1], 1.0 + slope[0, 0]))
     top = result.probes["top"].position

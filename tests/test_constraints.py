@@ -15,7 +15,7 @@ from ancf2d.constraints import (
     point_rows,
 )
 from ancf2d.elements import get_element
-from ancf2d.errors import InputError
+from ancf2d.errors import ArgumentError
 from ancf2d.model import Material, Model
 from ancf2d.solvers.static import StaticProblem
 
@@ -89,7 +89,7 @@ def test_eliminate_contradictory_rows(kind):
         extra, rhs = C[1], d[1] + 1e-3
     else:
         extra, rhs = C[0] + C[2], d[0] + d[2] + 0.5
-    with pytest.raises(InputError, match="contradict"):
+    with pytest.raises(ArgumentError, match="contradict"):
         eliminate(sp.csr_matrix(np.vstack([C, extra])), np.append(d, rhs), n)
 
 
@@ -223,13 +223,13 @@ def test_point_clamp_on_beam_holds_slope_direction():
     np.testing.assert_allclose(model.displacements(u, [point]), 0.0, atol=1e-12)
     slope = model.shape_matrix([point], 0) @ u.reshape(-1, 2)
     assert abs(slope[0, 1]) < 1e-12
-    with pytest.raises(InputError, match="axis"):
+    with pytest.raises(ArgumentError, match="axis"):
         point_rows(model, (0.3, 0.01), "pin")
 
 
 def test_point_rows_outside_body():
     model = Model(quad_strip(2.0, 1.0, 2, 1), get_element("2412"), MATERIAL)
-    with pytest.raises(InputError, match="outside"):
+    with pytest.raises(ArgumentError, match="outside"):
         point_rows(model, (2.5, 0.5), "pin")
 
 
@@ -244,19 +244,19 @@ def restrained(model, *blocks):
 @pytest.mark.parametrize("code", ["2432", "2412"])
 def test_check_restrained(code):
     model = Model(quad_strip(0.5, 0.05, 8, 1), get_element(code), MATERIAL)
-    with pytest.raises(InputError, match="not held"):
+    with pytest.raises(ArgumentError, match="not held"):
         restrained(model)
-    with pytest.raises(InputError, match="rotation"):
+    with pytest.raises(ArgumentError, match="rotation"):
         restrained(model, point_rows(model, (0.0, 0.0), "pin"))
-    with pytest.raises(InputError, match="rotation"):
+    with pytest.raises(ArgumentError, match="rotation"):
         restrained(model, point_rows(model, (0.25, 0.025), "pin"))
     restrained(model, boundary_rows(model, "left", "clamp"))
     restrained(model, boundary_rows(model, "left", "pin"))
     restrained(model, point_rows(model, (0.0, 0.0), "pin"), point_rows(model, (0.5, 0.0), "y"))
     restrained(model, boundary_rows(model, "left", "x"), point_rows(model, (0.0, 0.0), "y"))
-    with pytest.raises(InputError, match="translation along y"):
+    with pytest.raises(ArgumentError, match="translation along y"):
         restrained(model, boundary_rows(model, "left", "x"))
-    with pytest.raises(InputError, match="translation along x"):
+    with pytest.raises(ArgumentError, match="translation along x"):
         restrained(model, boundary_rows(model, "bottom", "y"))
 
 
@@ -271,13 +271,13 @@ def test_check_restrained_names_the_rotation_away_from_origin():
     base = quad_strip(0.5, 0.05, 4, 1)
     mesh = skfem.MeshQuad1(base.p + np.array([[10.0], [0.0]]), base.t)
     model = Model(mesh, get_element("2412"), MATERIAL)
-    with pytest.raises(InputError, match="rotation"):
+    with pytest.raises(ArgumentError, match="rotation"):
         restrained(model, point_rows(model, (10.0, 0.0), "pin"))
 
 
 def test_check_restrained_beam():
     model = Model(line(1.0, 4), get_element("1222"), MATERIAL, section_height=0.05)
-    with pytest.raises(InputError, match="rotation"):
+    with pytest.raises(ArgumentError, match="rotation"):
         restrained(model, boundary_rows(model, "left", "pin"))
     restrained(model, boundary_rows(model, "left", "clamp"))
     restrained(model, boundary_rows(model, "left", "pin"), boundary_rows(model, "right", "y"))

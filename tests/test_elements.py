@@ -332,9 +332,9 @@ def test_registry():
         assert element is not family.make_scalar()
         assert family.has_slopes == ("u_x" in element.dofnames), code
         assert family.nodal_coordinates == 2 * element.nodal_dofs
-    from ancf2d.errors import InputError
+    from ancf2d.errors import ArgumentError
 
-    with pytest.raises(InputError, match="unknown element"):
+    with pytest.raises(ArgumentError, match="unknown element"):
         get_element("9999")
 
 

@@ -14,7 +14,7 @@ from conftest import quad_strip, tri_strip
 from ancf2d.cli import main
 from ancf2d.constraints import Constraints, boundary_rows, check_restrained, eliminate, point_rows
 from ancf2d.elements import get_element
-from ancf2d.errors import InputError, SolverError
+from ancf2d.errors import ArgumentError, InputError, SolverError
 from ancf2d.model import Material, Model
 from ancf2d.run import run_scene
 from ancf2d.scene import validate_scene
@@ -189,7 +189,7 @@ def test_points_are_located_far_from_the_origin(mesh_of, codes, offset):
         cells0, local0 = at_origin.locate(points)
         np.testing.assert_array_equal(cells, cells0)
         np.testing.assert_allclose(local, local0, atol=1e-8)
-        with pytest.raises(InputError, match="outside"):
+        with pytest.raises(ArgumentError, match="outside"):
             far.locate([[8.0 + offset + 1e-3, 0.5 + offset]])
 
 
@@ -245,7 +245,7 @@ def test_a_loose_piece_is_not_held(code):
     """Duplicated nodes at x = 1: the right square is free whatever holds the left one. The
     old check (three rigid motions of the whole body) passed it, and Newton failed (exit 3)."""
     model = Model(two_squares("loose"), get_element(code), MATERIAL)
-    with pytest.raises(InputError, match=r"2 pieces.*piece 2 \(1 cells around \[1.5, 0.5\]\)"
+    with pytest.raises(ArgumentError, match=r"2 pieces.*piece 2 \(1 cells around \[1.5, 0.5\]\)"
                                          r" is free"):
         held(model, boundary_rows(model, "left", "clamp"))
     held(model, boundary_rows(model, "left", "clamp"), point_rows(model, (1.5, 0.5), "clamp"))
@@ -257,10 +257,10 @@ def test_a_one_node_hinge_is_a_mechanism_of_the_position_elements():
     """Two 2412 squares sharing one corner turn about it; with the slope elements the shared
     gradient joins them rigidly."""
     model = Model(two_squares("hinge"), get_element("2412"), MATERIAL)
-    with pytest.raises(InputError, match=r"piece 2 .* rotation about \[1, 1\]"):
+    with pytest.raises(ArgumentError, match=r"piece 2 .* rotation about \[1, 1\]"):
         held(model, boundary_rows(model, "left", "clamp"))
     held(model, boundary_rows(model, "left", "clamp"), point_rows(model, (2.0, 2.0), "x"))
-    with pytest.raises(InputError, match=r"piece 1 .* piece 2 .* against each other about "
+    with pytest.raises(ArgumentError, match=r"piece 1 .* piece 2 .* against each other about "
                                          r"the node at \[1, 1\]"):
         held(model, point_rows(model, (0.0, 0.0), "pin"), point_rows(model, (2.0, 2.0), "pin"))
     slopes = Model(two_squares("hinge"), get_element("2432"), MATERIAL)
@@ -278,9 +278,9 @@ def test_the_hold_check_is_scale_and_offset_invariant(scale, offset):
     for code in ("2412", "2432"):
         model = Model(mesh, get_element(code), MATERIAL)
         held(model, boundary_rows(model, "left", "clamp"))
-        with pytest.raises(InputError, match="translation along y"):
+        with pytest.raises(ArgumentError, match="translation along y"):
             held(model, boundary_rows(model, "left", "x"))
-        with pytest.raises(InputError, match="rotation about"):
+        with pytest.raises(ArgumentError, match="rotation about"):
             held(model, point_rows(model, (offset, offset), "pin"))
 
 
@@ -303,7 +303,7 @@ def test_block_elimination_matches_the_dense_one_on_a_clamped_strip():
     np.testing.assert_allclose(C @ T, 0.0, atol=1e-12)
     np.testing.assert_allclose(C @ elimination.g, d, atol=1e-12)
     assert np.linalg.matrix_rank(T) == model.n - elimination.rank
-    with pytest.raises(InputError, match="contradict"):
+    with pytest.raises(ArgumentError, match="contradict"):
         eliminate(sp.vstack([C, C[:1]]), np.append(d, d[0] + 1.0), model.n)
 
 
@@ -435,6 +435,6 @@ def test_the_beam_axis_test_is_relative_to_the_beam():
     base = line(1.0, 4)
     micro = Model(replace(base, doflocs=base.p * 1e-6), get_element("1222"), MATERIAL,
                   section_height=1e-8)
-    with pytest.raises(InputError, match="axis"):
+    with pytest.raises(ArgumentError, match="axis"):
         micro.point_force(np.array([0.5e-6, 1e-13]), (0.0, 1.0))
     micro.point_force(np.array([0.5e-6, 1e-19]), (0.0, 1.0))

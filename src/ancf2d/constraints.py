@@ -21,7 +21,7 @@ import scipy.sparse as sp
 from scipy.sparse.csgraph import connected_components
 
 from . import limits
-from .errors import InputError
+from .errors import ArgumentError
 
 _J = np.array([[0.0, -1.0], [1.0, 0.0]])
 
@@ -75,7 +75,7 @@ def _unit_rows(dofs, n_scalar):
 COMPONENTS = {"clamp": (0, 1), "pin": (0, 1), "x": (0,), "y": (1,)}
 
 
-def boundary_rows(model, boundary, fix, key="support.on"):
+def boundary_rows(model, boundary, fix):
     """Constraint rows that hold a named boundary.
 
     Plane bodies: every material point of the boundary is held (``clamp`` and ``pin`` alike,
@@ -85,9 +85,15 @@ def boundary_rows(model, boundary, fix, key="support.on"):
     facets); for 2412/2312 the positions. Beam ends: ``pin`` holds the position, ``clamp``
     the position and the slope direction (r'·n = 0 with n the undeformed normal), ``x``/``y``
     one position component.
+
+    Raises :class:`~ancf2d.errors.ArgumentError` (``boundary = ...``) if the mesh has no
+    boundary of that name.
     """
     comps = COMPONENTS[fix]
-    nodes = model.boundary_nodes(boundary, key)
+    try:
+        nodes = model.boundary_nodes(boundary)
+    except ArgumentError as error:
+        raise error.renamed("boundary") from None
     n_scalar = model.n_scalar
     dofnames = model.element.dofnames
     position = model.basis.nodal_dofs[0, nodes]
@@ -126,23 +132,26 @@ def _nodal_tangents(model, boundary, nodes):
     return tangent / np.linalg.norm(tangent, axis=1)[:, None]
 
 
-def point_rows(model, point, fix, key="support.at"):
+def point_rows(model, point, fix):
     """Constraint rows that hold a material point X (anywhere in the body).
 
     ``pin``: S(X) e = X. ``x``/``y``: that component. ``clamp``: the position and, for a plane
     body, no rotation at X, (∂r_y/∂x - ∂r_x/∂y)(X) = 0, which makes the polar rotation of F
     vanish there; for a beam the slope direction, r'_y(X) = 0.
+
+    Raises :class:`~ancf2d.errors.ArgumentError` (``point = ...``) for a point outside the
+    body or, for a beam, off its axis.
     """
     comps = COMPONENTS[fix]
-    model._require_on_axis(point, key)
-    values = model.shape_matrix([point], key=key)
+    model._require_on_axis(point)
+    values = model.point_shape_matrix(point)
     rows = [_component_rows(values, comps)]
     if fix == "clamp":
         if model.is_beam:
-            rows.append(_component_rows(model.shape_matrix([point], 0, key=key), (1,)))
+            rows.append(_component_rows(model.point_shape_matrix(point, 0), (1,)))
         else:
-            dx = _component_rows(model.shape_matrix([point], 0, key=key), (1,))
-            dy = _component_rows(model.shape_matrix([point], 1, key=key), (0,))
+            dx = _component_rows(model.point_shape_matrix(point, 0), (1,))
+            dy = _component_rows(model.point_shape_matrix(point, 1), (0,))
             rows.append(dx - dy)
     return sp.vstack(rows, format="csr")
 
@@ -224,8 +233,11 @@ def eliminate(C, d, n):
 
     Raises
     ------
+    ArgumentError
+        ``C: the constraints contradict each other`` (a ``ValueError``).
     InputError
-        If the constraints contradict each other.
+        A block of coupled rows whose dense QR would not fit in memory
+        (:func:`ancf2d.limits.require_memory`).
     """
     C = sp.csr_matrix(C, dtype=float, copy=True)
     C.eliminate_zeros()
@@ -264,8 +276,8 @@ def eliminate(C, d, n):
             residual2 += float(d[block_rows] @ d[block_rows])
             continue
         limits.require_memory(limits.dense_bytes(len(block_rows), involved.size),
-                              f"support: eliminating {len(block_rows):,} coupled constraint "
-                              f"rows on {involved.size:,} coordinates (a dense QR)",
+                              f"eliminating {len(block_rows):,} coupled constraint rows on "
+                              f"{involved.size:,} coordinates (a dense QR)",
                               "support fewer nodes, or use fewer cells")
         dep, off, coupling, coupled, res2 = _eliminate_block(block[:, involved].toarray(),
                                                              d[block_rows])
@@ -277,7 +289,7 @@ def eliminate(C, d, n):
         coupling_cols.append(involved[coupled][j])
         coupling_vals.append(coupling[i, j])
     if np.sqrt(residual2) > 1e-9 * max(1.0, np.linalg.norm(d)):
-        raise InputError("support: the supports contradict each other")
+        raise ArgumentError("C", None, "the constraints contradict each other")
     dependent = np.concatenate(dependent).astype(int)
     offset = np.concatenate(offset)
     is_dependent = np.zeros(n, bool)
@@ -361,8 +373,9 @@ def _piece_modes(model, cells, extent):
 
 
 def check_restrained(model, C):
-    """Raise InputError if the constraints leave a rigid motion of the body, or of a piece of
-    it, free.
+    """Raise :class:`~ancf2d.errors.ArgumentError` (``C: the body is not held enough ...``, a
+    ``ValueError``) if the constraints C leave a rigid motion of the body, or of a piece of it,
+    free.
 
     A static solution needs every rigid motion to be stopped: of the whole body (two
     translations, one rotation) and, when the mesh falls into pieces (:func:`rigid_pieces`:
@@ -436,7 +449,8 @@ def check_restrained(model, C):
         if free.size:
             motion = np.zeros(k)
             motion[columns] = vt[free[0]]
-            raise InputError(_not_held_message(model, pieces, frames, extent, motion))
+            raise ArgumentError("C", None,
+                                _not_held_message(model, pieces, frames, extent, motion))
 
 
 def _motion_name(frame, extent, coefficients):
@@ -454,7 +468,7 @@ def _motion_name(frame, extent, coefficients):
 
 def _not_held_message(model, pieces, frames, extent, motion):
     """The message for a free motion (3 coefficients per piece)."""
-    head = "support: the body is not held enough for a static solution"
+    head = "the body is not held enough for a static solution"
     motion = motion.reshape(-1, 3)
     weights = np.linalg.norm(motion, axis=1)
     main = int(np.argmax(weights))

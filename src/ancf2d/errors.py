@@ -4,11 +4,57 @@
 problem could not be solved (exit status 3). Both carry a one-line message meant for a person.
 A ``SolverError`` raised by :meth:`ancf2d.Problem.solve` also keeps what was computed before
 the failure, so that a study can report or plot up to it without parsing the message.
+
+Below the scene layer (model, constraints, elements, solvers) a bad argument is an
+``ArgumentError``, a plain ``ValueError`` that names the Python argument and no scene key;
+:mod:`ancf2d.problem`, where scene keys become problems, says the same with the key.
 """
 
 
 class InputError(ValueError):
     """Bad input: a scene key, a value, a mesh file. The message names the culprit."""
+
+
+class ArgumentError(ValueError):
+    """A bad argument of a library function: ``points[2] = [0.9, 0.025]: the point lies
+    outside the body``.
+
+    The parts are kept apart so that a caller can name its own argument (:meth:`renamed`) or
+    a scene key (:meth:`keyed`) instead of this one.
+
+    Parameters
+    ----------
+    argument : str
+        The Python argument, e.g. ``"points"`` (an attribute as ``"material.density"``).
+    value : str or None
+        The offending value as text (a point as ``[0.9, 0.025]``), or None when the reason
+        says it all.
+    reason : str
+        What is wrong with it.
+    index : int, optional
+        The offending entry of an array argument.
+    """
+
+    def __init__(self, argument, value, reason, index=None):
+        self.argument = argument
+        self.value = value
+        self.reason = reason
+        self.index = index
+        where = argument if index is None else f"{argument}[{index}]"
+        super().__init__(self.keyed(where))
+
+    def keyed(self, key) -> str:
+        """The message with ``key`` in place of the argument: ``key = value: reason``."""
+        if self.value is None:
+            return f"{key}: {self.reason}"
+        return f"{key} = {self.value}: {self.reason}"
+
+    def renamed(self, argument, index=None) -> "ArgumentError":
+        """The same error about the caller's ``argument`` (through which the value came)."""
+        return ArgumentError(argument, self.value, self.reason, index)
+
+    def __reduce__(self):  # pickled whole (a sweep's worker), not from the message alone
+        return ArgumentError, (self.argument, self.value, self.reason, self.index)
 
 
 class SolverError(RuntimeError):

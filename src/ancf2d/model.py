@@ -17,7 +17,7 @@ import scipy.sparse as sp
 from skfem import BilinearForm, CellBasis, FacetBasis, LinearForm
 
 from .elements.registry import ElementFamily
-from .errors import InputError
+from .errors import ArgumentError
 from .kernel import ElasticKernel
 from .kinematics import director_offset
 from .laws import PlaneStressStVenantKirchhoff, ThinBeam
@@ -67,6 +67,14 @@ class Model:
         Material and thickness.
     section_height : float, optional
         In-plane section height h of a beam (1222 only), m. EA = E b h, EI = E b h³/12.
+
+    Raises
+    ------
+    ArgumentError
+        A beam without ``section_height`` (a ``ValueError``).
+    InputError
+        An inverted, non-convex or degenerate cell of a plane mesh
+        (:func:`~ancf2d.mesh.check_cells`).
     """
 
     def __init__(self, mesh, family: ElementFamily, material: Material, section_height=None):
@@ -75,7 +83,8 @@ class Model:
         self.material = material
         self.is_beam = family.kind == "beam"
         if self.is_beam and not section_height:
-            raise InputError("mesh.line.height: the 1222 beam needs its section height")
+            raise ArgumentError("section_height", repr(section_height),
+                                "the 1222 beam needs its section height")
         self.section_height = section_height
         if not self.is_beam:
             check_cells(mesh)  # inverted, non-convex or degenerate cells: an input error
@@ -125,7 +134,7 @@ class Model:
     # -- constant operators -----------------------------------------------------------------
     def _density(self, purpose):
         if self.material.density is None:
-            raise InputError(f"material.density: needed for {purpose}")
+            raise ArgumentError("material.density", "None", f"needed for {purpose}")
         return self.material.density
 
     @cached_property
@@ -156,10 +165,14 @@ class Model:
         """Generalised force of a dead traction on a named boundary, N.
 
         ``traction`` (tx, ty) is in N/m² of undeformed boundary area; it is multiplied by the
-        thickness (plane) or by the section area b h (at a beam end).
+        thickness (plane) or by the section area b h (at a beam end). An unknown boundary is an
+        :class:`~ancf2d.errors.ArgumentError` (``boundary = ...``).
         """
         traction = np.asarray(traction, float)
-        facets = self.boundary_facets(boundary)
+        try:
+            facets = self.boundary_facets(boundary)
+        except ArgumentError as error:
+            raise error.renamed("boundary") from None
         if self.is_beam:
             nodes = self.mesh.facets[0, facets]
             force = np.zeros((self.n_scalar, 2))
@@ -169,33 +182,42 @@ class Model:
         integral = LinearForm(lambda v, w: v).assemble(fbasis) * self.material.thickness
         return np.outer(integral, traction).ravel()
 
-    def point_force(self, point, force, key="load.at"):
-        """Generalised force S(X)ᵀ F of a dead force F (N) at the material point X (m)."""
-        self._require_on_axis(point, key)
-        values = self.shape_matrix([point], key=key)  # (1, n_scalar)
+    def point_force(self, point, force):
+        """Generalised force S(X)ᵀ F of a dead force F (N) at the material point X (m).
+
+        Raises :class:`~ancf2d.errors.ArgumentError` (``point = ...``) for a point outside
+        the body or, for a beam, off its axis.
+        """
+        self._require_on_axis(point)
+        values = self.point_shape_matrix(point)  # (1, n_scalar)
         return np.outer(values.toarray()[0], np.asarray(force, float)).ravel()
 
     # -- material points ---------------------------------------------------------------------
-    def boundary_facets(self, name, key="on"):
-        """Facet indices of a named boundary."""
+    def boundary_facets(self, name):
+        """Facet indices of a named boundary.
+
+        Raises :class:`~ancf2d.errors.ArgumentError` (``name = ...``) if the mesh has no
+        boundary of that name.
+        """
         boundaries = self.mesh.boundaries or {}
         if name not in boundaries:
             known = ", ".join(sorted(boundaries)) or "none"
-            raise InputError(f"{key} = {name!r}: the mesh has no boundary of that name "
-                             f"(it has: {known})")
+            raise ArgumentError("name", repr(name), "the mesh has no boundary of that name "
+                                f"(it has: {known})")
         return np.asarray(boundaries[name])
 
-    def boundary_nodes(self, name, key="on"):
-        """Vertex indices on a named boundary."""
-        return np.unique(self.mesh.facets[:, self.boundary_facets(name, key)])
+    def boundary_nodes(self, name):
+        """Vertex indices on a named boundary (errors as :meth:`boundary_facets`)."""
+        return np.unique(self.mesh.facets[:, self.boundary_facets(name)])
 
-    def _require_on_axis(self, point, key):
+    def _require_on_axis(self, point):
+        """An ArgumentError about ``point`` unless it lies on a beam's axis (plane: none)."""
         size = self._unit_mapping[2]  # relative to the beam's length: the same at every scale
         if self.is_beam and abs(point[1]) > 1e-12 * max(size, abs(point[0])):
-            raise InputError(f"{key} = {_format_point(point)}: points of a beam for loads and "
-                             "supports must lie on its axis y = 0")
+            raise ArgumentError("point", _format_point(point), "points of a beam for loads "
+                                "and supports must lie on its axis y = 0")
 
-    def locate(self, points, key="point"):
+    def locate(self, points):
         """Element index and local coordinates of material points.
 
         Parameters
@@ -210,8 +232,9 @@ class Model:
 
         Raises
         ------
-        InputError
-            If a point lies outside the body.
+        ArgumentError
+            ``points[i] = [x, y]: ...`` for the first point that lies outside the body (a
+            ``ValueError``; ``index`` is i).
         """
         points = np.atleast_2d(np.asarray(points, float))
         mesh = self.mesh
@@ -221,11 +244,11 @@ class Model:
         lo, hi = vertices.min(axis=1), vertices.max(axis=1)
         tol = 1e-9
         cells, local = [], []
-        for point in points:
+        for index, point in enumerate(points):
             x = (point[:dim] - origin[:, 0]) / size
             if self.is_beam and abs(point[1]) > 0.5 * self.section_height * (1 + 1e-12):
-                raise InputError(f"{key} = {_format_point(point)}: outside the beam's section "
-                                 f"|y| <= h/2 = {0.5 * self.section_height:g}")
+                raise ArgumentError("points", _format_point(point), "outside the beam's section "
+                                    f"|y| <= h/2 = {0.5 * self.section_height:g}", index)
             candidates = np.flatnonzero(np.all((lo - tol <= x[:, None]) & (x[:, None] <= hi + tol),
                                                axis=0))
             found = None
@@ -240,7 +263,8 @@ class Model:
                     found = (cell, X[:, 0, 0])
                     break
             if found is None:
-                raise InputError(f"{key} = {_format_point(point)}: the point lies outside the body")
+                raise ArgumentError("points", _format_point(point),
+                                    "the point lies outside the body", index)
             cells.append(found[0])
             local.append(found[1])
         return np.array(cells), np.array(local).T
@@ -263,28 +287,37 @@ class Model:
             return (X[0] >= -tol) & (X[1] >= -tol) & (X[0] + X[1] <= 1 + tol)
         return np.all((X >= -tol) & (X <= 1 + tol), axis=0)
 
-    def _local_fields(self, points, key):
-        cells, local = self.locate(points, key)
+    def _local_fields(self, points):
+        cells, local = self.locate(points)
         fields = [self.element.gbasis(self.basis.mapping, local[:, :, None], a, tind=cells)[0]
                   for a in range(self.basis.Nbfun)]
         return cells, fields
 
-    def shape_matrix(self, points, derivative=None, key="point"):
+    def shape_matrix(self, points, derivative=None):
         """Sparse matrix (npoints, n_scalar) of the scalar functions at material points.
 
         ``derivative=None`` gives S(X); ``0`` or ``1`` gives ∂S/∂x or ∂S/∂y at X.
         Position at the points: ``(S @ e.reshape(-1, 2))``. Matrices are cached by the points,
-        so that sampling a series of states evaluates the basis once.
+        so that sampling a series of states evaluates the basis once. Errors as
+        :meth:`locate`.
         """
         points = np.atleast_2d(np.asarray(points, float))
         cache_key = (points.tobytes(), derivative)
         cache = self.__dict__.setdefault("_shape_matrices", {})
         if cache_key not in cache:
-            cache[cache_key] = self._shape_matrix(points, derivative, key)
+            cache[cache_key] = self._shape_matrix(points, derivative)
         return cache[cache_key]
 
-    def _shape_matrix(self, points, derivative, key):
-        cells, fields = self._local_fields(points, key)
+    def point_shape_matrix(self, point, derivative=None):
+        """:meth:`shape_matrix` (1, n_scalar) of one material point ``point`` (m); an
+        :class:`~ancf2d.errors.ArgumentError` names ``point``."""
+        try:
+            return self.shape_matrix([point], derivative)
+        except ArgumentError as error:
+            raise error.renamed("point") from None
+
+    def _shape_matrix(self, points, derivative):
+        cells, fields = self._local_fields(points)
         npoints = len(cells)
         values = np.array([(f if derivative is None else f.grad[derivative]).reshape(npoints)
                            for f in fields])  # (nb, npoints)
@@ -293,7 +326,7 @@ class Model:
         return sp.csr_matrix((values.ravel(), (rows.ravel(), cols.ravel())),
                              shape=(npoints, self.n_scalar))
 
-    def displacements(self, displacement, points, key="probe"):
+    def displacements(self, displacement, points):
         """Displacements of material points (npoints, 2), m, for the coordinate displacement u.
 
         ``displacement`` may also be a series of states (nsamples, n): the result is then
@@ -301,14 +334,15 @@ class Model:
 
         The current position is X + displacement. For a beam a point (x, y) off the axis is
         carried by the cross-section director: r(x) + y n(x), n = J r'/|r'| (the Euler-Bernoulli
-        kinematics of the thin beam), so its displacement is u(x) + y (n - e_y).
+        kinematics of the thin beam), so its displacement is u(x) + y (n - e_y). Errors about
+        ``points`` as :meth:`locate`.
         """
         points = np.atleast_2d(np.asarray(points, float))
         states = np.asarray(displacement, float)
         series = states.ndim == 2
         states = states.reshape(-1, self.n)
-        shape = self.shape_matrix(points, key=key)
-        slope_shape = self.shape_matrix(points, derivative=0, key=key) if self.is_beam else None
+        shape = self.shape_matrix(points)
+        slope_shape = self.shape_matrix(points, derivative=0) if self.is_beam else None
         out = np.empty((len(states), len(points), 2))
         for index, state in enumerate(states):
             u = state.reshape(-1, 2)

@@ -7,7 +7,8 @@ exact elimination, the loads, the probes and the solver of ``analysis.type``, an
 ``advise``, sweeps, the studies and the benchmarks) comes through here, so errors that need the
 mesh (an element that does not fit its cells, an unknown boundary name, a point outside the
 body, a structure that is not held) are raised here, naming the scene key. Below this layer the
-solvers take plain keyword arguments.
+model, the constraints and the solvers take plain arguments and name them in their errors
+(:class:`~ancf2d.errors.ArgumentError`); each call here says the same about its scene key.
 
 A new analysis type adds its keys to :mod:`ancf2d.scene.schema`, one builder to
 :data:`_SOLVERS` here and one solver module.
@@ -16,16 +17,28 @@ A new analysis type adds its keys to :mod:`ancf2d.scene.schema`, one builder to
 from __future__ import annotations
 
 import time
+from contextlib import contextmanager
 
 import numpy as np
 
 from .constraints import Constraints, boundary_rows, check_restrained, eliminate, point_rows
 from .elements import get_element
-from .errors import InputError, SolverError
+from .errors import ArgumentError, InputError, SolverError
 from .mesh import cell_kind, create_line, create_rectangle, load_mesh
 from .model import Material, Model
 
 _CELL_NAMES = {"quad": "quadrilateral", "tri": "triangle", "line": "line"}
+
+
+@contextmanager
+def _scene_key(key):
+    """What a call below says about its argument (an ArgumentError), said about the scene key
+    ``key`` instead (an InputError): ``support.0.at = [0.7, 0.0]: the point lies outside the
+    body``."""
+    try:
+        yield
+    except ArgumentError as error:
+        raise InputError(error.keyed(key)) from None
 
 
 # -- the model and what acts on it -----------------------------------------------------------
@@ -89,12 +102,24 @@ def build_constraints(model, scene) -> Constraints:
     for index, support in enumerate(scene.supports):
         key = f"support.{index}"
         if support.on is not None:
-            rows = boundary_rows(model, support.on, support.fix, key=f"{key}.on")
+            with _scene_key(f"{key}.on"):
+                rows = boundary_rows(model, support.on, support.fix)
             constraints.add(rows, f"{key}: {support.fix} on {support.on}")
         else:
-            rows = point_rows(model, support.at, support.fix, key=f"{key}.at")
+            with _scene_key(f"{key}.at"):
+                rows = point_rows(model, support.at, support.fix)
             constraints.add(rows, f"{key}: {support.fix} at {list(support.at)}")
     return constraints
+
+
+def _eliminate(model, constraints):
+    """The exact elimination of the supports; its errors said about the key ``support``."""
+    try:
+        return eliminate(constraints.matrix, np.zeros(len(constraints)), model.n)
+    except ArgumentError as error:  # contradictory supports
+        raise InputError(error.keyed("support")) from None
+    except InputError as error:  # a block of coupled rows whose dense QR would not fit
+        raise InputError(f"support: {error}") from None
 
 
 def build_loads(model, scene):
@@ -107,10 +132,11 @@ def build_loads(model, scene):
     for index, load in enumerate(scene.loads):
         key = f"load.{index}"
         if load.kind == "force":
-            force = model.point_force(load.at, load.force, key=f"{key}.at")
+            with _scene_key(f"{key}.at"):
+                force = model.point_force(load.at, load.force)
         elif load.kind == "traction":
-            model.boundary_facets(load.on, key=f"{key}.on")
-            force = model.traction_force(load.on, load.traction)
+            with _scene_key(f"{key}.on"):
+                force = model.traction_force(load.on, load.traction)
         else:
             force = model.gravity_force(load.gravity)
         total += force
@@ -126,7 +152,8 @@ def build_probes(model, scene):
     names = list(scene.probes)
     points = np.array([scene.probes[name] for name in names], float).reshape(-1, 2)
     for name, point in zip(names, points, strict=True):
-        model.locate([point], key=f"probes.{name}")
+        with _scene_key(f"probes.{name}"):
+            model.locate([point])
     return names, points
 
 
@@ -287,8 +314,9 @@ def problem_from_scene(scene, progress=None) -> Problem:
     model = build_model(scene)
     constraints = build_constraints(model, scene)
     if must_hold:
-        check_restrained(model, constraints.matrix)
-    elimination = eliminate(constraints.matrix, np.zeros(len(constraints)), model.n)
+        with _scene_key("support"):
+            check_restrained(model, constraints.matrix)
+    elimination = _eliminate(model, constraints)
     loads = build_loads(model, scene)
     probes = build_probes(model, scene)
     solver = build(model, elimination, loads, scene.analysis, progress)

@@ -233,13 +233,19 @@ class Result:
         Raises
         ------
         InputError
-            A point outside the body.
+            ``points[i] = [x, y]: the point lies outside the body`` for the first such point
+            (for a beam also one outside its section); an ``InputError`` is a ``ValueError``.
         """
+        from .errors import ArgumentError, InputError
+
         points = np.atleast_2d(np.asarray(points, float))
         states = self.displacement
         if self.is_transient and sample is not None:
             states = states[sample]
-        moved = self.model.displacements(states, points, key="point")
+        try:
+            moved = self.model.displacements(states, points)
+        except ArgumentError as error:
+            raise InputError(str(error.renamed("points", error.index))) from None
         return Field(points, points + moved, moved)
 
     def to_json(self) -> dict:

@@ -27,7 +27,7 @@ from dataclasses import dataclass, replace
 
 from skfem.element import Element, ElementQuad1, ElementTriP1
 
-from ..errors import InputError
+from ..errors import ArgumentError
 from .acm_quad import ElementQuadACM
 from .hermite_beam import ElementLineHermiteExact
 from .specht_tri import ElementTriSpecht
@@ -119,9 +119,13 @@ def families(kind=None) -> tuple[str, ...]:
 
 
 def get_element(code) -> ElementFamily:
-    """Return the element family for a dncm code (string or integer)."""
+    """Return the element family for a dncm code (string or integer).
+
+    Raises :class:`~ancf2d.errors.ArgumentError` (``code = ...``, a ``ValueError``) for an
+    unknown code.
+    """
     key = str(code)
     if key not in ELEMENTS:
-        raise InputError(f"mesh.element = {code!r}: unknown element code "
-                         f"(choose one of {', '.join(ELEMENTS)})")
+        raise ArgumentError("code", repr(code), "unknown element code "
+                            f"(choose one of {', '.join(ELEMENTS)})")
     return ELEMENTS[key]

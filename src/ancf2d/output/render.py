@@ -357,7 +357,7 @@ def markers_from_scene(scene, model):
 
 
 def _deformed_points(model, points, displacement, scale):
-    return points + scale * model.displacements(displacement, points, key="marker")
+    return points + scale * model.displacements(displacement, points)
 
 
 def _arrow(plotter, pv, start, direction, length, colour):

@@ -123,7 +123,7 @@ def linear_buckling(model, elimination, external_force, modes=1, dense_limit=200
         nodes = np.column_stack([nodes[:, 0], np.zeros(len(nodes))])
     for index in order:
         u = elimination.T @ phi[:, index]
-        moved = model.shape_matrix(nodes, key="mode") @ u.reshape(-1, 2)
+        moved = model.shape_matrix(nodes) @ u.reshape(-1, 2)
         flat = moved.ravel()
         scale = flat[np.argmax(np.abs(flat))]
         shapes.append(u / scale)

@@ -62,7 +62,7 @@ import scipy.sparse.linalg as spla
 
 from .._jit import load_compiled
 from ..compiled.abi import AlphaSettings, CentralSettings, FactorizedMass, ReducedMass
-from ..errors import InputError, SolverError
+from ..errors import ArgumentError, SolverError
 from ..linalg import Factorization
 from .central_difference import advance as advance_central_difference
 from .convergence import vector_norm
@@ -136,7 +136,7 @@ class DynamicProblem:
     gravity_force, other_force : ndarray
         Constant generalised loads (N): gravity, and all other dead loads.
     integrator : str
-        One of ``INTEGRATORS``.
+        One of ``INTEGRATORS`` (another is an :class:`~ancf2d.errors.ArgumentError`).
     t_end, dt : float
         End time and step (first step for rk45), s.
     rho_inf : float
@@ -156,8 +156,8 @@ class DynamicProblem:
                  atol=1e-9, damping=0.0, output_dt=0.01, max_newton=25, newton_tolerance=1e-8,
                  progress=None):
         if integrator not in INTEGRATORS:
-            raise InputError(f"analysis.integrator = {integrator!r}: unknown integrator "
-                             f"(choose one of {', '.join(INTEGRATORS)})")
+            raise ArgumentError("integrator", repr(integrator), "unknown integrator "
+                                f"(choose one of {', '.join(INTEGRATORS)})")
         self.model = model
         self.elimination = elimination
         self.gravity_force = np.asarray(gravity_force, float)
