@@ -199,11 +199,11 @@ def test_mass_matrix(code, mesh_name):
 
 
 def test_mass_matrix_needs_density():
-    from ancf2d.errors import InputError
+    from ancf2d.errors import ArgumentError
 
     model = Model(quad_strip(1.0, 1.0, 1, 1), get_element("2412"),
                   Material(YOUNG, POISSON, THICKNESS))
-    with pytest.raises(InputError, match="density"):
+    with pytest.raises(ArgumentError, match="density"):
         _ = model.mass_matrix
 
 
