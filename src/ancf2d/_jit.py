@@ -15,6 +15,11 @@ numba's ``njit`` with three differences:
   (every typing and lowering registry, ~0.1-0.2 s per process) although loading compiled code
   needs only the runtime; ancf2d's functions skip that (the compiler is still initialised as
   usual before anything is compiled).
+* **NumPy's error model.** A float division by zero gives ±inf or nan, as in NumPy, instead
+  of raising ZeroDivisionError: numba's default ("python") tests every divisor, and those
+  branches keep LLVM from optimising the element loops (the 1222 force loop took 2.2 times as
+  long with them). The solvers test their results for finiteness, and the factorisations test
+  their pivots, before anything is divided by them.
 * **A notice while compiling** (:func:`announce_compilation`, used by the command line): one
   line on stderr when a process has to compile, i.e. on the first run after installing or
   changing the package; nothing when everything comes from the cache.
@@ -107,7 +112,9 @@ def _load_without_compiler(dispatcher):
 
 
 def njit(function=None, **options):
-    """numba's ``njit`` (keyword options only) with the cache handling of this module."""
+    """numba's ``njit`` (keyword options only) with the cache handling of this module and
+    NumPy's error model (see the module docstring)."""
+    options.setdefault("error_model", "numpy")
     if not CACHE:
         options["cache"] = False
 

@@ -38,9 +38,9 @@ def element_loop(derivatives, weights, elements, displacement, law, parameters, 
     ``scatter[e, k]`` is the index in ``target`` of entry k of element e's (2nb x 2nb) matrix
     (row-major over (a, c), (b, d)), or -1 for an entry that is not kept. If ``magnitude`` has
     the length of ``force`` it receives the sums of the absolute values of the point
-    contributions to each force entry (the scale of its round-off). Compiled callers pass
-    ``with_tangent`` as ``bool(True)`` or ``bool(False)``: a bare literal is typed as its own
-    constant and compiles another copy of the loop (seconds on the first run).
+    contributions to each force entry (the scale of its round-off). Called by
+    :func:`assemble` only, with ``with_tangent`` a literal: two copies are compiled, and the
+    force-only one, which Newton's residuals and the time steps run, has no tangent code.
     """
     nel, nq, m, nb = derivatives.shape
     h = np.empty((2, 2))
@@ -137,17 +137,21 @@ def assemble(kernel, displacement, force, with_tangent, with_magnitude):
     """Q(u) into ``force``; with ``with_tangent`` the tangent's CSR data into
     ``kernel.tangent``, with ``with_magnitude`` the force's round-off magnitudes into
     ``kernel.magnitude`` (``kernel``: an :class:`~ancf2d.compiled.abi.ElementArrays`).
-    Returns the elastic energy, J. Compiled callers pass the flags as ``bool(...)``."""
+    Returns the elastic energy, J. The one entry of the element loop, for Python and compiled
+    callers alike; compiled callers pass the flags as ``bool(...)`` so that all share this
+    function's one compiled copy (a bare literal would compile another)."""
     force[:] = 0.0
     magnitude = kernel.magnitude if with_magnitude else kernel.placeholder
     if with_magnitude:
         magnitude[:] = 0.0
-    target = kernel.tangent if with_tangent else kernel.placeholder
     if with_tangent:
-        target[:] = 0.0
+        kernel.tangent[:] = 0.0
+        return element_loop(kernel.derivatives, kernel.weights, kernel.elements, displacement,
+                            kernel.law, kernel.parameters, True, force, magnitude,
+                            kernel.scatter, kernel.tangent)
     return element_loop(kernel.derivatives, kernel.weights, kernel.elements, displacement,
-                        kernel.law, kernel.parameters, with_tangent, force, magnitude,
-                        kernel.scatter, target)
+                        kernel.law, kernel.parameters, False, force, magnitude,
+                        kernel.scatter, kernel.placeholder)
 
 
 @njit(cache=True)
@@ -240,24 +244,22 @@ class ElasticKernel:
         self._law_id, self._parameters = law.law_id, law.parameters
         self._indptr, self._indices, self._scatter = _vector_pattern(self._elem, n_scalar)
         self._nnz = len(self._indices)
-        self._no_scatter = np.zeros((1, 1), np.int64)
-        self._none = np.zeros(1)
         self._patterns = {}
 
-    def _run(self, displacement, with_tangent, scatter, target, magnitude=None):
-        force = np.zeros(self.n)
+    def _run(self, displacement, with_tangent=False, with_magnitude=False):
+        """(energy, force, tangent CSR data, force magnitudes) through :func:`assemble`, the
+        one entry of the compiled element loop (unasked outputs are one-entry placeholders)."""
+        records = self.element_arrays(tangent=with_tangent, magnitude=with_magnitude)
+        force = np.empty(self.n)
         u = np.ascontiguousarray(displacement, dtype=float)
-        energy = element_loop(self._d, self._w, self._elem, u, self._law_id, self._parameters,
-                               with_tangent, force, self._none if magnitude is None else magnitude,
-                               scatter, target)
-        return energy, force
+        energy = assemble(records, u, force, with_tangent, with_magnitude)
+        return energy, force, records.tangent, records.magnitude
 
     def prepare(self):
         """Load the compiled element loop for this kernel's arrays (from the cache; compiled
         on a first run), so that the first force or tangent call does not pay for it."""
-        vector = np.zeros(self.n)
-        load_compiled(element_loop, self._d, self._w, self._elem, vector, self._law_id,
-                      self._parameters, True, vector, self._none, self._scatter, self._none)
+        load_compiled(assemble, self.element_arrays(), np.zeros(self.n), np.zeros(self.n),
+                      True, True)
 
     def min_jacobian(self, displacement):
         """Smallest det F (plane) or stretch |r'| (beam) over the quadrature points at the
@@ -273,11 +275,11 @@ class ElasticKernel:
 
     def energy(self, displacement):
         """Elastic strain energy, J."""
-        return float(self._run(displacement, False, self._no_scatter, self._none)[0])
+        return float(self._run(displacement)[0])
 
     def force(self, displacement):
         """Generalised elastic force Q = ∂U/∂e, N (length 2 n_scalar)."""
-        return self._run(displacement, False, self._no_scatter, self._none)[1]
+        return self._run(displacement)[1]
 
     def force_and_magnitude(self, displacement):
         """Elastic force and, per entry, the sum of the absolute point contributions.
@@ -285,14 +287,12 @@ class ElasticKernel:
         ε_machine times the magnitude is the scale of the force's round-off: a residual cannot
         be driven much below it.
         """
-        magnitude = np.zeros(self.n)
-        _, force = self._run(displacement, False, self._no_scatter, self._none, magnitude)
+        _, force, _, magnitude = self._run(displacement, with_magnitude=True)
         return force, magnitude
 
     def force_and_tangent(self, displacement):
         """Elastic force and its consistent tangent K = ∂Q/∂e (CSR, symmetric)."""
-        data = np.zeros(self._nnz)
-        _, force = self._run(displacement, True, self._scatter, data)
+        _, force, data, _ = self._run(displacement, with_tangent=True)
         tangent = sp.csr_matrix((data, self._indices, self._indptr), shape=(self.n, self.n))
         return force, tangent
 
@@ -302,8 +302,7 @@ class ElasticKernel:
 
     def tangent_data(self, displacement):
         """Elastic force and the CSR data of the tangent in the kernel's fixed pattern."""
-        data = np.zeros(self._nnz)
-        _, force = self._run(displacement, True, self._scatter, data)
+        _, force, data, _ = self._run(displacement, with_tangent=True)
         return force, data
 
     def pattern_data(self, matrix):
@@ -319,12 +318,6 @@ class ElasticKernel:
             self._patterns[key] = (elimination, ReducedPattern(self._indptr, self._indices,
                                                                elimination.T))
         return self._patterns[key][1]
-
-    def compiled_arrays(self):
-        """The compiled element loop's arrays, for compiled callers (time-step loops):
-        (derivatives, weights, element dofs, law id, law parameters, scatter map into the CSR
-        data of the tangent, whose length is ``nnz``)."""
-        return (self._d, self._w, self._elem, self._law_id, self._parameters, self._scatter)
 
     @property
     def nnz(self):

@@ -74,14 +74,17 @@ def thin_beam_point(h, parameters, first, second, with_second):
     ea, ei = parameters[0], parameters[1]
     a0, a1 = 1.0 + h[0, 0], h[0, 1]  # r'
     b0, b1 = h[1, 0], h[1, 1]  # r''
-    gg, norm, eps, cross, kappa = beam_axis_point(h[0, 0], h[0, 1], b0, b1)
-    t = (a0 / norm, a1 / norm)
+    gg, norm, eps, _, kappa = beam_axis_point(h[0, 0], h[0, 1], b0, b1)
+    inv_gg = 1.0 / gg  # one division: the hot force path multiplies by reciprocals
+    inv_norm = norm * inv_gg
+    t = (a0 * inv_norm, a1 * inv_norm)
     a = (a0, a1)
     jb = (-b1, b0)  # J b, J the rotation by +90°
     ja = (-a1, a0)
     jm = ((0.0, -1.0), (1.0, 0.0))
-    kappa_a = (-jb[0] / gg - 2.0 * cross * a0 / gg**2, -jb[1] / gg - 2.0 * cross * a1 / gg**2)
-    kappa_b = (ja[0] / gg, ja[1] / gg)
+    # ∂κ/∂r' = -J b/|r'|² - 2 κ r'/|r'|²,  ∂κ/∂r'' = J r'/|r'|²
+    kappa_a = ((-jb[0] - 2.0 * kappa * a0) * inv_gg, (-jb[1] - 2.0 * kappa * a1) * inv_gg)
+    kappa_b = (ja[0] * inv_gg, ja[1] * inv_gg)
     for c in range(2):
         first[0, c] = ea * eps * t[c] + ei * kappa * kappa_a[c]
         first[1, c] = ei * kappa * kappa_b[c]
@@ -91,10 +94,10 @@ def thin_beam_point(h, parameters, first, second, with_second):
     for c in range(2):
         for d in range(2):
             eye = 1.0 if c == d else 0.0
-            eps_aa = (eye - t[c] * t[d]) / norm
-            kappa_aa = (2.0 * (jb[c] * a[d] + a[c] * jb[d]) / gg**2 - 2.0 * cross * eye / gg**2
-                        + 8.0 * cross * a[c] * a[d] / gg**3)
-            kappa_ab = -jm[c][d] / gg - 2.0 * a[c] * ja[d] / gg**2
+            eps_aa = (eye - t[c] * t[d]) * inv_norm
+            kappa_aa = 2.0 * inv_gg * ((jb[c] * a[d] + a[c] * jb[d]
+                                        + 4.0 * kappa * a[c] * a[d]) * inv_gg - kappa * eye)
+            kappa_ab = (-jm[c][d] - 2.0 * a[c] * ja[d] * inv_gg) * inv_gg
             second[0, c, 0, d] = (ea * (t[c] * t[d] + eps * eps_aa)
                                   + ei * (kappa_a[c] * kappa_a[d] + kappa * kappa_aa))
             mixed = ei * (kappa_a[c] * kappa_b[d] + kappa * kappa_ab)
