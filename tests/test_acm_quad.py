@@ -32,7 +32,7 @@ import pytest
 import skfem
 
 from ancf2d.elements import ElementQuadACM, get_element
-from ancf2d.errors import InputError
+from ancf2d.errors import ArgumentError
 from ancf2d.laws import PlaneStressStVenantKirchhoff
 from ancf2d.mesh import create_rectangle, generate_strip, load_mesh
 from ancf2d.model import Material, Model
@@ -562,7 +562,7 @@ def two_cells(p):
 @pytest.mark.parametrize("case, match", [
     ("dart", "cell 1 is not convex"), ("collinear", "cell 1 is not convex"),
     ("folded", "cell 1 is inverted"), ("point", "cell 0 is degenerate")])
-def test_unusable_quads_are_input_errors(code, case, match):
+def test_unusable_quads_are_argument_errors(code, case, match):
     base = [[0, 0], [1, 0], [2, 0], [0, 1], [1, 1], [2, 1]]
     p = np.array(base, float)
     if case == "dart":
@@ -575,18 +575,18 @@ def test_unusable_quads_are_input_errors(code, case, match):
     elif case == "point":
         p[[0, 1, 3, 4]] = [1.0, 0.5]
     mesh = two_cells(p)
-    with pytest.raises(InputError, match=match):
+    with pytest.raises(ArgumentError, match=match):
         Model(mesh, get_element(code), Material(E_MOD, NU, B))
 
 
 @pytest.mark.parametrize("code", ["2332", "2312"])
-def test_unusable_triangles_are_input_errors(code):
+def test_unusable_triangles_are_argument_errors(code):
     p = np.array([[0, 0], [1, 0], [0, 1], [1, 1], [1, 2]], float).T
     flat = skfem.MeshTri1(p, np.array([[0, 1, 2], [1, 3, 4]]).T, sort_t=False)
-    with pytest.raises(InputError, match="triangle cell 1 is degenerate"):
+    with pytest.raises(ArgumentError, match="triangle cell 1 is degenerate"):
         Model(flat, get_element(code), Material(E_MOD, NU, B))
     folded = skfem.MeshTri1(p[:, :4], np.array([[0, 1, 2], [0, 1, 3]]).T, sort_t=False)
-    with pytest.raises(InputError, match="triangle cell 1 is inverted"):
+    with pytest.raises(ArgumentError, match="triangle cell 1 is inverted"):
         Model(folded, get_element(code), Material(E_MOD, NU, B))
 
 

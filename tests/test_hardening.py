@@ -21,7 +21,7 @@ import pytest
 from _hostile import check_contract, our_temporaries, run_cli
 
 from ancf2d import limits
-from ancf2d.errors import InputError, one_line, quote
+from ancf2d.errors import ArgumentError, InputError, one_line, quote
 from ancf2d.io.atomic import Outputs, check_file_target, check_folder_target, remove_stale
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -153,7 +153,7 @@ def test_dense_elimination_is_estimated_before_the_qr(monkeypatch):
     C = sp.diags([np.ones(49), -np.ones(49)], [0, 1], shape=(49, 60), format="csr")
     eliminate(C, np.zeros(49), 60)  # fits
     monkeypatch.setattr(limits, "available_memory", lambda: 1000.0)
-    with pytest.raises(InputError, match="dense QR.*would need about"):
+    with pytest.raises(ArgumentError, match="dense QR.*would need about"):
         eliminate(C, np.zeros(49), 60)
     eliminate(sp.identity(50, format="csr"), np.zeros(50), 60)  # selections: nothing dense
 

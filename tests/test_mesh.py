@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 import skfem
 
-from ancf2d.errors import InputError
+from ancf2d.errors import ArgumentError, FileError
 from ancf2d.mesh import cell_kind, create_line, create_rectangle, generate_strip, load_mesh
 
 MESHES = Path(__file__).parents[1] / "meshes"
@@ -111,7 +111,7 @@ def test_rectangle_tri_diagonal_lower_left_to_upper_right():
     ],
 )
 def test_rectangle_invalid(args):
-    with pytest.raises(InputError):
+    with pytest.raises(ArgumentError):
         create_rectangle(*args)
 
 
@@ -126,7 +126,7 @@ def test_line():
     assert mesh.p[0, mesh.facets[0, mesh.boundaries["left"]]].tolist() == [0.0]
     assert mesh.p[0, mesh.facets[0, mesh.boundaries["right"]]].tolist() == [2.0]
     for bad in [(0.0, 2), (1.0, 0), (1.0, 2.0)]:
-        with pytest.raises(InputError):
+        with pytest.raises(ArgumentError):
             create_line(*bad)
 
 
@@ -184,16 +184,16 @@ def test_generate_strip_tri_diagonal_matches_create_rectangle(tmp_path):
 
 
 def test_generate_strip_errors(tmp_path):
-    with pytest.raises(InputError, match="msh"):
+    with pytest.raises(ArgumentError, match="msh"):
         generate_strip(tmp_path / "strip.vtk", 1.0, 0.1, 2, 1)
-    with pytest.raises(InputError, match="does not exist"):
+    with pytest.raises(ArgumentError, match="does not exist"):
         generate_strip(tmp_path / "missing" / "strip.msh", 1.0, 0.1, 2, 1)
-    with pytest.raises(InputError):
+    with pytest.raises(ArgumentError):
         generate_strip(tmp_path / "strip.msh", 1.0, 0.1, 2, 1, msh_version=3.0)
-    with pytest.raises(InputError):
+    with pytest.raises(ArgumentError):
         generate_strip(tmp_path / "strip.msh", 1.0, 0.1, 2, 1, cells="hex")
     # too coarse for the full-quad recombination: Gmsh fails, no file is left behind
-    with pytest.raises(InputError, match="strip.msh"):
+    with pytest.raises(ValueError, match="strip.msh"):
         generate_strip(tmp_path / "strip.msh", 0.5, 0.05, 8, 1, "quad", False, 0.1)
     assert list(tmp_path.iterdir()) == []
 
@@ -325,7 +325,7 @@ def test_line_mesh_with_and_without_point_groups(tmp_path):
 
 
 def assert_input_error(path, match=None):
-    with pytest.raises(InputError, match=match) as info:
+    with pytest.raises(FileError, match=match) as info:
         load_mesh(path)
     message = str(info.value)
     assert Path(path).name in message

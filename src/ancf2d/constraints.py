@@ -234,10 +234,9 @@ def eliminate(C, d, n):
     Raises
     ------
     ArgumentError
-        ``C: the constraints contradict each other`` (a ``ValueError``).
-    InputError
-        A block of coupled rows whose dense QR would not fit in memory
-        (:func:`ancf2d.limits.require_memory`).
+        ``C: the constraints contradict each other`` (a ``ValueError``), or ``C: eliminating
+        ... (a dense QR): would need about ...``: a block of coupled rows whose dense QR would
+        not fit in memory (:func:`ancf2d.limits.memory_shortfall`).
     """
     C = sp.csr_matrix(C, dtype=float, copy=True)
     C.eliminate_zeros()
@@ -275,10 +274,11 @@ def eliminate(C, d, n):
         if not involved.size:  # rows of zeros: redundant, or contradictory if d != 0
             residual2 += float(d[block_rows] @ d[block_rows])
             continue
-        limits.require_memory(limits.dense_bytes(len(block_rows), involved.size),
-                              f"eliminating {len(block_rows):,} coupled constraint rows on "
-                              f"{involved.size:,} coordinates (a dense QR)",
-                              "support fewer nodes, or use fewer cells")
+        shortfall = limits.memory_shortfall(limits.dense_bytes(len(block_rows), involved.size))
+        if shortfall is not None:
+            raise ArgumentError("C", None, f"eliminating {len(block_rows):,} coupled constraint "
+                                f"rows on {involved.size:,} coordinates (a dense QR): "
+                                f"{shortfall}; support fewer nodes, or use fewer cells")
         dep, off, coupling, coupled, res2 = _eliminate_block(block[:, involved].toarray(),
                                                              d[block_rows])
         residual2 += res2

@@ -5,9 +5,12 @@ problem could not be solved (exit status 3). Both carry a one-line message meant
 A ``SolverError`` raised by :meth:`ancf2d.Problem.solve` also keeps what was computed before
 the failure, so that a study can report or plot up to it without parsing the message.
 
-Below the scene layer (model, constraints, elements, solvers) a bad argument is an
-``ArgumentError``, a plain ``ValueError`` that names the Python argument and no scene key;
-:mod:`ancf2d.problem`, where scene keys become problems, says the same with the key.
+Below the scene layer (mesh, model, constraints, elements, solvers, output) a bad argument is
+an ``ArgumentError``, a plain ``ValueError`` that names the Python argument and no scene key
+or command-line option, and a bad input file (a mesh file) is a ``FileError``, a
+``ValueError`` that names the file. :mod:`ancf2d.problem` and :mod:`ancf2d.scene`, where scene
+keys become problems, say the same as an ``InputError`` with the key (a file error as it is);
+the command line says it with its option.
 """
 
 
@@ -49,12 +52,41 @@ class ArgumentError(ValueError):
             return f"{key}: {self.reason}"
         return f"{key} = {self.value}: {self.reason}"
 
+    def for_option(self, option) -> str:
+        """The message about the command-line ``option`` that gave the value: ``option value:
+        reason`` (``--png out.xyz: unknown file type '.xyz' (use .png)``)."""
+        if self.value is None:
+            return f"{option}: {self.reason}"
+        return f"{option} {self.value}: {self.reason}"
+
     def renamed(self, argument, index=None) -> "ArgumentError":
         """The same error about the caller's ``argument`` (through which the value came)."""
         return ArgumentError(argument, self.value, self.reason, index)
 
     def __reduce__(self):  # pickled whole (a sweep's worker), not from the message alone
         return ArgumentError, (self.argument, self.value, self.reason, self.index)
+
+
+class FileError(ValueError):
+    """A bad input file given to a function below the scene layer (a mesh file): missing,
+    unreadable, or wrong inside. The message starts with the file's name: ``beam.msh: quad
+    cell 3 is inverted: ...``.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The file.
+    reason : str
+        What is wrong with it.
+    """
+
+    def __init__(self, path, reason):
+        self.path = path
+        self.reason = reason
+        super().__init__(f"{quote(path)}: {reason}")
+
+    def __reduce__(self):  # pickled whole, not from the message alone
+        return FileError, (self.path, self.reason)
 
 
 class SolverError(RuntimeError):

@@ -7,9 +7,10 @@ few milliseconds rather than a run that ends in ``MemoryError``, the OOM killer,
 The bounds are far above what the library is used for (the paper's largest model has a few
 thousand coordinates); a run that needs more is beyond a pure-Python time loop anyway.
 
-:func:`require_memory` compares an estimate with the memory this process can still get (the
-smallest of the free memory, the cgroup's limit and ``RLIMIT_AS``) and raises
-:class:`~ancf2d.errors.InputError` saying how much the run would need.
+:func:`memory_shortfall` compares an estimate with the memory this process can still get (the
+smallest of the free memory, the cgroup's limit and ``RLIMIT_AS``) and says how much the run
+would need; :func:`require_memory`, for the scene layer, raises it as an
+:class:`~ancf2d.errors.InputError`.
 """
 
 from __future__ import annotations
@@ -112,8 +113,27 @@ def format_bytes(nbytes: float) -> str:
     return f"{nbytes / 2**20:.3g} MiB"
 
 
+def memory_shortfall(nbytes: float) -> str | None:
+    """``"would need about 6.1 GiB of memory, 350 MiB available"`` if ``nbytes`` exceed the
+    memory this process can get, else ``None`` (also when that memory is unknown).
+
+    The layers below the scene raise their own error with it (an
+    :class:`~ancf2d.errors.ArgumentError` naming their argument); the scene layer calls
+    :func:`require_memory`.
+    """
+    available = available_memory()
+    if available is None or nbytes <= available:
+        return None
+    return (f"would need about {format_bytes(nbytes)} of memory, {format_bytes(available)} "
+            "available")
+
+
 def require_memory(nbytes: float, what: str, advice: str = "") -> None:
-    """Raise :class:`InputError` if ``nbytes`` exceed the memory this process can get.
+    """Raise :class:`~ancf2d.errors.InputError` if ``nbytes`` exceed the memory this process can
+    get.
+
+    For the scene layer (scene validation, :mod:`ancf2d.problem`), whose ``what`` names the
+    scene key; below it, see :func:`memory_shortfall`.
 
     Parameters
     ----------
@@ -124,12 +144,10 @@ def require_memory(nbytes: float, what: str, advice: str = "") -> None:
     advice : str
         What to do instead, appended after a semicolon.
     """
-    available = available_memory()
-    if available is None or nbytes <= available:
-        return
-    tail = f"; {advice}" if advice else ""
-    raise InputError(f"{what}: would need about {format_bytes(nbytes)} of memory, "
-                     f"{format_bytes(available)} available{tail}")
+    shortfall = memory_shortfall(nbytes)
+    if shortfall is not None:
+        tail = f"; {advice}" if advice else ""
+        raise InputError(f"{what}: {shortfall}{tail}")
 
 
 def model_bytes(cells: int, cell_coordinates: int, coordinates: int, samples: int = 1) -> float:

@@ -71,10 +71,9 @@ class Model:
     Raises
     ------
     ArgumentError
-        A beam without ``section_height`` (a ``ValueError``).
-    InputError
-        An inverted, non-convex or degenerate cell of a plane mesh
-        (:func:`~ancf2d.mesh.check_cells`).
+        A beam without ``section_height`` (a ``ValueError``), or an inverted, non-convex or
+        degenerate cell of a plane mesh (``mesh: quad cell 3 is inverted: ...``,
+        :func:`~ancf2d.mesh.check_cells`).
     """
 
     def __init__(self, mesh, family: ElementFamily, material: Material, section_height=None):

@@ -17,47 +17,63 @@ A new analysis type adds its keys to :mod:`ancf2d.scene.schema`, one builder to
 from __future__ import annotations
 
 import time
+from collections.abc import Mapping
 from contextlib import contextmanager
 
 import numpy as np
 
 from .constraints import Constraints, boundary_rows, check_restrained, eliminate, point_rows
 from .elements import get_element
-from .errors import ArgumentError, InputError, SolverError
+from .errors import ArgumentError, FileError, InputError, SolverError
 from .mesh import cell_kind, create_line, create_rectangle, load_mesh
 from .model import Material, Model
 
 _CELL_NAMES = {"quad": "quadrilateral", "tri": "triangle", "line": "line"}
+#: The scene keys of the arguments of the built-in meshes, the model and the solvers.
+_RECTANGLE_KEYS = {"length": "mesh.rectangle.length", "height": "mesh.rectangle.height",
+                   "nx": "mesh.rectangle.nx", "ny": "mesh.rectangle.ny", "cells": "mesh.element"}
+_LINE_KEYS = {"length": "mesh.line.length", "n": "mesh.line.n"}
+_MODEL_KEYS = {"mesh": "mesh", "section_height": "mesh.line.height"}
+_SOLVER_KEYS = {"integrator": "analysis.integrator", "material.density": "material.density"}
 
 
 @contextmanager
 def _scene_key(key):
     """What a call below says about its argument (an ArgumentError), said about the scene key
     ``key`` instead (an InputError): ``support.0.at = [0.7, 0.0]: the point lies outside the
-    body``."""
+    body``. ``key`` is one key, or a mapping from the call's arguments to their keys (an
+    argument that it does not map keeps its Python name)."""
     try:
         yield
     except ArgumentError as error:
-        raise InputError(error.keyed(key)) from None
+        name = key.get(error.argument, error.argument) if isinstance(key, Mapping) else key
+        raise InputError(error.keyed(name)) from None
 
 
 # -- the model and what acts on it -----------------------------------------------------------
 def build_mesh(scene):
     """The undeformed mesh of a scene (structured strip, line, or file)."""
     mesh_section = scene.mesh
-    family = get_element(mesh_section.element)
+    with _scene_key("mesh.element"):
+        family = get_element(mesh_section.element)
     if mesh_section.rectangle is not None:
         r = mesh_section.rectangle
-        return create_rectangle(r.length, r.height, r.nx, r.ny,
-                                cells="quad" if family.cell == "quad" else "tri")
+        with _scene_key(_RECTANGLE_KEYS):
+            return create_rectangle(r.length, r.height, r.nx, r.ny,
+                                    cells="quad" if family.cell == "quad" else "tri")
     if mesh_section.line is not None:
-        return create_line(mesh_section.line.length, mesh_section.line.n)
-    return load_mesh(mesh_section.file)
+        with _scene_key(_LINE_KEYS):
+            return create_line(mesh_section.line.length, mesh_section.line.n)
+    try:
+        return load_mesh(mesh_section.file)
+    except FileError as error:  # the message names the file
+        raise InputError(str(error)) from None
 
 
 def build_model(scene) -> Model:
     """The :class:`~ancf2d.model.Model` of a scene."""
-    family = get_element(scene.mesh.element)
+    with _scene_key("mesh.element"):
+        family = get_element(scene.mesh.element)
     mesh = build_mesh(scene)
     kind = cell_kind(mesh)
     if kind != family.cell:
@@ -74,7 +90,8 @@ def build_model(scene) -> Model:
             raise InputError("mesh.line.height: a 1222 beam read from a file needs its section "
                              "height; use mesh.line")
         height = scene.mesh.line.height
-    return Model(mesh, family, material, section_height=height)
+    with _scene_key(_MODEL_KEYS):
+        return Model(mesh, family, material, section_height=height)
 
 
 def _check_file_mesh_size(scene, family, mesh):
@@ -113,13 +130,10 @@ def build_constraints(model, scene) -> Constraints:
 
 
 def _eliminate(model, constraints):
-    """The exact elimination of the supports; its errors said about the key ``support``."""
-    try:
+    """The exact elimination of the supports; its errors (contradictory supports, a block of
+    coupled rows whose dense QR would not fit) said about the key ``support``."""
+    with _scene_key("support"):
         return eliminate(constraints.matrix, np.zeros(len(constraints)), model.n)
-    except ArgumentError as error:  # contradictory supports
-        raise InputError(error.keyed("support")) from None
-    except InputError as error:  # a block of coupled rows whose dense QR would not fit
-        raise InputError(f"support: {error}") from None
 
 
 def build_loads(model, scene):
@@ -138,7 +152,8 @@ def build_loads(model, scene):
             with _scene_key(f"{key}.on"):
                 force = model.traction_force(load.on, load.traction)
         else:
-            force = model.gravity_force(load.gravity)
+            with _scene_key("material.density"):
+                force = model.gravity_force(load.gravity)
         total += force
         if load.kind == "gravity":
             gravity += force
@@ -307,7 +322,8 @@ def problem_from_scene(scene, progress=None) -> Problem:
     ------
     InputError
         What needs the mesh to be checked: element and cells, boundary names, points outside
-        the body, supports that leave a rigid motion free (statics), with the scene key.
+        the body, supports that leave a rigid motion free (statics), with the scene key; a
+        mesh file that cannot be used, with the file's name.
     """
     start = time.perf_counter()
     build, must_hold = _SOLVERS[scene.analysis.type]
@@ -319,9 +335,10 @@ def problem_from_scene(scene, progress=None) -> Problem:
     elimination = _eliminate(model, constraints)
     loads = build_loads(model, scene)
     probes = build_probes(model, scene)
-    solver = build(model, elimination, loads, scene.analysis, progress)
-    prepare = getattr(solver, "prepare", None)
-    if prepare is not None:
-        prepare()  # loads (or, on a first run, compiles) the solver's code: set-up time
+    with _scene_key(_SOLVER_KEYS):
+        solver = build(model, elimination, loads, scene.analysis, progress)
+        prepare = getattr(solver, "prepare", None)
+        if prepare is not None:
+            prepare()  # loads (or, on a first run, compiles) the solver's code: set-up time
     return Problem(scene, model, constraints, elimination, loads, probes, solver,
                    time.perf_counter() - start)

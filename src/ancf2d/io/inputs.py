@@ -1,4 +1,8 @@
-"""Reading input files (scene, mesh) defensively: regular files of a bounded size only."""
+"""Reading input files (scene, mesh) defensively: regular files of a bounded size only.
+
+Errors are :class:`~ancf2d.errors.FileError` (a ``ValueError`` whose message starts with the
+file's name); the scene layer says the same as an ``InputError``.
+"""
 
 from __future__ import annotations
 
@@ -6,7 +10,7 @@ import os
 import stat
 from pathlib import Path
 
-from ..errors import InputError, quote
+from ..errors import FileError, quote
 
 
 def read_input_file(path: str | os.PathLike, max_bytes: int, what: str) -> bytes:
@@ -17,40 +21,39 @@ def read_input_file(path: str | os.PathLike, max_bytes: int, what: str) -> bytes
 
     Raises
     ------
-    InputError
+    FileError
         Naming the file: missing, not a regular file, too large, unreadable.
     """
     path = check_input_file(path, max_bytes, what)
-    name = quote(path)
     try:
         with open(path, "rb") as stream:
             data = stream.read(max_bytes + 1)
     except OSError as exc:
-        raise InputError(f"{name}: cannot read {what}: {quote(exc.strerror or exc)}") from None
+        raise FileError(path, f"cannot read {what}: {quote(exc.strerror or exc)}") from None
     if len(data) > max_bytes:
-        raise InputError(f"{name}: {what} is more than the {max_bytes:,} bytes allowed")
+        raise FileError(path, f"{what} is more than the {max_bytes:,} bytes allowed")
     return data
 
 
 def check_input_file(path: str | os.PathLike, max_bytes: int, what: str) -> Path:
-    """Raise :class:`InputError` unless ``path`` is a regular file of at most ``max_bytes``.
+    """Raise :class:`~ancf2d.errors.FileError` unless ``path`` is a regular file of at most
+    ``max_bytes``.
 
     A device (``/dev/zero``), a FIFO or a folder is refused without opening it (a FIFO would
     block, a device never end).
     """
     path = Path(path)
-    name = quote(path)
     try:
         info = os.stat(path)
     except FileNotFoundError:
-        raise InputError(f"{name}: {what} not found") from None
+        raise FileError(path, f"{what} not found") from None
     except (OSError, ValueError) as exc:
         reason = getattr(exc, "strerror", None) or exc
-        raise InputError(f"{name}: cannot read {what}: {quote(reason)}") from None
+        raise FileError(path, f"cannot read {what}: {quote(reason)}") from None
     if not stat.S_ISREG(info.st_mode):
         kind = "a folder" if stat.S_ISDIR(info.st_mode) else "not a regular file"
-        raise InputError(f"{name}: cannot read {what}: it is {kind}")
+        raise FileError(path, f"cannot read {what}: it is {kind}")
     if info.st_size > max_bytes:
-        raise InputError(f"{name}: {what} is {info.st_size:,} bytes, more than the "
-                         f"{max_bytes:,} allowed")
+        raise FileError(path, f"{what} is {info.st_size:,} bytes, more than the "
+                              f"{max_bytes:,} allowed")
     return path

@@ -11,7 +11,7 @@ from __future__ import annotations
 import numpy as np
 import skfem
 
-from ancf2d.errors import InputError
+from ancf2d.errors import ArgumentError
 
 # Relative tolerance (times the mesh extent) for "lies on a line" and "is zero" tests.
 _RTOL = 1e-10
@@ -128,8 +128,9 @@ def cell_defects(mesh) -> tuple[int, str] | None:
     return None
 
 
-def check_cells(mesh, where: str = "mesh") -> None:
-    """Raise :class:`InputError` naming the first unusable cell of a planar mesh.
+def check_cells(mesh) -> None:
+    """Raise :class:`~ancf2d.errors.ArgumentError` naming the first unusable cell of a planar
+    mesh: ``mesh: quad cell 3 is inverted: ...``.
 
     See :func:`cell_defects`; line meshes are not checked here.
     """
@@ -138,7 +139,7 @@ def check_cells(mesh, where: str = "mesh") -> None:
     defect = cell_defects(mesh)
     if defect is not None:
         cell, reason = defect
-        raise InputError(f"{where}: {reason.format(cell)}")
+        raise ArgumentError("mesh", None, reason.format(cell))
 
 
 def _assert_ccw(mesh) -> None:

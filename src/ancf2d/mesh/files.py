@@ -29,7 +29,7 @@ import numpy as np
 import skfem
 
 from ancf2d import limits
-from ancf2d.errors import InputError, quote
+from ancf2d.errors import ArgumentError, FileError, quote
 from ancf2d.io.inputs import check_input_file
 
 from .cells import _RTOL, _assert_ccw, _point_facets, _relative_cells, _scaled_areas, check_cells
@@ -62,7 +62,7 @@ def _read_meshio(path: Path):
         formats.remove("gmsh")
         formats.insert(0, "gmsh")
     if not formats:
-        raise InputError(f"{path}: unknown mesh file format (extension {path.suffix!r})")
+        raise FileError(path, f"unknown mesh file format (extension {path.suffix!r})")
 
     try:  # meshio.read prints errors and calls sys.exit(1) when a reader fails
         from meshio._helpers import reader_map
@@ -83,7 +83,7 @@ def _read_meshio(path: Path):
             continue
         _meshio_warnings(path, printed.getvalue())
         return mio
-    raise InputError(f"{quote(path)}: cannot read mesh file ({quote('; '.join(failures))})")
+    raise FileError(path, f"cannot read mesh file ({quote('; '.join(failures))})")
 
 
 def _meshio_warnings(path: Path, text: str) -> None:
@@ -91,8 +91,8 @@ def _meshio_warnings(path: Path, text: str) -> None:
     lines = [" ".join(line.split()) for line in text.splitlines() if line.strip()]
     for line in lines:
         if "not closed" in line:  # "$Elements not closed by $EndElements": cut short
-            raise InputError(f"{quote(path)}: mesh file is truncated or damaged (meshio: "
-                             f"{quote(line.removeprefix('Warning: '))})")
+            raise FileError(path, f"mesh file is truncated or damaged (meshio: "
+                                  f"{quote(line.removeprefix('Warning: '))})")
     for line in lines:
         warnings.warn(f"{quote(path)}: {quote(line.removeprefix('Warning: '))}",
                       MeshFileWarning, stacklevel=3)
@@ -144,17 +144,15 @@ def _check_cell_types(path: Path, mio) -> set[str]:
         if tpe in _CELL_DIM:
             continue
         if _HIGHER_ORDER.match(tpe):
-            raise InputError(
-                f"{path}: higher-order cells ({tpe}) are not supported; "
-                "use first-order line, triangle or quad cells"
-            )
+            raise FileError(path, f"higher-order cells ({tpe}) are not supported; "
+                                  "use first-order line, triangle or quad cells")
         if tpe.startswith(_SOLID_TYPES):
-            raise InputError(f"{path}: 3D cells ({tpe}) are not supported; the mesh must be 2D")
-        raise InputError(f"{path}: unsupported cell type {tpe!r}")
+            raise FileError(path, f"3D cells ({tpe}) are not supported; the mesh must be 2D")
+        raise FileError(path, f"unsupported cell type {tpe!r}")
     if "triangle" in types and "quad" in types:
-        raise InputError(f"{path}: mixed triangle and quad cells are not supported")
+        raise FileError(path, "mixed triangle and quad cells are not supported")
     if not types & {"triangle", "quad", "line"}:
-        raise InputError(f"{path}: no supported 2D cells (triangle, quad) or line cells")
+        raise FileError(path, "no supported 2D cells (triangle, quad) or line cells")
     return types
 
 
@@ -179,8 +177,7 @@ def _check_coordinates(path: Path, points: np.ndarray) -> None:
         value = points[index][bad[index]][0]
         reason = "is not finite" if not np.isfinite(value) else \
             f"exceeds {limits.MAX_COORDINATE:g} m in magnitude"
-        raise InputError(f"{quote(path)}: point {index} has a coordinate {float(value)!r} that "
-                         f"{reason}")
+        raise FileError(path, f"point {index} has a coordinate {float(value)!r} that {reason}")
 
 
 def load_mesh(path):
@@ -214,8 +211,10 @@ def load_mesh(path):
 
     Raises
     ------
-    InputError
-        With a one-line message naming the file: the file is missing or cannot be read,
+    FileError
+        A ``ValueError`` with a one-line message that starts with the file's name
+        (:mod:`ancf2d.problem` says the same as an ``InputError``): the file is missing or
+        cannot be read,
         it has no supported cells, mixes triangles and quads, has higher-order or 3D
         cells, is not planar, has degenerate or non-convex cells, or a boundary group holds
         a line cell that is not an edge of the mesh.
@@ -231,7 +230,7 @@ def load_mesh(path):
 
     points = np.asarray(mio.points, dtype=np.float64)
     if points.ndim != 2 or points.shape[1] < dim:
-        raise InputError(f"{path}: points have shape {points.shape}, expected (n, 2) or (n, 3)")
+        raise FileError(path, f"points have shape {points.shape}, expected (n, 2) or (n, 3)")
     _check_coordinates(path, points)
 
     # gather the main cells over all blocks
@@ -240,9 +239,9 @@ def load_mesh(path):
     block_offset = {k: offsets[i] for i, (k, _) in enumerate(blocks)}
     cells = np.concatenate([np.asarray(data, dtype=np.int64) for _, data in blocks], axis=0)
     if cells.size == 0:
-        raise InputError(f"{path}: no supported 2D cells (triangle, quad) or line cells")
+        raise FileError(path, "no supported 2D cells (triangle, quad) or line cells")
     if cells.min() < 0 or cells.max() >= len(points):
-        raise InputError(f"{path}: a cell refers to a point that does not exist")
+        raise FileError(path, "a cell refers to a point that does not exist")
     cells, cell_map = _unique_cells(cells)
 
     # drop unused points, renumber
@@ -255,42 +254,41 @@ def load_mesh(path):
     extent = float(np.max(np.ptp(p, axis=0))) if len(p) > 1 else 0.0
     tol = _RTOL * max(extent, 1.0e-300)
     if extent == 0.0:
-        raise InputError(f"{path}: all points of the mesh coincide")
+        raise FileError(path, "all points of the mesh coincide")
 
     if dim == 2:
         if p.shape[1] > 2:
             zmax = float(np.max(np.abs(p[:, 2:])))
             if zmax > tol:
-                raise InputError(
-                    f"{path}: non-planar mesh: z coordinates are not all zero (max |z| = "
-                    f"{zmax:.3g})"
-                )
+                raise FileError(path, f"non-planar mesh: z coordinates are not all zero "
+                                      f"(max |z| = {zmax:.3g})")
         p = p[:, :2].T.copy()
         scaled, cell_tol = _relative_cells(p, t)
         areas = _scaled_areas(scaled)
         if np.any(np.abs(areas) <= cell_tol):
             bad = int(np.flatnonzero(np.abs(areas) <= cell_tol)[0])
-            raise InputError(f"{path}: {main_type} cell {bad} has zero area")
+            raise FileError(path, f"{main_type} cell {bad} has zero area")
         cw = areas < 0.0
         t[:, cw] = t[::-1, cw]  # reverse the vertex cycle of clockwise cells
         if main_type == "quad":
             mesh = skfem.MeshQuad1(p, t)
         else:
             mesh = skfem.MeshTri1(p, t, sort_t=False)
-        check_cells(mesh, where=str(path))
+        try:
+            check_cells(mesh)
+        except ArgumentError as error:  # said about the mesh: said about its file
+            raise FileError(path, error.reason) from None
         _assert_ccw(mesh)
     else:
         others = np.max(np.abs(p[:, 1:])) if p.shape[1] > 1 else 0.0
         if others > tol:
-            raise InputError(
-                f"{path}: a line-only mesh must lie on the x axis (y = z = 0); max |y|, |z| = "
-                f"{others:.3g}"
-            )
+            raise FileError(path, f"a line-only mesh must lie on the x axis (y = z = 0); "
+                                  f"max |y|, |z| = {others:.3g}")
         p = p[:, :1].T.copy()
         dx = p[0, t[1]] - p[0, t[0]]
         if np.any(np.abs(dx) <= tol):
             bad = int(np.flatnonzero(np.abs(dx) <= tol)[0])
-            raise InputError(f"{path}: line cell {bad} has zero length")
+            raise FileError(path, f"line cell {bad} has zero length")
         back = dx < 0.0
         t[:, back] = t[::-1, back]
         mesh = skfem.MeshLine1(p, t)
@@ -335,9 +333,8 @@ def _named_sets(path, mio, mesh, dim, main_type, block_offset, cell_map, new_ind
             elif block.type == facet_type:
                 verts = new_index[np.asarray(block.data, dtype=np.int64)[idx]]
                 if np.any(verts < 0):
-                    raise InputError(
-                        f"{path}: boundary {name!r} has a {facet_type} cell off the mesh"
-                    )
+                    raise FileError(path, f"boundary {name!r} has a {facet_type} cell off the "
+                                          "mesh")
                 if dim == 1:
                     facet_ids.append(_point_facets(mesh, verts.ravel()))
                     continue
@@ -347,9 +344,8 @@ def _named_sets(path, mio, mesh, dim, main_type, block_offset, cell_map, new_ind
                 pos = np.minimum(pos, sorted_keys.size - 1)
                 found = sorted_keys[pos] == query
                 if not np.all(found):
-                    raise InputError(
-                        f"{path}: boundary {name!r} has a line cell that is not an edge of the mesh"
-                    )
+                    raise FileError(path, f"boundary {name!r} has a line cell that is not an "
+                                          "edge of the mesh")
                 facet_ids.append(order[pos])
         if facet_ids:
             boundaries[name] = np.unique(np.concatenate(facet_ids))

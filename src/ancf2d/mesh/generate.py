@@ -13,7 +13,7 @@ import numbers
 import secrets
 from pathlib import Path
 
-from ancf2d.errors import InputError
+from ancf2d.errors import ArgumentError, quote
 
 from .files import _first_line
 from .structured import _check_cells, _positive_float, _positive_int
@@ -89,8 +89,11 @@ def generate_strip(
 
     Raises
     ------
-    InputError
-        For invalid arguments, or when Gmsh cannot mesh the strip with these settings.
+    ArgumentError
+        For an invalid argument (a ``ValueError`` naming it: ``path = strip.vtk: a Gmsh mesh
+        file name must end in .msh``).
+    ValueError
+        When Gmsh cannot mesh the strip with these settings (naming ``path``).
     RuntimeError
         If Gmsh produces cells other than the requested ones.
     """
@@ -109,15 +112,15 @@ def generate_strip(
         or not isinstance(msh_version, numbers.Real)
         or not any(abs(float(msh_version) - v) < 1e-9 for v in (2.2, 4.1))
     ):
-        raise InputError(f"msh_version must be 2.2 or 4.1, got {msh_version!r}")
+        raise ArgumentError("msh_version", repr(msh_version), "must be 2.2 or 4.1")
     msh_version = 2.2 if abs(float(msh_version) - 2.2) < 1e-9 else 4.1
     if isinstance(refinements, bool) or not isinstance(refinements, numbers.Integral) \
             or not 0 <= refinements <= 8:
-        raise InputError(f"refinements must be an integer from 0 to 8, got {refinements!r}")
+        raise ArgumentError("refinements", repr(refinements), "must be an integer from 0 to 8")
     if path.suffix.lower() != ".msh":
-        raise InputError(f"{path}: a Gmsh mesh file name must end in .msh")
+        raise ArgumentError("path", quote(path), "a Gmsh mesh file name must end in .msh")
     if not path.parent.is_dir():
-        raise InputError(f"{path}: folder {path.parent} does not exist")
+        raise ArgumentError("path", quote(path), f"folder {quote(path.parent)} does not exist")
 
     import gmsh
 
@@ -134,9 +137,9 @@ def generate_strip(
         try:
             gmsh.model.mesh.generate(2)
         except Exception as exc:  # gmsh raises a plain Exception
-            raise InputError(
-                f"{path}: Gmsh cannot mesh the strip ({cells}, structured={structured}, "
-                f"mesh_size={mesh_size:g}): {_first_line(exc)}"
+            raise ValueError(
+                f"{quote(path)}: Gmsh cannot mesh the strip ({cells}, structured={structured}, "
+                f"mesh_size={mesh_size:g}): {quote(_first_line(exc))}"
             ) from None
         for _ in range(int(refinements)):
             gmsh.model.mesh.refine()

@@ -12,7 +12,7 @@ import numbers
 import numpy as np
 import skfem
 
-from ancf2d.errors import InputError
+from ancf2d.errors import ArgumentError
 
 from .cells import _RTOL, _assert_ccw, _point_facets
 
@@ -22,22 +22,22 @@ from .cells import _RTOL, _assert_ccw, _point_facets
 
 def _positive_float(value, name: str) -> float:
     if isinstance(value, bool) or not isinstance(value, numbers.Real):
-        raise InputError(f"{name} must be a positive number, got {value!r}")
+        raise ArgumentError(name, repr(value), "must be a positive number")
     value = float(value)
     if not np.isfinite(value) or value <= 0.0:
-        raise InputError(f"{name} must be a positive number, got {value!r}")
+        raise ArgumentError(name, repr(value), "must be a positive number")
     return value
 
 
 def _positive_int(value, name: str) -> int:
     if isinstance(value, bool) or not isinstance(value, numbers.Integral) or value < 1:
-        raise InputError(f"{name} must be an integer >= 1, got {value!r}")
+        raise ArgumentError(name, repr(value), "must be an integer >= 1")
     return int(value)
 
 
 def _check_cells(cells) -> str:
     if cells not in ("quad", "tri"):
-        raise InputError(f"cells must be 'quad' or 'tri', got {cells!r}")
+        raise ArgumentError("cells", repr(cells), "must be 'quad' or 'tri'")
     return cells
 
 
@@ -89,9 +89,9 @@ def create_rectangle(length, height, nx, ny, cells="quad"):
 
     Raises
     ------
-    InputError
+    ArgumentError
         If a size is not positive, a cell count is not an integer >= 1, or ``cells`` is
-        unknown.
+        unknown (a ``ValueError`` naming the argument: ``nx = 0: must be an integer >= 1``).
     """
     length = _positive_float(length, "length")
     height = _positive_float(height, "height")
@@ -143,8 +143,9 @@ def create_line(length, n):
 
     Raises
     ------
-    InputError
-        If ``length`` is not positive or ``n`` is not an integer >= 1.
+    ArgumentError
+        If ``length`` is not positive or ``n`` is not an integer >= 1 (a ``ValueError``
+        naming the argument).
     """
     length = _positive_float(length, "length")
     n = _positive_int(n, "n")

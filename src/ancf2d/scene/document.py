@@ -17,7 +17,7 @@ from pathlib import Path
 from typing import Any
 
 from ancf2d import limits
-from ancf2d.errors import InputError, quote
+from ancf2d.errors import FileError, InputError, quote
 from ancf2d.io.inputs import read_input_file
 
 from .overrides import parse_override, set_key, unset_key
@@ -200,7 +200,10 @@ def load_scene(
     """
     path = Path(path)
     name = quote(path)
-    text = read_input_file(path, limits.MAX_SCENE_BYTES, "scene file")
+    try:
+        text = read_input_file(path, limits.MAX_SCENE_BYTES, "scene file")
+    except FileError as error:
+        raise InputError(str(error)) from None
     try:
         data = _parse_toml(text.decode("utf-8"))
     except UnicodeDecodeError:
