@@ -428,11 +428,11 @@ def test_stale_temporaries_of_dead_runs_are_removed(tmp_path):
 
 
 def test_check_targets_directly(tmp_path):
-    assert check_file_target(tmp_path / "new" / "r.json", "-o") == tmp_path / "new" / "r.json"
+    assert check_file_target(tmp_path / "new" / "r.json") == tmp_path / "new" / "r.json"
     assert not (tmp_path / "new").exists()  # checking creates nothing
-    check_folder_target(tmp_path / "vtk", "--vtk")
-    with pytest.raises(InputError, match="empty"):
-        check_folder_target("  ", "--vtk")
+    check_folder_target(tmp_path / "vtk")
+    with pytest.raises(ArgumentError, match="empty"):
+        check_folder_target("  ")
 
 
 # ------------------------------------------------------------------------ results, warnings

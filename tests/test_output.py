@@ -19,7 +19,7 @@ import pytest
 from _scenes import BEAM_SCENE
 
 from ancf2d.cli import _COLOR_FIELDS, main
-from ancf2d.errors import InputError
+from ancf2d.errors import ArgumentError
 from ancf2d.laws import PlaneStressStVenantKirchhoff
 from ancf2d.output import FIELDS, Subdivision, write_vtk
 from ancf2d.output.render import COLOR_FIELDS, filmstrip_indices
@@ -169,7 +169,7 @@ def test_beam_fibre_strain_from_bending(tmp_path):
 
 
 def test_subdivide_must_be_positive():
-    with pytest.raises(InputError, match="subdivide"):
+    with pytest.raises(ArgumentError, match="subdivide"):
         Subdivision(_model("2432"), 0)
 
 

@@ -268,6 +268,7 @@ def _check_output_args(args, scene):
 
     from .errors import InputError
     from .io.atomic import check_file_target
+    from .io.shell import about_option
 
     for flag in ("output", "vtk", "png", "gif"):
         if getattr(args, flag) is not None and not getattr(args, flag).strip():
@@ -281,23 +282,28 @@ def _check_output_args(args, scene):
             if os.path.abspath(path) == os.path.abspath(other_path):
                 raise InputError(f"{other} and {flag} name the same path {one_line(path)}")
     if args.output is not None:
-        check_file_target(args.output, "--output")
+        with about_option("--output"):
+            check_file_target(args.output)
     if args.gif and scene.analysis.type != "dynamic":
         raise InputError(f"--gif needs a dynamic analysis (analysis.type = "
                          f"{scene.analysis.type!r})")
     if args.vtk is not None:
         from .output.vtk import check_output_dir
 
-        check_output_dir(args.vtk, key="--vtk")
+        with about_option("--vtk"):
+            check_output_dir(args.vtk)
     if args.png is not None or args.gif is not None:
         from .output.render import ANIMATION_SUFFIXES, check_picture_path, parse_size
 
         if args.size is not None:
-            args.size = parse_size(args.size)
+            with about_option("--size"):
+                args.size = parse_size(args.size)
         if args.png is not None:
-            check_picture_path(args.png, key="--png")
+            with about_option("--png"):
+                check_picture_path(args.png)
         if args.gif is not None:
-            check_picture_path(args.gif, ANIMATION_SUFFIXES, key="--gif")
+            with about_option("--gif"):
+                check_picture_path(args.gif, ANIMATION_SUFFIXES)
         for module, purpose in (("pyvista", "pictures"), ("imageio", "picture files")):
             if importlib.util.find_spec(module) is None:
                 flag = "--png" if args.png else "--gif"

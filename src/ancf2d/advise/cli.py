@@ -60,6 +60,7 @@ def run_advise(args, stdout=None):
     Raises :class:`~ancf2d.errors.InputError` for bad input.
     """
     from ..io.atomic import Outputs, check_file_target, writing
+    from ..io.shell import about_option
     from ..progress import ProgressBar
     from ..scene import load_scene
     from .report import format_table, plot_chart, write_scene
@@ -71,9 +72,11 @@ def run_advise(args, stdout=None):
     if chart is None and args.write:
         chart = str(Path(args.write).with_suffix(".png"))
     if args.write is not None:  # checked before the runs, not after them
-        check_file_target(args.write, "--write")
+        with about_option("--write"):
+            check_file_target(args.write)
     if chart is not None:
-        check_file_target(chart, "--chart")
+        with about_option("--chart"):
+            check_file_target(chart)
     bar = ProgressBar(None, label="advise", enabled=False if args.json else None,
                       unit="levels done")
     done = [0]  # the levels run so far: their number is not known in advance

@@ -29,7 +29,7 @@ from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from pathlib import Path
 
-from ..errors import InputError, quote
+from ..errors import ArgumentError, InputError, quote
 
 __all__ = [
     "Outputs",
@@ -103,7 +103,11 @@ def _name(key: str, path) -> str:
     return f"{key} {quote(str(path))}" if key else quote(str(path))
 
 
-def _existing_ancestor(path: Path, key: str) -> Path:
+def _bad_path(path, reason) -> ArgumentError:
+    return ArgumentError("path", quote(str(path)), reason)
+
+
+def _existing_ancestor(path: Path) -> Path:
     parent = Path(os.path.abspath(path)).parent
     while True:
         try:
@@ -113,54 +117,57 @@ def _existing_ancestor(path: Path, key: str) -> Path:
             pass
         parent = parent.parent
     if not parent.is_dir():
-        raise InputError(f"{_name(key, path)}: {quote(str(parent))} is not a folder")
+        raise _bad_path(path, f"{quote(str(parent))} is not a folder")
     return parent
 
 
-def _try_create_in(folder: Path, path, key: str) -> None:
+def _try_create_in(folder: Path, path) -> None:
     probe = folder / _temporary_name(Path("probe"))
     try:
         fd = os.open(probe, os.O_CREAT | os.O_EXCL | os.O_WRONLY, 0o600)
     except OSError as exc:
-        raise InputError(f"{_name(key, path)}: cannot write in {quote(str(folder))}: "
-                         f"{exc.strerror or exc}") from None
+        raise _bad_path(path, f"cannot write in {quote(str(folder))}: "
+                              f"{exc.strerror or exc}") from None
     os.close(fd)
     os.unlink(probe)
 
 
-def _not_empty(path, key: str) -> Path:
+def _not_empty(path) -> Path:
     if path is None or str(path).strip() == "":
-        raise InputError(f"{key}: empty file name" if key else "empty file name")
+        raise ArgumentError("path", None, "empty file name")
     return Path(path)
 
 
-def check_file_target(path, key: str = "") -> Path:
-    """Raise :class:`InputError` unless a file can be written at ``path``; return it.
+def check_file_target(path) -> Path:
+    """Raise :class:`~ancf2d.errors.ArgumentError` (``path = out: is a folder``) unless a file
+    can be written at ``path``; return it.
+
+    The command line says the same about its option (``--output out: is a folder``, see
+    :meth:`~ancf2d.errors.ArgumentError.for_option`).
 
     Parameters
     ----------
     path : path-like
         The file to write (it may exist: it will be replaced).
-    key : str
-        The option or key that named it, for the message (``"--output"``).
     """
-    path = _not_empty(path, key)
+    path = _not_empty(path)
     if path.is_dir():
-        raise InputError(f"{_name(key, path)}: is a folder")
+        raise _bad_path(path, "is a folder")
     if path.exists() and not path.is_file():
-        raise InputError(f"{_name(key, path)}: exists and is not a regular file")
-    _try_create_in(_existing_ancestor(path, key), path, key)
+        raise _bad_path(path, "exists and is not a regular file")
+    _try_create_in(_existing_ancestor(path), path)
     return path
 
 
-def check_folder_target(path, key: str = "") -> Path:
-    """Raise :class:`InputError` unless a folder can be written (or created) at ``path``."""
-    path = _not_empty(path, key)
+def check_folder_target(path) -> Path:
+    """Raise :class:`~ancf2d.errors.ArgumentError` unless a folder can be written (or created)
+    at ``path``; return it."""
+    path = _not_empty(path)
     if path.exists() and not path.is_dir():
-        raise InputError(f"{_name(key, path)}: exists and is not a folder")
+        raise _bad_path(path, "exists and is not a folder")
     if path.is_dir():
-        _try_create_in(path, path, key)  # files are renamed into it
-    _try_create_in(_existing_ancestor(path, key), path, key)
+        _try_create_in(path, path)  # files are renamed into it
+    _try_create_in(_existing_ancestor(path), path)
     return path
 
 
@@ -356,8 +363,8 @@ def write_with(path, write: Callable[[Path], object], suffix: str | None = None)
 def writing(key: str, path) -> Iterator[None]:
     """Turn an ``OSError`` while writing the output ``path`` into a one-line InputError.
 
-    The message names the option and the target (not the temporary): ``--vtk out: cannot
-    write: No space left on device``.
+    For the command lines, around the writes of their options: the message names the option
+    and the target (not the temporary): ``--vtk out: cannot write: No space left on device``.
     """
     try:
         yield

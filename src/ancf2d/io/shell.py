@@ -14,6 +14,9 @@ One policy for every command (:class:`Session`):
   ``warning:`` line, a failing one only its ``error:`` line. Exceptions ignored in destructors
   ("Exception ignored in ...", e.g. a writer closed on a full disk) are not printed.
 * Every message is passed through :func:`~ancf2d.errors.one_line`.
+* What a check below the command line says about its argument (an
+  :class:`~ancf2d.errors.ArgumentError`) the command says about its option
+  (:func:`about_option`): ``--png a.jpg: unknown file type '.jpg' (use .png)``.
 """
 
 from __future__ import annotations
@@ -22,11 +25,25 @@ import os
 import signal
 import sys
 import warnings
+from contextlib import contextmanager
 
 from ..errors import one_line
 
 #: Exit status of a command whose standard output was closed (128 + SIGPIPE).
 EXIT_PIPE = 128 + 13
+
+
+@contextmanager
+def about_option(option):
+    """What a call inside says about its argument (an :class:`~ancf2d.errors.ArgumentError`),
+    said about the command-line ``option`` that gave the value (an
+    :class:`~ancf2d.errors.InputError`, exit status 2)."""
+    from ..errors import ArgumentError, InputError
+
+    try:
+        yield
+    except ArgumentError as error:
+        raise InputError(error.for_option(option)) from None
 
 
 class Interrupted(BaseException):  # noqa: N818 - like KeyboardInterrupt, not an error

@@ -35,7 +35,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import InputError
+from ..errors import ArgumentError, quote
 from .vtk import Subdivision, choose_subdivision
 
 #: Default picture size, pixels (width, height).
@@ -81,29 +81,33 @@ def mp4_available():
     return importlib.util.find_spec("imageio_ffmpeg") is not None
 
 
-def check_picture_path(path, suffixes=PICTURE_SUFFIXES, key="--png"):
-    """Raise :class:`InputError` unless ``path`` has a known suffix and can be written."""
+def check_picture_path(path, suffixes=PICTURE_SUFFIXES):
+    """Raise :class:`~ancf2d.errors.ArgumentError` (``path = a.jpg: unknown file type ...``)
+    unless ``path`` has one of ``suffixes`` and can be written."""
     path = Path(path)
     suffix = path.suffix.lower()
     if suffix not in suffixes:
-        raise InputError(f"{key} {path}: unknown file type {suffix or '(none)'!r} "
-                         f"(use {' or '.join(suffixes)})")
+        raise ArgumentError("path", quote(path), f"unknown file type {suffix or '(none)'!r} "
+                                                 f"(use {' or '.join(suffixes)})")
     if suffix == ".mp4" and not mp4_available():
-        raise InputError(f"{key} {path}: writing .mp4 needs imageio-ffmpeg "
-                         "(pip install imageio-ffmpeg), or use .gif")
+        raise ArgumentError("path", quote(path), "writing .mp4 needs imageio-ffmpeg "
+                                                 "(pip install imageio-ffmpeg), or use .gif")
     from ..io.atomic import check_file_target
 
-    check_file_target(path, key)
+    check_file_target(path)
 
 
 def parse_size(text):
-    """``"WxH"`` -> (W, H) in pixels, 16 ... 8192 each."""
+    """``"WxH"`` -> (W, H) in pixels, 16 ... 8192 each; else an
+    :class:`~ancf2d.errors.ArgumentError` (``text = '3x3': ...``)."""
     try:
         width, height = (int(v) for v in str(text).lower().split("x"))
     except ValueError:
-        raise InputError(f"size {text!r}: expected WIDTHxHEIGHT in pixels, e.g. 1200x600") from None
+        raise ArgumentError("text", repr(text), "expected WIDTHxHEIGHT in pixels, "
+                                                "e.g. 1200x600") from None
     if not (16 <= width <= 8192 and 16 <= height <= 8192):
-        raise InputError(f"size {text!r}: width and height must lie in 16 ... 8192 pixels")
+        raise ArgumentError("text", repr(text), "width and height must lie in 16 ... 8192 "
+                                                "pixels")
     return width, height
 
 
@@ -118,7 +122,8 @@ def _pyvista():
 
 def _scalar(data, field):
     if field not in COLOR_FIELDS:
-        raise InputError(f"field {field!r}: unknown (choose one of {', '.join(COLOR_FIELDS)})")
+        raise ArgumentError("field", repr(field),
+                            f"unknown (choose one of {', '.join(COLOR_FIELDS)})")
     _, _, array, component = COLOR_FIELDS[field]
     values = data[array]
     if component == "norm":
@@ -812,11 +817,12 @@ def render_animation(path, model, trajectory, field="von_mises", size=DEFAULT_AN
     path = Path(path)
     suffix = path.suffix.lower()
     if suffix not in ANIMATION_SUFFIXES:
-        raise InputError(f"{path}: unknown animation type {suffix!r} (use .gif or .mp4)")
+        raise ArgumentError("path", quote(path),
+                            f"unknown animation type {suffix!r} (use .gif or .mp4)")
     pv = _pyvista()
     times = list(trajectory.t)
     if len(trajectory.displacement) == 0:
-        raise InputError(f"{path}: the trajectory has no samples")
+        raise ArgumentError("trajectory", None, "it has no samples")
     indices, fps, speed = animation_timing(times, fps)
     count = len(indices)
     shown = [trajectory.displacement[i] for i in indices]

@@ -48,7 +48,7 @@ from pathlib import Path
 import numpy as np
 from skfem import CellBasis
 
-from ..errors import InputError
+from ..errors import ArgumentError
 from ..kinematics import (
     beam_axis,
     beam_fibre_stress,
@@ -126,7 +126,8 @@ class Subdivision:
     def __init__(self, model, k=4):
         k = int(k)
         if k < 1:
-            raise InputError(f"subdivide = {k}: must be at least 1")
+            # named as every caller names it (write_vtk, render_png, Result.to_pyvista)
+            raise ArgumentError("subdivide", repr(k), "must be at least 1")
         self.model, self.k = model, k
         cell = model.family.cell
         lattice = {"quad": _quad_lattice, "tri": _tri_lattice, "line": _beam_lattice}[cell]
@@ -372,11 +373,15 @@ def choose_subdivision(model, displacements, pixels_per_metre=None, scale=1.0, m
 
 
 # -- files ------------------------------------------------------------------------------------
-def check_output_dir(directory, key="--vtk"):
-    """Raise :class:`InputError` unless ``directory`` can be created or written to."""
+def check_output_dir(directory):
+    """Raise :class:`~ancf2d.errors.ArgumentError` (``directory = out: exists and is not a
+    folder``) unless ``directory`` can be created or written to."""
     from ..io.atomic import check_folder_target
 
-    check_folder_target(directory, key)
+    try:
+        check_folder_target(directory)
+    except ArgumentError as error:
+        raise error.renamed("directory") from None
 
 
 def write_vtu(path, model, displacement, subdivide=4, subdivision=None, velocity=None):
@@ -444,7 +449,7 @@ def write_vtk(directory, model, state, name="state", subdivide=4, path=None):
     from ..io.atomic import atomic_folder
 
     directory = Path(directory)
-    check_output_dir(directory, key="vtk")
+    check_output_dir(directory)
     series = hasattr(state, "displacement")
     shown = list(state.displacement) if series else [state]
     if path is not None:
