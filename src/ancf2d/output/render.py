@@ -1,15 +1,13 @@
 """Off-screen pictures of solved states with pyvista: PNG, filmstrip PNG, GIF/MP4 animation.
 
-One concept (a picture of a solved scene: its view, caption, colour map, supports and loads,
-labels, frames); over 600 lines for the layout rules each picture needs.
-
-Every picture shows the deformed body (subdivided cells, see :class:`~.vtk.Subdivision`; by
-default as fine as the curvature and the cells' size in pixels ask,
-:func:`~.vtk.choose_subdivision`) in the x-y plane, coloured by a field with a colour bar and
-its unit (turbo from zero for magnitudes, a diverging map symmetric about zero for signed
-fields), the element outlines in the deformed state, the undeformed outline in grey, a title
-and below it a caption of what ran (:func:`caption_from_results`), a length scale in metres,
-and the supports and loads (:class:`Markers`, :func:`markers_from_scene`).
+The three renderers, their layout (title, caption and colour bar; the filmstrip's labels; the
+animation's timing and frame texts) and their files. Every picture shows the deformed body in
+the x-y plane, coloured by a field with a colour bar and its unit, the element outlines in the
+deformed state, the undeformed outline in grey, a title and below it a caption of what ran
+(:func:`caption_from_results`), a length scale in metres, and the supports and loads
+(:class:`~.markers.Markers`, :func:`~.markers.markers_from_scene`). What they are drawn with
+is in :mod:`ancf2d.output.picture` (colours, view, texts) and :mod:`ancf2d.output.markers`
+(supports and loads); the names a caller needs of them are re-exported here.
 
 * :func:`render_png`: one state.
 * :func:`render_filmstrip`: several instants of a trajectory superimposed in one picture
@@ -19,24 +17,69 @@ and the supports and loads (:class:`Markers`, :func:`markers_from_scene`).
   and colour scale, the time written on each frame; ``.gif`` (Pillow) or ``.mp4`` (needs
   imageio-ffmpeg).
 
-Rendering needs no X server: without ``DISPLAY`` (or ``WAYLAND_DISPLAY``) the VTK window is
-asked to be an EGL one (``VTK_DEFAULT_OPENGL_WINDOW=vtkEGLRenderWindow``, unless already set),
-which VTK's PyPI wheels (>= 9.4) drive through Mesa's software renderer (Debian packages
-``libegl1 libegl-mesa0 libgl1-mesa-dri``). pyvista and imageio are imported on first use.
-
-Files are written atomically (a temporary file in the same folder, then a rename).
+pyvista and imageio are imported on first use. Files are written atomically, through the one
+writer (:func:`ancf2d.io.atomic.write_with`: a temporary file in the same folder, then a
+rename; staged inside an open :class:`~ancf2d.io.atomic.Outputs` set).
 """
 
 import importlib.util
-import os
-from dataclasses import dataclass
-from dataclasses import field as dc_field
 from pathlib import Path
 
 import numpy as np
 
 from ..errors import ArgumentError, quote
-from .vtk import Subdivision, choose_subdivision
+from .markers import Markers, _add_markers, _fitted_view, markers_from_scene
+from .picture import (
+    _BOTTOM,
+    _TOP,
+    COLOR_FIELDS,
+    DIVERGING_CMAP,
+    SEQUENTIAL_CMAP,
+    SIGNED_FIELDS,
+    _add_length_scale,
+    _add_state,
+    _add_text,
+    _bar_title,
+    _bounds,
+    _deformed,
+    _edges,
+    _fit_camera,
+    _font,
+    _limits,
+    _outline,
+    _plotter,
+    _pyvista,
+    _scalar,
+    _screenshot,
+    _subdivision,
+    _view,
+    colour_map,
+)
+
+__all__ = [
+    "ANIMATION_SUFFIXES",
+    "COLOR_FIELDS",
+    "DEFAULT_ANIMATION_SIZE",
+    "DEFAULT_SIZE",
+    "DIVERGING_CMAP",
+    "MAX_FPS",
+    "Markers",
+    "PICTURE_SUFFIXES",
+    "SEQUENTIAL_CMAP",
+    "SIGNED_FIELDS",
+    "animation_timing",
+    "caption_from_results",
+    "check_picture_path",
+    "colour_map",
+    "filmstrip_indices",
+    "markers_from_scene",
+    "mp4_available",
+    "parse_size",
+    "place_labels",
+    "render_animation",
+    "render_filmstrip",
+    "render_png",
+]
 
 #: Default picture size, pixels (width, height).
 DEFAULT_SIZE = (1200, 600)
@@ -44,36 +87,11 @@ DEFAULT_SIZE = (1200, 600)
 #: Default animation size, pixels.
 DEFAULT_ANIMATION_SIZE = (800, 400)
 
-#: Fields a picture can be coloured by: name -> (label, unit, array, component or None).
-COLOR_FIELDS = {
-    "von_mises": ("von Mises stress (Cauchy)", "Pa", "von_mises", None),
-    "displacement": ("displacement magnitude", "m", "displacement", "norm"),
-    "Sxx": ("2nd Piola-Kirchhoff Sxx", "Pa", "second_piola_kirchhoff", 0),
-    "Syy": ("2nd Piola-Kirchhoff Syy", "Pa", "second_piola_kirchhoff", 1),
-    "Sxy": ("2nd Piola-Kirchhoff Sxy", "Pa", "second_piola_kirchhoff", 2),
-    "Exx": ("Green-Lagrange strain Exx", "1", "green_lagrange_strain", 0),
-    "Eyy": ("Green-Lagrange strain Eyy", "1", "green_lagrange_strain", 1),
-    "Exy": ("Green-Lagrange strain Exy", "1", "green_lagrange_strain", 2),
-}
-
-#: Fields that change sign: drawn with a diverging map centred on zero.
-SIGNED_FIELDS = ("Sxx", "Syy", "Sxy", "Exx", "Eyy", "Exy")
-
 PICTURE_SUFFIXES = (".png",)
 ANIMATION_SUFFIXES = (".gif", ".mp4")
 
-#: Colour maps: magnitudes (von Mises, displacement) and signed fields (white at zero).
-SEQUENTIAL_CMAP, DIVERGING_CMAP = "turbo", "coolwarm"
-#: Colours of the supports and the loads.
-SUPPORT_COLOR, LOAD_COLOR = "#202020", "#c00000"
 #: Fastest animation: GIF players show frames of less than 20 ms at 100 ms.
 MAX_FPS = 50.0
-_TOP, _BOTTOM, _SIDE = 0.17, 0.20, 0.04  # margins (fractions of the window) for title and bar
-
-
-def colour_map(field):
-    """The colour map of ``field``: diverging for signed fields, else sequential."""
-    return DIVERGING_CMAP if field in SIGNED_FIELDS else SEQUENTIAL_CMAP
 
 
 def mp4_available():
@@ -111,164 +129,6 @@ def parse_size(text):
     return width, height
 
 
-def _pyvista():
-    if not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):
-        os.environ.setdefault("VTK_DEFAULT_OPENGL_WINDOW", "vtkEGLRenderWindow")
-    import pyvista
-
-    pyvista.OFF_SCREEN = True
-    return pyvista
-
-
-def _scalar(data, field):
-    if field not in COLOR_FIELDS:
-        raise ArgumentError("field", repr(field),
-                            f"unknown (choose one of {', '.join(COLOR_FIELDS)})")
-    _, _, array, component = COLOR_FIELDS[field]
-    values = data[array]
-    if component == "norm":
-        return np.linalg.norm(values, axis=1)
-    if component is None:
-        return values
-    return values[:, component]
-
-
-def _bar_title(field):
-    label, unit, _, _ = COLOR_FIELDS[field]
-    return f"{label}, {unit}" if unit != "1" else label
-
-
-def _grid(pv, sub, points):
-    nverts = sub.cells.shape[1]
-    cells = np.hstack([np.full((len(sub.cells), 1), nverts), sub.cells]).ravel()
-    kind = pv.CellType.QUAD if sub.cell_type == "quad" else pv.CellType.TRIANGLE
-    return pv.UnstructuredGrid(cells, np.full(len(sub.cells), kind, dtype=np.uint8),
-                               np.asarray(points, float))
-
-
-def _edges(grid):
-    return grid.extract_feature_edges(boundary_edges=True, feature_edges=False,
-                                      manifold_edges=False, non_manifold_edges=False)
-
-
-def _outline(pv, sub):
-    """The undeformed body's outer boundary (points merged across elements)."""
-    size = float(np.ptp(sub.reference, axis=0).max()) or 1.0
-    keys = np.round(sub.reference / (1e-9 * size)).astype(np.int64)
-    unique, inverse = np.unique(keys, axis=0, return_inverse=True)
-    points = np.zeros((len(unique), 3))
-    points[inverse.ravel(), :2] = sub.reference
-    nverts = sub.cells.shape[1]
-    cells = np.hstack([np.full((len(sub.cells), 1), nverts), inverse.ravel()[sub.cells]])
-    kind = pv.CellType.QUAD if sub.cell_type == "quad" else pv.CellType.TRIANGLE
-    merged = pv.UnstructuredGrid(cells.ravel(), np.full(len(sub.cells), kind, dtype=np.uint8),
-                                 points)
-    return _edges(merged)
-
-
-def _limits(values, field=None):
-    """Colour range: from 0 for magnitudes, symmetric about 0 for signed fields."""
-    lo, hi = float(np.min(values)), float(np.max(values))
-    if field in SIGNED_FIELDS:
-        top = max(abs(lo), abs(hi)) or 1.0
-        return -top, top
-    if lo >= 0.0:
-        lo = 0.0
-    if hi <= lo:
-        hi = lo + (abs(lo) or 1.0)
-    return lo, hi
-
-
-class View:
-    """A parallel x-y view: world (m) to pixel coordinates (from the lower left corner)."""
-
-    def __init__(self, centre, scale, size):
-        self.centre, self.scale, self.size = np.asarray(centre, float), float(scale), size
-
-    @property
-    def pixels_per_metre(self):
-        return self.size[1] / (2.0 * self.scale)
-
-    def to_pixels(self, points):
-        points = np.atleast_2d(np.asarray(points, float))[:, :2]
-        return (points - self.centre) * self.pixels_per_metre + 0.5 * np.asarray(self.size)
-
-    def to_world(self, pixels):
-        pixels = np.atleast_2d(np.asarray(pixels, float))
-        return (pixels - 0.5 * np.asarray(self.size)) / self.pixels_per_metre + self.centre
-
-
-def _view(bounds, size):
-    """The view that fits ``bounds`` (xmin, xmax, ymin, ymax) leaving room for the texts."""
-    width, height = size
-    aspect = width / height
-    xmin, xmax, ymin, ymax = bounds
-    extent = max(xmax - xmin, ymax - ymin, 1e-12)
-    dx, dy = max(xmax - xmin, 1e-3 * extent), max(ymax - ymin, 1e-3 * extent)
-    band_y = 1.0 - _TOP - _BOTTOM
-    band_x = 1.0 - 2 * _SIDE
-    scale = 1.08 * max(dy / (2 * band_y), dx / (2 * band_x * aspect))
-    centre_x = 0.5 * (xmin + xmax)
-    # the band's centre sits (_BOTTOM - _TOP)/2 of the window above the window's centre
-    centre_y = 0.5 * (ymin + ymax) - (_BOTTOM - _TOP) * scale
-    return View((centre_x, centre_y), scale, size)
-
-
-def _fit_camera(plotter, view):
-    cx, cy = view.centre
-    extent = 20.0 * view.scale
-    plotter.enable_parallel_projection()
-    camera = plotter.camera
-    camera.focal_point = (cx, cy, 0.0)
-    camera.position = (cx, cy, extent)
-    camera.up = (0.0, 1.0, 0.0)
-    camera.parallel_scale = view.scale
-    plotter.renderer.ResetCameraClippingRange()
-
-
-def _plotter(pv, size):
-    plotter = pv.Plotter(off_screen=True, window_size=list(size))
-    plotter.set_background("white")
-    return plotter
-
-
-def _font(size, points):
-    """A font size (points) for a picture ``size``, from the one of a 1200 x 600 picture."""
-    return max(5, int(points * min(size[0] / 1200.0, size[1] / 600.0) ** 0.5))
-
-
-def _add_state(plotter, pv, sub, points, values, field, clim, edges=True):
-    grid = _grid(pv, sub, points)
-    grid.point_data[field] = values
-    actor = plotter.add_mesh(grid, scalars=field, cmap=colour_map(field), clim=clim,
-                             show_scalar_bar=False, lighting=False)
-    if edges:
-        plotter.add_mesh(_edges(grid), color="black", line_width=1.0, lighting=False)
-    return grid, actor
-
-
-def _add_text(plotter, text, pixel, points, justify="center", vertical="bottom", box=False,
-              fit=None):
-    """A text at ``pixel``; with ``fit`` (pixels) its font shrinks until it is no wider."""
-    actor = plotter.add_text(text, position=(float(pixel[0]), float(pixel[1])), font_size=points,
-                             color="black")
-    actor.prop.justification_horizontal = justify
-    actor.prop.justification_vertical = vertical
-    while fit is not None and points > 4:
-        extent = np.zeros(4)
-        actor.GetBoundingBox(plotter.renderer, extent)
-        if extent[1] - extent[0] <= fit:
-            break
-        points -= 1
-        actor.prop.font_size = points
-    if box:
-        actor.prop.background_color = "white"
-        actor.prop.background_opacity = 0.85
-        actor.prop.frame = True
-        actor.prop.frame_color = "grey"
-    return actor
-
-
 def _add_decorations(plotter, pv, sub, field, title, mapper, size, caption=None):
     plotter.add_mesh(_outline(pv, sub), color="grey", line_width=2.0, lighting=False,
                      opacity=0.8)
@@ -285,206 +145,6 @@ def _add_decorations(plotter, pv, sub, field, title, mapper, size, caption=None)
     if caption:
         _add_text(plotter, caption, (0.5 * width, height * (1.0 - 0.085) - 6),
                   _font(size, 10), vertical="top", fit=0.98 * width)
-
-
-def _nice_length(length):
-    """The largest of 1, 2, 5 x 10^n not above ``length``."""
-    power = 10.0 ** np.floor(np.log10(length))
-    return max(f * power for f in (1.0, 2.0, 5.0) if f * power <= length * (1 + 1e-12))
-
-
-def _add_length_scale(plotter, pv, view):
-    """A bar of a round length, in metres, in the lower left corner of the drawing."""
-    width, height = view.size
-    length = _nice_length(0.18 * width / view.pixels_per_metre)
-    start = view.to_world((0.03 * width, (_BOTTOM + 0.03) * height))[0]
-    end = start + (length, 0.0)
-    tick = 0.012 * height / view.pixels_per_metre
-    for a, b in ((start, end), (start - (0, tick), start + (0, tick)),
-                 (end - (0, tick), end + (0, tick))):
-        plotter.add_mesh(pv.Line((*a, 0.01), (*b, 0.01)), color="black", line_width=2.0,
-                         lighting=False)
-    label = f"{length:g} m"
-    pixel = view.to_pixels(0.5 * (start + end))[0]
-    _add_text(plotter, label, (pixel[0], pixel[1] + 0.012 * height + 2), _font(view.size, 10))
-    return length
-
-
-@dataclass
-class Markers:
-    """What holds and what loads the body, for drawing: reference positions, m; forces, N.
-
-    ``supports``: (points (m, 2), fix) per support; ``forces``: (point (2,), force (2,), label)
-    per arrow; ``gravity``: the acceleration (2,), m/s², or None.
-    """
-
-    supports: list = dc_field(default_factory=list)
-    forces: list = dc_field(default_factory=list)
-    gravity: object = None
-
-
-def markers_from_scene(scene, model):
-    """The supports and loads of a validated scene as :class:`Markers`."""
-    markers = Markers()
-    half = 0.5 * model.section_height if model.is_beam else 0.0
-
-    def boundary_points(name):
-        nodes = model.boundary_nodes(name)
-        points = np.asarray(model.mesh.p, float)[:, nodes].T
-        if points.shape[1] == 1:  # a line mesh
-            points = np.column_stack([points[:, 0], np.zeros(len(points))])
-        if len(points) > 1:  # ordered along the boundary
-            direction = np.linalg.svd(points - points.mean(axis=0))[2][0]
-            points = points[np.argsort(points @ direction)]
-        return points
-
-    for support in scene.supports:
-        if support.on is not None:
-            points = boundary_points(support.on)
-            if model.is_beam and len(points) == 1:  # the end section of the strip
-                points = np.array([points[0] + (0.0, -half), points[0] + (0.0, half)])
-        else:
-            points = np.atleast_2d(np.asarray(support.at, float))
-        markers.supports.append((points, support.fix))
-    for load in scene.loads:
-        if load.kind == "force":
-            force = np.asarray(load.force, float)
-            markers.forces.append((np.asarray(load.at, float), force,
-                                   f"{np.linalg.norm(force):.3g} N"))
-        elif load.kind == "traction":
-            traction = np.asarray(load.traction, float)
-            label = f"{np.linalg.norm(traction):.3g} Pa"
-            for index, point in enumerate(boundary_points(load.on)):
-                markers.forces.append((point, traction, label if index == 0 else ""))
-        elif load.kind == "gravity":
-            markers.gravity = np.asarray(load.gravity, float)
-    return markers
-
-
-def _deformed_points(model, points, displacement, scale):
-    return points + scale * model.displacements(displacement, points)
-
-
-def _arrow(plotter, pv, start, direction, length, colour):
-    """An arrow of ``length`` (m) from ``start`` along ``direction``; returns its tip."""
-    direction = np.asarray(direction, float) / np.linalg.norm(direction)
-    start = np.asarray(start, float)
-    plotter.add_mesh(pv.Arrow(start=(*start, 0.02), direction=(*direction, 0.0), tip_length=0.3,
-                              tip_radius=0.09, shaft_radius=0.025, scale=length),
-                     color=colour, lighting=False)
-    return start + length * direction
-
-
-def _add_markers(plotter, pv, model, markers, displacement, scale, view):
-    """Supports (dark), point loads and tractions (red arrows ending at the point), gravity."""
-    if markers is None:
-        return
-    height = view.size[1]
-    world = 1.0 / view.pixels_per_metre  # metres per pixel
-    points_size = _font(view.size, 10)
-    for points, fix in markers.supports:
-        where = _deformed_points(model, points, displacement, scale)
-        if len(where) == 1:
-            _add_point_support(plotter, pv, where[0], fix, 0.03 * height * world)
-        else:
-            _add_hatched_line(plotter, pv, where, sub_centre(model), 0.02 * height * world)
-    length = 0.12 * height * world
-    labels = [label for _, _, label in markers.forces]
-    shown = set()
-    for point, force, label in markers.forces:
-        if not np.any(force):
-            continue
-        start = _deformed_points(model, point[None, :], displacement, scale)[0]
-        tip = _arrow(plotter, pv, start, force, length, LOAD_COLOR)
-        if label and label not in shown:  # equal loads: labelled once
-            shown.add(label)
-            text = label + (" each" if labels.count(label) > 1 else "")
-            pixel = view.to_pixels(tip)[0]
-            down = force[1] < 0
-            _add_text(plotter, text, (pixel[0], pixel[1] + (-4 if down else 4)), points_size,
-                      vertical="top" if down else "bottom")
-    if markers.gravity is not None and np.any(markers.gravity):
-        width = view.size[0]
-        start = view.to_world((0.96 * width, (1.0 - _TOP - 0.04) * height))[0]
-        _arrow(plotter, pv, start, markers.gravity, 0.1 * height * world, LOAD_COLOR)
-        pixel = view.to_pixels(start)[0]
-        _add_text(plotter, f"g = {np.linalg.norm(markers.gravity):.3g} m/s²",
-                  (pixel[0] - 8, pixel[1] - 0.05 * height), points_size, justify="right",
-                  vertical="center")
-
-
-def _marker_extent(model, markers, displacement, scale, view):
-    """World points the arrows and their labels reach (to fit the view around them)."""
-    if markers is None:
-        return np.zeros((0, 2))
-    world = 1.0 / view.pixels_per_metre
-    length, label = 0.12 * view.size[1] * world, 30.0 * world
-    reach = []
-    for point, force, _ in markers.forces:
-        if np.any(force):
-            start = _deformed_points(model, point[None, :], displacement, scale)[0]
-            tip = start + length * np.asarray(force, float) / np.linalg.norm(force)
-            reach += [tip, tip + (0.0, label if force[1] >= 0 else -label)]
-    return np.array(reach).reshape(-1, 2)
-
-
-def _fitted_view(sub, point_sets, size, model, markers, displacement, scale):
-    """The view of the shapes, widened to take the arrows of ``markers`` in."""
-    bounds = _bounds(sub, point_sets)
-    view = _view(bounds, size)
-    for _ in range(2):
-        extra = _marker_extent(model, markers, displacement, scale, view)
-        if not len(extra):
-            break
-        view = _view((min(bounds[0], extra[:, 0].min()), max(bounds[1], extra[:, 0].max()),
-                      min(bounds[2], extra[:, 1].min()), max(bounds[3], extra[:, 1].max())),
-                     size)
-    return view
-
-
-def _add_point_support(plotter, pv, point, fix, side):
-    """A triangle under the point (a pin, or a clamp); a roller for "x" or "y": the triangle
-    turned against the held direction, a line along the free one under its base."""
-    # the triangle points from its base towards the point along ``down`` (reversed)
-    down = np.array([1.0, 0.0]) if fix == "x" else np.array([0.0, -1.0])
-    across = np.array([-down[1], down[0]])
-    base = point + 1.6 * side * down
-    corners = [point, base - side * across, base + side * across]
-    plotter.add_mesh(pv.PolyData(np.array([(*c, 0.02) for c in corners]), faces=[3, 0, 1, 2]),
-                     color=SUPPORT_COLOR, lighting=False)
-    if fix in ("x", "y"):
-        rail = base + 0.45 * side * down
-        plotter.add_mesh(pv.Line((*(rail - 1.5 * side * across), 0.02),
-                                 (*(rail + 1.5 * side * across), 0.02)),
-                         color=SUPPORT_COLOR, line_width=2.0, lighting=False)
-
-
-def sub_centre(model):
-    """Centroid of the undeformed nodes, m."""
-    p = np.asarray(model.mesh.p, float)
-    return np.array([p[0].mean(), p[1].mean() if len(p) > 1 else 0.0])
-
-
-def _add_hatched_line(plotter, pv, points, inside, tick):
-    """A support along ``points``: a thick line, hatched on the side away from ``inside``."""
-    z = np.full((len(points), 1), 0.02)
-    plotter.add_mesh(pv.lines_from_points(np.hstack([points, z])), color=SUPPORT_COLOR,
-                     line_width=4.0, lighting=False)
-    along = points[-1] - points[0]
-    length = float(np.linalg.norm(along))
-    if length == 0.0:
-        return
-    along /= length
-    normal = np.array([-along[1], along[0]])
-    if normal @ (inside - points.mean(axis=0)) > 0:
-        normal = -normal
-    count = max(3, int(length / (0.7 * tick)) + 1)
-    segments = []
-    for s in np.linspace(0.0, length, count):
-        base = points[0] + s * along
-        segments += [(*base, 0.02), (*(base + tick * (normal - 0.6 * along)), 0.02)]
-    plotter.add_mesh(pv.line_segments_from_points(np.array(segments)), color=SUPPORT_COLOR,
-                     line_width=1.5, lighting=False)
 
 
 def caption_from_results(results, scale=1.0, time=None):
@@ -523,45 +183,18 @@ def _result_times(results):
     return energy.get("t", [])
 
 
-def _bounds(sub, point_sets):
-    stacked = np.vstack([sub.reference, *[p[:, :2] for p in point_sets]])
-    return (stacked[:, 0].min(), stacked[:, 0].max(), stacked[:, 1].min(), stacked[:, 1].max())
-
-
-def _screenshot(plotter):
-    plotter.render()
-    image = plotter.screenshot(return_img=True)
-    return np.ascontiguousarray(image[:, :, :3])
-
-
-def _subdivision(model, subdivide, displacements, size, scale):
-    """The :class:`Subdivision` to draw with: ``subdivide``, or chosen from the shapes."""
-    if subdivide is None:
-        probe = Subdivision(model, 4)
-        points = [_deformed(probe, u, scale)[0] for u in displacements]
-        view = _view(_bounds(probe, points), size)
-        subdivide = choose_subdivision(model, displacements, view.pixels_per_metre, scale)
-    return Subdivision(model, subdivide)
-
-
-def _write_atomic(path, write):
-    """Call ``write(temporary_path)`` and rename the result onto ``path`` (see io.atomic)."""
-    from ..io.atomic import write_with
-
-    path = Path(path)
-    return write_with(path, write, suffix=path.suffix)
-
-
 def _write_png(path, image, text=None):
     """Write ``image`` as a PNG; ``text`` {key: value} goes into its tEXt chunks (e.g. Title,
     Description: readable with ``PIL.Image.open(path).text``)."""
     from PIL import Image, PngImagePlugin
 
+    from ..io.atomic import write_with
+
     info = PngImagePlugin.PngInfo()
     for key, value in (text or {}).items():
         if value:
             info.add_text(key, str(value))
-    _write_atomic(path, lambda temporary: Image.fromarray(image).save(
+    write_with(path, lambda temporary: Image.fromarray(image).save(
         temporary, format="PNG", pnginfo=info, optimize=True))
 
 
@@ -618,12 +251,6 @@ def render_png(path, model, displacement, field="von_mises", size=DEFAULT_SIZE, 
     if path is not None:
         _write_png(path, image, _png_text(title, caption, field))
     return image
-
-
-def _deformed(sub, displacement, scale):
-    data = sub.fields(displacement)
-    points = data["reference_coordinates"] + scale * data["displacement"]
-    return points, data
 
 
 def filmstrip_indices(count, instants=6):
@@ -814,6 +441,8 @@ def render_animation(path, model, trajectory, field="von_mises", size=DEFAULT_AN
     """
     import imageio.v2 as imageio
 
+    from ..io.atomic import write_with
+
     path = Path(path)
     suffix = path.suffix.lower()
     if suffix not in ANIMATION_SUFFIXES:
@@ -885,5 +514,6 @@ def render_animation(path, model, trajectory, field="von_mises", size=DEFAULT_AN
             plotter.close()
             writer.close()
 
-    _write_atomic(path, write)
+    write_with(path, write)
     return count
+
