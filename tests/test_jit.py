@@ -174,3 +174,113 @@ def test_progress_bar_draws_notes_on_a_terminal():
     silent = io.StringIO()  # not a terminal: nothing
     ProgressBar(1.0, stream=silent)(0.5, "x", force=True)
     assert silent.getvalue() == ""
+
+
+# -- loading cached code cheaply (ancf2d._fastload) ------------------------------------------
+_SOLVE_AND_REPORT = """
+import json, sys
+import numpy as np
+from ancf2d import _fastload
+if sys.argv[1] == "untested-numba":
+    _fastload.TESTED = set()
+from ancf2d import problem_from_scene
+from ancf2d.warmup import scenes
+out = {}
+for scene in scenes()[:3]:  # statics, relaxation, generalized-alpha dynamics
+    result = problem_from_scene(scene).solve()
+    state = result.trajectory.displacement[-1] if result.is_transient else result.displacement
+    out[scene.analysis.type] = [float(x).hex() for x in state]
+out["installed"] = _fastload.installed()
+out["runtime"] = _fastload.runtime_source
+if sys.argv[1] == "then-compile":
+    from ancf2d._jit import njit
+    from ancf2d.solvers.convergence import vector_norm
+
+    @njit
+    def scaled(x):  # calls loaded code (links its bitcode) and allocates (links the runtime)
+        return vector_norm(2.0 * x) + np.empty(3).size
+
+    out["compiled"] = scaled(np.array([3.0, 4.0]))
+    out["pending"] = len(_fastload._pending)
+    import numba.np.arrayobj
+    env = [e for e in __import__("numba").core.environment.Environment._memo.values()
+           if e.globals.get("__name__") == "numba.np.arrayobj"]
+    out["completed"] = bool(env) and all("ol_np_empty" in e.globals for e in env)
+print(json.dumps(out))
+"""
+
+
+def _solve_in_fresh_process(variant, **env):
+    run = subprocess.run([sys.executable, "-c", _SOLVE_AND_REPORT, variant], capture_output=True,
+                         text=True, timeout=600, env={**os.environ, **env})
+    assert run.returncode == 0, run.stderr
+    import json
+
+    return json.loads(run.stdout)
+
+
+@pytest.mark.skipif(not _jit.CACHE, reason="needs numba's cache")
+def test_fast_loading_gives_numbas_results_and_falls_back():
+    from ancf2d import _fastload
+
+    numba_own = _solve_in_fresh_process("plain", ANCF2D_NUMBA_FULL_LOAD="1")
+    untested = _solve_in_fresh_process("untested-numba")
+    fast = _solve_in_fresh_process("plain")
+    again = _solve_in_fresh_process("plain")
+    assert not numba_own["installed"] and numba_own["runtime"] is None
+    assert not untested["installed"] and untested["runtime"] is None
+    assert fast["installed"] == again["installed"] == _fastload.enabled()
+    if _fastload.enabled():
+        assert again["runtime"] == "stored"  # the helpers compiled once, then loaded
+    for analysis in ("static", "relaxation", "dynamic"):
+        assert fast[analysis] == numba_own[analysis] == untested[analysis] == again[analysis]
+
+
+@pytest.mark.skipif(not _jit.CACHE, reason="needs numba's cache")
+def test_compiling_after_fast_loading():
+    """New code compiled in a process that loaded the solver fast links against the loaded
+    functions (their bitcode parsed then) and the stored runtime, and the environments left
+    without their module's globals get them."""
+    out = _solve_in_fresh_process("then-compile")
+    assert out["compiled"] == 13.0
+    assert out["pending"] == 0 and out["completed"]
+
+
+def test_elf_symbols_cover_what_numba_lists():
+    from ancf2d import _fastload
+
+    if not _fastload.enabled():
+        pytest.skip("fast loading does not apply to this numba")
+    from llvmlite import binding as ll
+
+    from ancf2d.solvers.convergence import vector_norm
+
+    vector_norm(np.ones(3))
+    cache = vector_norm._cache
+    key = cache._index_key(vector_norm.signatures[0], vector_norm.targetctx.codegen())
+    data = cache._cache_file.load(key)
+    if data is None:
+        pytest.skip("vector_norm is not in numba's cache")
+    _, kind, (object_code, bitcode) = data[0]
+    module = ll.parse_bitcode(bitcode)
+    listed = {g.name for group in (module.functions, module.global_variables) for g in group
+              if not g.is_declaration}
+    found = _fastload.elf_defined_symbols(object_code)
+    if found is None:
+        pytest.skip("the object code is not ELF")
+    assert kind == "object" and listed and listed <= found
+    assert _fastload.elf_defined_symbols(b"MZ" + bytes(100)) is None
+
+
+def test_stored_runtime_file_round_trip_and_damage(tmp_path):
+    from ancf2d import _fastload
+
+    path = str(tmp_path / "nrt.bin")
+    _fastload._write_nrt(path, b"object", b"bitcode")
+    assert _fastload._read_nrt(path) == (b"object", b"bitcode")
+    Path(path).write_bytes(Path(path).read_bytes()[:20])  # truncated
+    assert _fastload._read_nrt(path) is None
+    Path(path).write_bytes(b"something else entirely")
+    assert _fastload._read_nrt(path) is None
+    assert _fastload._read_nrt(str(tmp_path / "missing.bin")) is None
+    _fastload._write_nrt(str(tmp_path / "no" / "folder.bin"), b"x", b"y")  # silently skipped

@@ -14,7 +14,10 @@ numba's ``njit`` with three differences:
 * **Cheaper loading from the cache.** numba's loader first initialises its whole compiler
   (every typing and lowering registry, ~0.1-0.2 s per process) although loading compiled code
   needs only the runtime; ancf2d's functions skip that (the compiler is still initialised as
-  usual before anything is compiled).
+  usual before anything is compiled). Where :mod:`ancf2d._fastload` applies, the runtime's
+  helper module is loaded from the cache too, and the cached functions' linking bitcode is not
+  parsed. A function's cache (numba checks its folder by writing a file there) is set up when
+  the function is first compiled or loaded, not at import: a scene uses a few of them.
 * **NumPy's error model.** A float division by zero gives ±inf or nan, as in NumPy, instead
   of raising ZeroDivisionError: numba's default ("python") tests every divisor, and those
   branches keep LLVM from optimising the element loops (the 1222 force loop took 2.2 times as
@@ -93,35 +96,109 @@ def _configure_cache():
 CACHE = _configure_cache()
 
 
+_CACHE_PATH = []  # the package's cache folder, found once
+
+
+def _cache_path():
+    if not _CACHE_PATH:
+        from numba.core.caching import FunctionCache
+
+        _CACHE_PATH.append(FunctionCache(_probe).cache_path)
+    return _CACHE_PATH[0]
+
+
+def _initialize_runtime(target_context):
+    """numba's runtime (NRT: array allocation and reference counting), which cached code calls:
+    from the cache where :mod:`ancf2d._fastload` applies, else numba's ``rtsys.initialize``."""
+    from numba.core.runtime import rtsys
+
+    if rtsys._init:
+        return
+    from . import _fastload
+
+    if _fastload.installed():
+        from numba.core.compiler_lock import global_compiler_lock
+
+        try:
+            with global_compiler_lock:
+                _fastload.initialize_runtime(target_context, _cache_path())
+            return
+        except Exception:  # noqa: BLE001 - numba internals changed: numba's own way below
+            pass
+    rtsys.initialize(target_context)
+
+
 def _load_without_compiler(dispatcher):
     """Let ``dispatcher`` load its cached code without initialising numba's compiler."""
     cache = getattr(dispatcher, "_cache", None)
     try:
-        from numba.core.runtime import rtsys
+        from numba.core.runtime import rtsys  # noqa: F401 - the runtime is what loading needs
 
         load, guard = cache._load_overload, cache._guard_against_spurious_io_errors
     except (AttributeError, ImportError):  # another numba: its own loader
         return
+    from ._fastload import install, loading
 
     def load_overload(sig, target_context):
-        rtsys.initialize(target_context)  # the runtime (array allocation) the code calls
-        with guard():
-            return load(sig, target_context)
+        install()
+        with loading():
+            _initialize_runtime(target_context)
+            with guard():
+                loaded = load(sig, target_context)
+        if loaded is None:  # to be compiled: numba's extensions first, as numba does
+            from numba.core import entrypoints
+
+            entrypoints.init_all()
+        return loaded
 
     cache.load_overload = load_overload
+    if hasattr(dispatcher, "_compilation_chain_init_hook"):
+        # numba runs it (its extensions' entry points, ~4 ms) at a call from Python that
+        # finds no loaded code, before even typing the arguments; ancf2d's take no extension
+        # types, so it waits for a compilation (above)
+        dispatcher._compilation_chain_init_hook = _nothing
+
+
+def _nothing():
+    pass
+
+
+class _LazyCache:
+    """A dispatcher's cache until it is first used: then numba's ``FunctionCache`` (with the
+    loader of :func:`_load_without_compiler`) takes its place."""
+
+    def __init__(self, dispatcher, fast):
+        self._dispatcher, self._fast = dispatcher, fast
+
+    def _create(self):
+        from numba.core.caching import NullCache
+
+        dispatcher = self._dispatcher
+        try:
+            dispatcher.enable_caching()
+        except RuntimeError:  # "no locator available" for this function's folder
+            _note(f"cannot cache {dispatcher.py_func.__qualname__}: compiled in every process")
+            dispatcher._cache = NullCache()
+        else:
+            if self._fast:
+                _load_without_compiler(dispatcher)
+        return dispatcher._cache
+
+    def __getattr__(self, name):
+        return getattr(self._create(), name)
 
 
 def njit(function=None, **options):
     """numba's ``njit`` (keyword options only) with the cache handling of this module and
     NumPy's error model (see the module docstring)."""
     options.setdefault("error_model", "numpy")
-    if not CACHE:
-        options["cache"] = False
+    cache = bool(options.pop("cache", False)) and CACHE
 
     def decorate(py_function):
         dispatcher = numba.njit(**options)(py_function)
-        if options.get("cache") and os.environ.get("ANCF2D_NUMBA_FULL_LOAD") != "1":
-            _load_without_compiler(dispatcher)
+        if cache:
+            fast = os.environ.get("ANCF2D_NUMBA_FULL_LOAD") != "1"
+            dispatcher._cache = _LazyCache(dispatcher, fast)
         return dispatcher
 
     return decorate if function is None else decorate(function)

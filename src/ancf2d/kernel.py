@@ -261,6 +261,11 @@ class ElasticKernel:
         load_compiled(assemble, self.element_arrays(), np.zeros(self.n), np.zeros(self.n),
                       True, True)
 
+    def prepare_min_jacobian(self):
+        """Load the compiled pass of :meth:`min_jacobian` (see :meth:`prepare`)."""
+        load_compiled(min_jacobian_loop, self._d, self._elem, np.zeros(self.n),
+                      self.law.law_id == THIN_BEAM)
+
     def min_jacobian(self, displacement):
         """Smallest det F (plane) or stretch |r'| (beam) over the quadrature points at the
         coordinate displacement u, in one compiled pass."""

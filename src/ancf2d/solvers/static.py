@@ -287,8 +287,8 @@ class StaticProblem:
 
     def prepare(self):
         """Build the compiled loops' arrays and load their code (part of the set-up, so that
-        ``stats.wall_time_s`` is the solve alone): the Newton loop and the tangent
-        factorisation of the stability count."""
+        ``stats.wall_time_s`` is the solve alone): the Newton loop, the tangent
+        factorisation of the stability count, the load's norm and the inversion check."""
         from .continuation import factorize_tangent
 
         z = np.zeros(self.elimination.T.shape[1])
@@ -296,6 +296,8 @@ class StaticProblem:
         load_compiled(newton, *arrays, self.external_force, 1.0, z,
                       NewtonSettings(1.0, 1.0, 1.0, 1.0, 1, False))
         load_compiled(factorize_tangent, *arrays, z)
+        load_compiled(vector_norm, z)
+        self.model.kernel.prepare_min_jacobian()
 
     def _prepare(self):
         """Build the compiled loops' arrays once."""

@@ -1,0 +1,308 @@
+"""Loading numba's cached code in a fresh process without the work numba repeats each time.
+
+A process that only loads ancf2d's cached functions (every run after the first) spends most of
+its set-up in numba's loader. Two of its steps are repeated identically in every process and are
+not needed by a process that does not compile; here they are done once and reused:
+
+* **the runtime's helper module.** numba compiles its reference-counting helpers (NRT:
+  ``NRT_incref``, ``NRT_decref``, ``NRT_MemInfo_data_fast``, ...) with LLVM in every process
+  before any array-using code runs (``rtsys.initialize``, ~20 ms). Its object code is kept in
+  the cache folder (``ancf2d-nrt-<key>.bin``, keyed by numba, llvmlite, Python and the CPU) and
+  loaded like any cached function;
+* **the linking bitcode of each cached function.** numba's cache holds a function's object code
+  and the LLVM bitcode of its whole call tree, which it parses on every load (~10 ms for the
+  Newton loop) to list the symbols it defines and to have it at hand should new code link
+  against it. The symbols are read from the object code's ELF symbol table instead, and the
+  bitcode is parsed only when something is compiled against the function;
+* **numba's own modules behind the code's environments.** Each compiled function carries an
+  environment holding its module's globals; loading one of numba's array or arithmetic helpers
+  (``np.empty``, ``min``, array expressions) imports its module (``numba.np.arrayobj`` pulls in
+  numba's string and character-sequence code, ~25 ms). Compiled nopython code reads only an
+  environment's constants, never its globals (those serve object mode), so for a numba module
+  that is not imported yet the environment gets its constants now and the module's globals
+  once anything is compiled in the process.
+
+Both touch numba internals. They are switched on only for the numba versions listed in
+:data:`TESTED` (and where every internal they use is found), only while ancf2d's own functions
+are loaded, and never with ``ANCF2D_NUMBA_FULL_LOAD=1``; anything unexpected falls back to
+numba's own path for that function. ``tests/test_jit.py`` checks both against numba's results.
+"""
+
+import hashlib
+import os
+import struct
+import sys
+import tempfile
+import threading
+import weakref
+
+import numba
+
+#: numba (major, minor) versions whose internals this module was checked against.
+TESTED = {(0, 68)}
+
+_state = threading.local()  # .active: an ancf2d function is being loaded in this thread
+
+
+def _version():
+    try:
+        return tuple(int(part) for part in numba.__version__.split(".")[:2])
+    except ValueError:
+        return None
+
+
+def _internals():
+    """The numba objects used here, or None where one is missing."""
+    try:
+        from llvmlite import binding as ll
+        from numba.core import codegen, environment
+        from numba.core.runtime import _nrt_python, nrtdynmod, rtsys
+
+        library = codegen.JITCodeLibrary
+        for owner, name in ((library, "_unserialize"), (library, "_get_module_for_linking"),
+                            (library, "enable_object_caching"),
+                            (library, "_set_compiled_object"),
+                            (library, "_finalize_final_module"),
+                            (library, "serialize_using_object_code"),
+                            (nrtdynmod, "create_nrt_module"), (_nrt_python, "c_helpers"),
+                            (rtsys, "_init"), (ll, "add_symbol"), (ll, "parse_bitcode"),
+                            (environment, "_rebuild_env"), (environment, "lookup_environment"),
+                            (environment.Environment, "_memo")):
+            getattr(owner, name)
+    except (ImportError, AttributeError):
+        return None
+    return ll, codegen, nrtdynmod, _nrt_python, rtsys
+
+
+def enabled():
+    """Whether the fast loading applies to this numba."""
+    return (os.environ.get("ANCF2D_NUMBA_FULL_LOAD") != "1" and _version() in TESTED
+            and _internals() is not None)
+
+
+# -- symbols defined by object code ----------------------------------------------------------
+def elf_defined_symbols(data):
+    """Names of the symbols an ELF64 little-endian relocatable object defines (functions,
+    data; not files or sections), or None for any other object format."""
+    if len(data) < 64 or data[:4] != b"\x7fELF" or data[4] != 2 or data[5] != 1:
+        return None
+    (shoff,) = struct.unpack_from("<Q", data, 0x28)
+    shentsize, shnum = struct.unpack_from("<HH", data, 0x3A)
+    if shentsize != 64 or shoff + shnum * 64 > len(data):
+        return None
+    sections = [struct.unpack_from("<IIQQQQIIQQ", data, shoff + 64 * i) for i in range(shnum)]
+    names = set()
+    for _, kind, _, _, offset, size, link, _, _, entsize in sections:
+        if kind != 2 or entsize != 24:  # SHT_SYMTAB, Elf64_Sym
+            continue
+        strings = sections[link][4]
+        for name, info, _, index, _, _ in struct.iter_unpack("<IBBHQQ",
+                                                             data[offset:offset + size]):
+            if index == 0 or name == 0 or (info & 0xF) in (3, 4):  # undefined; section, file
+                continue
+            end = data.index(b"\0", strings + name)
+            names.add(data[strings + name:end].decode())
+    return names
+
+
+def _lazy_unserialize(original):
+    """JITCodeLibrary._unserialize for object code, without parsing the linking bitcode while
+    ancf2d's functions load (numba's own otherwise)."""
+
+    def unserialize(cls, codegen, state):
+        name, kind, data = state
+        if kind != "object" or not getattr(_state, "active", False):
+            return original(cls, codegen, state)
+        object_code, shared_bitcode = data
+        symbols = elf_defined_symbols(object_code)
+        if not symbols:
+            return original(cls, codegen, state)
+        self = codegen.create_library(name)
+        self.enable_object_caching()
+        self._set_compiled_object(object_code)
+        self._ancf2d_bitcode = shared_bitcode  # parsed by _get_module_for_linking if needed
+        self._finalize_final_module()
+        codegen._engine._defined_symbols |= symbols
+        return self
+
+    return classmethod(unserialize)
+
+
+def _parse_on_demand(original, ll):
+    """JITCodeLibrary._get_module_for_linking that first parses a lazily kept bitcode."""
+
+    def get_module_for_linking(self):
+        bitcode = getattr(self, "_ancf2d_bitcode", None)
+        if bitcode is not None and self._shared_module is None:
+            self._shared_module = ll.parse_bitcode(bitcode)
+            self._ancf2d_bitcode = None
+        return original(self)
+
+    return get_module_for_linking
+
+
+# -- environments of numba's own modules -----------------------------------------------------
+_pending = []  # (weak reference to an environment, module whose globals it still lacks)
+
+
+def _deferred_environments(original, environment):
+    """environment._rebuild_env that does not import a numba module only to hand its globals to
+    nopython code (which never reads them) while ancf2d's functions load."""
+
+    def rebuild_env(modname, consts, env_name):
+        if (not getattr(_state, "active", False) or modname in sys.modules
+                or not modname.startswith("numba.")):
+            return original(modname, consts, env_name)
+        env = environment.lookup_environment(env_name)
+        if env is not None:
+            return env
+        env = environment.Environment({"__name__": modname})
+        env.consts[:] = consts
+        env.env_name = env_name
+        environment.Environment._memo[env_name] = env
+        _pending.append((weakref.ref(env), modname))
+        return env
+
+    # pickled by reference, as numba's own (environments are pickled into the cache with it)
+    rebuild_env.__module__, rebuild_env.__qualname__ = original.__module__, original.__qualname__
+    rebuild_env.__name__ = original.__name__
+    return rebuild_env
+
+
+def complete_environments():
+    """Give the environments made by :func:`_deferred_environments` their module's globals
+    (before anything is compiled: what numba would have given them)."""
+    import importlib
+
+    while _pending:
+        reference, modname = _pending.pop()
+        env = reference()
+        if env is not None:
+            env.globals.update(importlib.import_module(modname).__dict__)
+
+
+class _BeforeCompiling:
+    """numba:compile listener: completes the environments first."""
+
+    def on_start(self, event):
+        complete_environments()
+
+    def on_end(self, event):
+        pass
+
+
+# -- the runtime's helper module -------------------------------------------------------------
+def _nrt_path(cache_dir, codegen_instance):
+    import llvmlite
+
+    key = repr((numba.__version__, llvmlite.__version__, sys.version, sys.platform,
+                codegen_instance.magic_tuple(), numba.config.OPT)).encode()
+    return os.path.join(cache_dir, f"ancf2d-nrt-{hashlib.sha256(key).hexdigest()[:20]}.bin")
+
+
+def _read_nrt(path):
+    """(object code, bitcode) from a file written by :func:`_write_nrt`, or None."""
+    try:
+        with open(path, "rb") as f:
+            blob = f.read()
+    except OSError:
+        return None
+    if len(blob) < 16 or blob[:8] != b"ancf2d\x00\x01":
+        return None
+    (length,) = struct.unpack_from("<Q", blob, 8)
+    if 16 + length > len(blob):
+        return None
+    return blob[16:16 + length], blob[16 + length:]
+
+
+def _write_nrt(path, object_code, bitcode):
+    try:
+        fd, temporary = tempfile.mkstemp(dir=os.path.dirname(path), prefix=".ancf2d-nrt-")
+        with os.fdopen(fd, "wb") as f:
+            f.write(b"ancf2d\x00\x01" + struct.pack("<Q", len(object_code)) + object_code
+                    + bitcode)
+        os.replace(temporary, path)
+    except OSError:  # a read-only cache: compiled again next time, as numba does
+        try:
+            os.unlink(temporary)
+        except (OSError, UnboundLocalError):
+            pass
+
+
+#: where this process's runtime helpers came from: None (numba's rtsys.initialize), "stored"
+#: (the cache folder) or "compiled" (and stored)
+runtime_source = None
+
+
+def initialize_runtime(target_context, cache_dir):
+    """``rtsys.initialize(target_context)`` with the helper module from ``cache_dir`` (compiled
+    and stored there when missing). Must run under numba's compiler lock."""
+    ll, _, nrtdynmod, nrt_python, rtsys = _internals()
+    if rtsys._init:
+        return
+    codegen_instance = target_context.codegen()
+    path = _nrt_path(cache_dir, codegen_instance)
+    stored = _read_nrt(path)
+    # what rtsys.initialize does before compiling the helpers
+    if numba.config.NRT_STATS:
+        nrt_python.memsys_enable_stats()
+    for name, address in nrt_python.c_helpers.items():
+        ll.add_symbol(name if name.startswith("_") else "NRT_" + name, address)
+    global runtime_source
+    if stored is not None:
+        library = codegen_instance.unserialize_library(("nrt", "object", stored))
+        runtime_source = "stored"
+    else:
+        module, library = nrtdynmod.create_nrt_module(target_context)
+        library.enable_object_caching()
+        library.add_ir_module(module)
+        library.finalize()
+        _, _, (object_code, bitcode) = library.serialize_using_object_code()
+        _write_nrt(path, object_code, bitcode)
+        runtime_source = "compiled"
+    rtsys._library, rtsys._init = library, True
+
+
+_installed = False
+
+
+def installed():
+    """Whether :func:`install` patched numba in this process."""
+    return _installed
+
+
+def install():
+    """Patch numba's library loading (idempotent); False where it does not apply."""
+    global _installed
+    if _installed:
+        return True
+    if not enabled():
+        return False
+    import inspect
+
+    ll, codegen, *_ = _internals()
+    library = codegen.JITCodeLibrary
+    unserialize = inspect.getattr_static(library, "_unserialize")
+    if not isinstance(unserialize, classmethod):
+        return False
+    from numba.core import environment, event
+
+    library._unserialize = _lazy_unserialize(unserialize.__func__)
+    library._get_module_for_linking = _parse_on_demand(library._get_module_for_linking, ll)
+    environment._rebuild_env = _deferred_environments(environment._rebuild_env, environment)
+    listener = type("Listener", (_BeforeCompiling, event.Listener), {})()
+    event.register("numba:compile", listener)
+    _installed = True
+    return True
+
+
+class loading:
+    """Context manager: ancf2d's code is being loaded in this thread (the lazy bitcode applies
+    to it, and to nothing else in the process)."""
+
+    def __enter__(self):
+        self.previous = getattr(_state, "active", False)
+        _state.active = True
+
+    def __exit__(self, *exc):
+        _state.active = self.previous
