@@ -54,7 +54,8 @@ print(json.dumps({"import_s": imported - start, "setup_s": setup, "solve_s": sol
                   "total_s": done - imported}))
 """
 
-CLI = "import sys; from ancf2d.cli import main; sys.exit(main())"
+# what the console script runs (``ancf2d.cli.console``; ``main`` in versions before it)
+CLI = "import sys; import ancf2d.cli as c; sys.exit(getattr(c, 'console', c.main)())"
 
 EXUDYN_CHILD = """
 import json, sys, time, warnings

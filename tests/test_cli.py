@@ -174,6 +174,26 @@ def test_console_script_runs(tmp_path):
     _check_small_results(json.loads(proc.stdout))
 
 
+def test_console_entry_collects_less_and_freezes_what_is_left(monkeypatch):
+    """The console script and ``python -m ancf2d`` run :func:`ancf2d.cli.console`: main with
+    rarer collections, then the objects left frozen so that the shutdown does not walk them."""
+    import gc
+
+    from ancf2d import cli
+    from ancf2d.scene import tomllib
+
+    scripts = tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]["scripts"]
+    assert scripts["ancf2d"] == "ancf2d.cli:console"
+    assert "console()" in (ROOT / "src" / "ancf2d" / "__main__.py").read_text()
+    calls = []
+    monkeypatch.setattr(gc, "set_threshold", lambda *t: calls.append(("threshold", t)))
+    monkeypatch.setattr(gc, "freeze", lambda: calls.append(("freeze",)))
+    monkeypatch.setattr(cli, "main", lambda argv=None: calls.append(("main", argv)) or 3)
+    assert cli.console(["elements"]) == 3
+    assert calls == [("threshold", cli.GC_THRESHOLDS), ("main", ["elements"]), ("freeze",)]
+    assert cli.GC_THRESHOLDS[0] > gc.get_threshold()[0]
+
+
 # ------------------------------------------------------------------------------------------
 # 2. overrides and every element code
 # ------------------------------------------------------------------------------------------

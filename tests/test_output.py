@@ -293,13 +293,16 @@ def test_filmstrip_indices():
 
 
 def test_no_output_flags_import_no_renderer():
+    """``ancf2d run`` of a built-in mesh without picture flags imports nothing it does not use:
+    no renderer, mesh reader, plotting, advice or sweep modules."""
+    unused = ("pyvista", "imageio", "meshio", "matplotlib", "gmsh", "ancf2d.advise",
+              "ancf2d.sweeps", "dask")
     code = ("import sys; from ancf2d.cli import main; "
             f"status = main(['run', {str(SMALL)!r}, '--json']); "
-            "print(status, 'pyvista' in sys.modules, 'imageio' in sys.modules, "
-            "'meshio' in sys.modules, file=sys.stderr)")
+            f"print(status, *[m in sys.modules for m in {unused!r}], file=sys.stderr)")
     result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                             timeout=120)
-    assert result.stderr.split() == ["0", "False", "False", "False"], result.stderr
+    assert result.stderr.split() == ["0"] + ["False"] * len(unused), result.stderr
 
 
 # ------------------------------------------------------------------------------------------

@@ -32,6 +32,9 @@ class _Parser(argparse.ArgumentParser):
         self.exit(EXIT_INPUT, one_line(f"error: {message} (see '{self.prog} --help')") + "\n")
 
 
+#: The subcommands.
+_COMMANDS = ("run", "advise", "warmup", "sweep", "elements")
+
 #: Colour fields of --png/--gif (kept here so that --help needs no pyvista).
 _COLOR_FIELDS = ("von_mises", "displacement", "Sxx", "Syy", "Sxy", "Exx", "Eyy", "Exy")
 
@@ -64,7 +67,10 @@ def _fps(text):
     return _positive(text, 50.0, "frames per second in (0, 50] (GIF players show no more)")
 
 
-def _parser():
+def _parser(command=None):
+    """The command line's parser; with ``command`` (the subcommand given), the other
+    subcommands get their names and help but not their arguments, so that ``ancf2d run``
+    does not import the advice and sweep modules."""
     from . import __version__
 
     parser = _Parser(prog="ancf2d", description="Planar ANCF finite elements: solve scenes.")
@@ -109,23 +115,27 @@ def _parser():
                           "real time, at most 50 frames/s (samples skipped where needed)")
     out.add_argument("--size", "--png-size", dest="size", metavar="WxH", default=None,
                      help="pixels of --png (default 1200x600) and --gif (default 800x400)")
-    from .advise import add_arguments as add_advise_arguments
-
-    add_advise_arguments(commands.add_parser(
+    advise = commands.add_parser(
         "advise", help="find the cheapest model that meets an accuracy target",
         description="Refine every element family that fits the scene, estimate each level's "
-                    "error from the sequence, and report the cheapest trusted model."))
+                    "error from the sequence, and report the cheapest trusted model.")
+    if command in (None, "advise"):
+        from .advise import add_arguments as add_advise_arguments
+
+        add_advise_arguments(advise)
     commands.add_parser(
         "warmup", help="compile the solver ahead of the first run",
         description="Compile (or load from numba's cache) every compiled solver loop by "
                     "solving tiny scenes: the first run after installing then starts at once.")
-    from .sweeps import add_arguments as add_sweep_arguments
-
-    add_sweep_arguments(commands.add_parser(
+    sweep = commands.add_parser(
         "sweep", help="solve many variants of a scene on dask (a local or existing cluster)",
         description="Run every combination of the varied scene keys as a case on "
                     "dask.distributed; --out keeps each case's results and the table, and a "
-                    "rerun runs only the missing cases."))
+                    "rerun runs only the missing cases.")
+    if command in (None, "sweep"):
+        from .sweeps import add_arguments as add_sweep_arguments
+
+        add_sweep_arguments(sweep)
     commands.add_parser("elements", help="list the element families",
                         description="List the element families by dncm code: cells and "
                                     "nodal coordinates.")
@@ -383,11 +393,14 @@ def _warmup():
 
 
 def main(argv=None):
-    """Entry point of the console script; returns the exit status.
+    """Run the command line on ``argv`` (default: ``sys.argv[1:]``); returns the exit status.
+    The console script calls it through :func:`console`.
 
     Signals, pipes, warnings and messages follow one policy (:mod:`ancf2d.io.shell`).
     """
-    parser = _parser()
+    argv = sys.argv[1:] if argv is None else [str(a) for a in argv]
+    given = next((a for a in argv if not a.startswith("-")), None)  # options come after it
+    parser = _parser(given if given in _COMMANDS else None)
     args, extra = parser.parse_known_args(argv)
     if extra:  # argparse reports them from the top parser; point to the subcommand's help
         parser.commands.get(args.command, parser).error(
@@ -450,5 +463,29 @@ def main(argv=None):
     return status
 
 
+#: Thresholds of CPython's cyclic garbage collector for the command's process (default 700,
+#: 10, 10): its start allocates ~1e5 long-lived objects (numpy, scipy, scikit-fem, numba),
+#: which the default young generation of 700 had collected over and over (~70 ms).
+GC_THRESHOLDS = (50_000, 20, 20)
+
+
+def console(argv=None):
+    """The ``ancf2d`` command in a process of its own (the console script, ``python -m
+    ancf2d``): :func:`main` with fewer garbage collections, and a quick end.
+
+    A full collection walks every object the collector tracks, and the interpreter's shutdown
+    runs several (~0.2 s for what numpy, scipy, scikit-fem and numba leave). After
+    :func:`main` has written and flushed everything, what is left is frozen (``gc.freeze``)
+    so that the shutdown does not walk it; the process frees it all the same. Returns the
+    exit status.
+    """
+    import gc
+
+    gc.set_threshold(*GC_THRESHOLDS)
+    status = main(argv)
+    gc.freeze()
+    return status
+
+
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(console())
