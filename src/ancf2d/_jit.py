@@ -152,11 +152,6 @@ def _load_without_compiler(dispatcher):
         return loaded
 
     cache.load_overload = load_overload
-    if hasattr(dispatcher, "_compilation_chain_init_hook"):
-        # numba runs it (its extensions' entry points, ~4 ms) at a call from Python that
-        # finds no loaded code, before even typing the arguments; ancf2d's take no extension
-        # types, so it waits for a compilation (above)
-        dispatcher._compilation_chain_init_hook = _nothing
 
 
 def _nothing():
@@ -199,6 +194,11 @@ def njit(function=None, **options):
         if cache:
             fast = os.environ.get("ANCF2D_NUMBA_FULL_LOAD") != "1"
             dispatcher._cache = _LazyCache(dispatcher, fast)
+            if fast and hasattr(dispatcher, "_compilation_chain_init_hook"):
+                # numba runs it (its extensions' entry points, ~4 ms) at a call from Python
+                # that finds no loaded code, before even typing the arguments; ancf2d's take no
+                # extension types, so it waits for a compilation (load_overload)
+                dispatcher._compilation_chain_init_hook = _nothing
         return dispatcher
 
     return decorate if function is None else decorate(function)

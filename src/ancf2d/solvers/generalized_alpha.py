@@ -69,8 +69,9 @@ def keep_state(damping, mass, z, v, z_before, v_before):
     rate = 0.0
     if damping != 0.0:
         rate = damping * kinetic_rate(mass.indptr, mass.indices, mass.data, v)
-    z_before[:] = z
-    v_before[:] = v
+    for i in range(z.shape[0]):  # a loop: an array slice assignment would compile
+        z_before[i] = z[i]  # numba's shape-error message (string formatting, ~2 s)
+        v_before[i] = v[i]
     return rate
 
 
