@@ -2,7 +2,7 @@
 the first-run notice.
 
 Every compiled function of the package is decorated with :func:`njit` from here, which is
-numba's ``njit`` with three differences:
+numba's ``njit`` with these differences:
 
 * **A cache that always works.** numba caches next to the source (``__pycache__``) or, when
   that is read-only, in the user's cache folder under HOME. Where neither is writable (a
