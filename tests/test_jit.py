@@ -278,7 +278,12 @@ def test_stored_runtime_file_round_trip_and_damage(tmp_path):
     path = str(tmp_path / "nrt.bin")
     _fastload._write_nrt(path, b"object", b"bitcode")
     assert _fastload._read_nrt(path) == (b"object", b"bitcode")
-    Path(path).write_bytes(Path(path).read_bytes()[:20])  # truncated
+    blob = Path(path).read_bytes()
+    Path(path).write_bytes(blob[:-3])  # truncated
+    assert _fastload._read_nrt(path) is None
+    Path(path).write_bytes(blob[:-1] + b"X")  # damaged
+    assert _fastload._read_nrt(path) is None
+    Path(path).write_bytes(blob[:20])
     assert _fastload._read_nrt(path) is None
     Path(path).write_bytes(b"something else entirely")
     assert _fastload._read_nrt(path) is None

@@ -200,33 +200,41 @@ def _nrt_path(cache_dir, codegen_instance):
     return os.path.join(cache_dir, f"ancf2d-nrt-{hashlib.sha256(key).hexdigest()[:20]}.bin")
 
 
+_MAGIC = b"ancf2d\x00\x02"
+
+
 def _read_nrt(path):
-    """(object code, bitcode) from a file written by :func:`_write_nrt`, or None."""
+    """(object code, bitcode) from a file written by :func:`_write_nrt`, or None (missing,
+    truncated or damaged: its checksum does not match)."""
     try:
         with open(path, "rb") as f:
             blob = f.read()
     except OSError:
         return None
-    if len(blob) < 16 or blob[:8] != b"ancf2d\x00\x01":
+    if len(blob) < 48 or blob[:8] != _MAGIC:
         return None
-    (length,) = struct.unpack_from("<Q", blob, 8)
-    if 16 + length > len(blob):
+    digest, (length,) = blob[8:40], struct.unpack_from("<Q", blob, 40)
+    payload = blob[48:]
+    if length > len(payload) or hashlib.sha256(payload).digest() != digest:
         return None
-    return blob[16:16 + length], blob[16 + length:]
+    return payload[:length], payload[length:]
 
 
 def _write_nrt(path, object_code, bitcode):
+    payload = object_code + bitcode
+    blob = _MAGIC + hashlib.sha256(payload).digest() + struct.pack("<Q", len(object_code))
+    temporary = None
     try:
         fd, temporary = tempfile.mkstemp(dir=os.path.dirname(path), prefix=".ancf2d-nrt-")
         with os.fdopen(fd, "wb") as f:
-            f.write(b"ancf2d\x00\x01" + struct.pack("<Q", len(object_code)) + object_code
-                    + bitcode)
+            f.write(blob + payload)
         os.replace(temporary, path)
     except OSError:  # a read-only cache: compiled again next time, as numba does
-        try:
-            os.unlink(temporary)
-        except (OSError, UnboundLocalError):
-            pass
+        if temporary is not None:
+            try:
+                os.unlink(temporary)
+            except OSError:
+                pass
 
 
 #: where this process's runtime helpers came from: None (numba's rtsys.initialize), "stored"
