@@ -306,3 +306,18 @@ def test_cantilever_tip_deflection():
     assert np.all(np.diff(deflections) > 0), deflections
     # the tip moves back (shortening of the projection) a little, as a bent beam does
     assert -1e-4 < tips[-1][0] < 0.0
+
+
+@pytest.mark.parametrize("components", [(0, 1), (1, 0), (0,), (1,)])
+def test_component_rows_are_the_scalar_rows_on_each_component(components):
+    """Row i of component c (in the given order) holds scalar row i at coordinates 2 a + c:
+    the Kronecker product with the unit row e_c, stacked over the components."""
+    from ancf2d.constraints import _component_rows
+
+    scalar = sp.random(5, 7, density=0.4, format="csr", random_state=3)
+    rows = _component_rows(scalar, components)
+    expected = sp.vstack([sp.kron(scalar, sp.csr_matrix(np.eye(2)[[c]])) for c in components],
+                         format="csr")
+    assert rows.shape == (5 * len(components), 14)
+    assert np.array_equal(rows.toarray(), expected.toarray())
+    assert rows.has_sorted_indices

@@ -57,13 +57,16 @@ class Constraints:
 
 
 def _component_rows(scalar_rows, components):
-    """Rows acting on the chosen components (0 = x, 1 = y) of scalar functionals."""
+    """Rows acting on the chosen components (0 = x, 1 = y) of scalar functionals: for each
+    component c in turn, every scalar row with its column a moved to coordinate 2 a + c."""
     scalar_rows = sp.csr_matrix(scalar_rows)
-    blocks = []
-    for c in components:
-        pick = sp.csr_matrix(([1.0], ([0], [c])), shape=(1, 2))
-        blocks.append(sp.kron(scalar_rows, pick, format="csr"))
-    return sp.vstack(blocks, format="csr")
+    k, n_scalar = scalar_rows.shape
+    nnz = int(scalar_rows.indptr[-1])
+    indptr = np.concatenate([np.zeros(1, np.int64)] + [scalar_rows.indptr[1:] + b * nnz
+                                                       for b in range(len(components))])
+    indices = np.concatenate([2 * scalar_rows.indices[:nnz] + c for c in components])
+    data = np.tile(scalar_rows.data[:nnz], len(components))
+    return sp.csr_matrix((data, indices, indptr), shape=(k * len(components), 2 * n_scalar))
 
 
 def _unit_rows(dofs, n_scalar):
