@@ -14,8 +14,11 @@ flexible pendulum, n = 16, 1 s, dt = 1e-3), each solved once in a fresh Python p
 
 The variants run interleaved (one of each per round, ``--rounds`` rounds) so that load from
 other processes hits all alike; the table gives medians and the median of the per-round
-ratios. Bytecode is written (``PYTHONDONTWRITEBYTECODE`` is dropped for the children) and one
-untimed round runs first, so that no child compiles Python source or numba code.
+ratios, of wall time and of CPU time (the children's own ``time.process_time`` over set-up
+plus solve; user plus system time of whole processes): on a machine shared with other jobs
+the CPU time is the steadier of the two. Bytecode is written (``PYTHONDONTWRITEBYTECODE`` is
+dropped for the children) and one untimed round runs first, so that no child compiles Python
+source or numba code.
 
     python benchmarks/startup.py [--rounds 7] [--out DIR] [--compare-src OLD/src]
 """
@@ -41,7 +44,7 @@ except ImportError:  # a version before problem_from_scene (--compare-src)
     problem_from_scene = None
     from ancf2d.run import run_scene
     from ancf2d.scene import load_scene
-imported = time.perf_counter()
+imported, cpu = time.perf_counter(), time.process_time()
 if problem_from_scene is not None:
     problem = problem_from_scene(load_scene(sys.argv[1]))
     stats = problem.solve().stats
@@ -51,7 +54,7 @@ else:  # no setup_s: the first run_scene call less its wall_time_s
     setup = time.perf_counter() - imported - solve
 done = time.perf_counter()
 print(json.dumps({"import_s": imported - start, "setup_s": setup, "solve_s": solve,
-                  "total_s": done - imported}))
+                  "total_s": done - imported, "cpu_s": time.process_time() - cpu}))
 """
 
 # what the console script runs (``ancf2d.cli.console``; ``main`` in versions before it)
@@ -64,7 +67,7 @@ warnings.simplefilter("ignore")
 import compare_exudyn as c  # imports ancf2d too: outside the timed part
 import exudyn as exu
 kind = sys.argv[1]
-start = time.perf_counter()
+start, cpu = time.perf_counter(), time.process_time()
 if kind == "static":
     sc, mbs, nodes, settings = c.build_exudyn(exu, 16, 10, 0)
     built = time.perf_counter()
@@ -74,7 +77,8 @@ else:
     built = time.perf_counter()
     exu.SolveDynamic(mbs, settings, solverType=exu.DynamicSolverType.GeneralizedAlpha)
 done = time.perf_counter()
-print(json.dumps({"setup_s": built - start, "solve_s": done - built, "total_s": done - start}))
+print(json.dumps({"setup_s": built - start, "solve_s": done - built, "total_s": done - start,
+                  "cpu_s": time.process_time() - cpu}))
 """
 
 # The cantilever of compare_exudyn.build_exudyn (n = 16, 10 load steps, EigenSparse), standalone
@@ -122,13 +126,24 @@ def child_env():
 
 
 def timed(command, env):
-    """(wall seconds of the process, its stdout)."""
-    start = time.perf_counter()
-    run = subprocess.run(command, env=env, capture_output=True, text=True, check=False)
-    seconds = time.perf_counter() - start
-    if run.returncode != 0:
-        raise RuntimeError(f"{command[:3]} failed: {run.stderr[-2000:]}")
-    return seconds, run.stdout
+    """(wall seconds of the process, its CPU seconds (user + system), its stdout)."""
+    with tempfile.TemporaryFile() as out, tempfile.TemporaryFile() as err:
+        start = time.perf_counter()
+        child = subprocess.Popen(command, env=env, stdout=out, stderr=err)
+        if hasattr(os, "wait4"):
+            _, status, usage = os.wait4(child.pid, 0)
+            child.returncode = os.waitstatus_to_exitcode(status)
+            cpu = usage.ru_utime + usage.ru_stime
+        else:  # no per-child usage here
+            child.wait()
+            cpu = float("nan")
+        seconds = time.perf_counter() - start
+        out.seek(0)
+        err.seek(0)
+        stdout, stderr = out.read().decode(), err.read().decode()
+    if child.returncode != 0:
+        raise RuntimeError(f"{command[:3]} failed: {stderr[-2000:]}")
+    return seconds, cpu, stdout
 
 
 def have_exudyn():
@@ -187,8 +202,8 @@ def main(argv=None):
             timed(command, environment(path))
         for _ in range(args.rounds):
             for name, (command, path) in commands.items():
-                seconds, stdout = timed(command, environment(path))
-                row = {"process_s": seconds}
+                seconds, cpu, stdout = timed(command, environment(path))
+                row = {"process_s": seconds, "process_cpu_s": cpu}
                 if "(process)" not in name:
                     row.update(json.loads(stdout))
                 elif "run --json" in name or name.startswith("Exudyn script"):
@@ -220,22 +235,27 @@ def summarise(samples, exudyn):
         for row in ours:
             row["setup_plus_solve_s"] = row["setup_s"] + row["solve_s"]
         entry = {key: _median(ours, key) for key in ("import_s", "setup_s", "solve_s",
-                                                      "setup_plus_solve_s")}
+                                                      "setup_plus_solve_s", "cpu_s")}
         if exudyn:
             theirs = samples[f"Exudyn {kind}"]
             entry["exudyn"] = {key: _median(theirs, key) for key in ("setup_s", "solve_s",
-                                                                      "total_s")}
+                                                                      "total_s", "cpu_s")}
             entry["ratio"] = _ratio(ours, theirs, "setup_plus_solve_s", "total_s")
+            entry["cpu_ratio"] = _ratio(ours, theirs, "cpu_s")
         report["cold"][prefix + kind] = entry
     for name, rows in samples.items():
         if "(process)" in name:
             report["process"][name] = _median(rows, "process_s")
+            report.setdefault("process_cpu", {})[name] = _median(rows, "process_cpu_s")
     run = samples["ancf2d run --json (process)"]
     floor = samples["floor: numpy+numba+scipy.sparse+skfem (process)"]
     report["process_over_floor"] = _ratio(run, floor, "process_s")
+    report["process_cpu_over_floor"] = _ratio(run, floor, "process_cpu_s")
     if "other ancf2d run --json (process)" in samples:
         report["other_process_over_floor"] = _ratio(
             samples["other ancf2d run --json (process)"], floor, "process_s")
+        report["other_process_cpu_over_floor"] = _ratio(
+            samples["other ancf2d run --json (process)"], floor, "process_cpu_s")
     if exudyn:
         report["process_ratio"] = _ratio(run, samples["Exudyn script (process)"], "process_s")
         ours = run[0]["tip"]["tip"]["displacement"]
@@ -246,21 +266,26 @@ def summarise(samples, exudyn):
 
 def markdown(report):
     lines = ["| fresh process | ancf2d setup_s | ancf2d wall_time_s | ancf2d sum | "
-             "Exudyn build | Exudyn first solve | Exudyn sum | ratio |", "|---" * 8 + "|"]
+             "Exudyn build | Exudyn first solve | Exudyn sum | ratio | CPU: ancf2d, Exudyn, "
+             "ratio |", "|---" * 9 + "|"]
     for kind, e in report["cold"].items():
         x = e.get("exudyn", {})
         lines.append(f"| {kind} | {1e3 * e['setup_s']:.1f} ms | {1e3 * e['solve_s']:.1f} ms | "
                      f"{1e3 * e['setup_plus_solve_s']:.1f} ms | "
                      + (f"{1e3 * x['setup_s']:.1f} ms | {1e3 * x['solve_s']:.1f} ms | "
-                        f"{1e3 * x['total_s']:.1f} ms | {e['ratio']:.2f} |" if x else
-                        "– | – | – | – |"))
-    lines += ["", "| whole process | median, s |", "|---|---|"]
-    lines += [f"| {name.replace(' (process)', '')} | {s:.3f} |"
-              for name, s in report["process"].items()]
+                        f"{1e3 * x['total_s']:.1f} ms | {e['ratio']:.2f} | "
+                        f"{1e3 * e['cpu_s']:.1f} ms, {1e3 * x['cpu_s']:.1f} ms, "
+                        f"{e['cpu_ratio']:.2f} |" if x else
+                        f"– | – | – | – | {1e3 * e['cpu_s']:.1f} ms |"))
+    lines += ["", "| whole process | median, s | CPU, s |", "|---|---|---|"]
+    lines += [f"| {name.replace(' (process)', '')} | {s:.3f} | "
+              f"{report['process_cpu'][name]:.3f} |" for name, s in report["process"].items()]
     lines.append("")
     if "other_process_over_floor" in report:
-        lines.append(f"other `ancf2d run` / floor: {report['other_process_over_floor']:.2f}; ")
-    lines.append(f"`ancf2d run` / floor: {report['process_over_floor']:.2f}"
+        lines.append(f"other `ancf2d run` / floor: {report['other_process_over_floor']:.2f} "
+                     f"(CPU {report['other_process_cpu_over_floor']:.2f}); ")
+    lines.append(f"`ancf2d run` / floor: {report['process_over_floor']:.2f} "
+                 f"(CPU {report['process_cpu_over_floor']:.2f})"
                  + (f"; `ancf2d run` / Exudyn script: {report['process_ratio']:.2f} (tips "
                     f"agree to {report['tip_difference_m']:.1e} m)"
                     if "process_ratio" in report else ""))
