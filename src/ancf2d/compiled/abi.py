@@ -1,6 +1,6 @@
 """The named records passed into the compiled loops (numba typed NamedTuples).
 
-The compiled solver loops (:mod:`ancf2d.solvers.static`, ``continuation``,
+The compiled solver loops (the Newton core :mod:`ancf2d.solvers.newton`, ``continuation``,
 ``generalized_alpha``, ``central_difference``) take these instead of positional tuples and
 float arrays of settings, so that every argument has a name and a documented unit. The arrays
 are built once per problem in Python and passed as they are; numba types a NamedTuple by its
@@ -52,17 +52,6 @@ class LinearSystem(NamedTuple):
     storage: np.ndarray  #: the matrix's storage, holding its factors after factorisation
 
 
-class NewtonSettings(NamedTuple):
-    """Settings of the static Newton iterations (:func:`ancf2d.solvers.static.newton`)."""
-
-    load_norm: float  #: ‖Tᵀ Q_e‖ at load factor 1, N: the residual's scale
-    tolerance: float  #: on the relative residual
-    increment_tolerance: float  #: on the last increment, m
-    extent: float  #: size of the body, m
-    max_iterations: int
-    line_search: bool
-
-
 class ReducedMass(NamedTuple):
     """The reduced mass M_r = Tᵀ M T: CSR for products, and in the tangent's storage."""
 
@@ -70,6 +59,46 @@ class ReducedMass(NamedTuple):
     indices: np.ndarray
     data: np.ndarray
     storage: np.ndarray
+
+
+class NewtonSettings(NamedTuple):
+    """Settings of the Newton core (:func:`ancf2d.solvers.newton.newton`): the static Newton
+    iterations and the pseudo-time steps of dynamic relaxation."""
+
+    load_norm: float  #: ‖Tᵀ Q_e‖ at load factor 1, N: the residual's scale
+    tolerance: float  #: on the relative residual
+    increment_tolerance: float  #: on the last increment, m (inf: no test)
+    extent: float  #: length added to ‖z‖ in the coordinates' round-off test, m
+    max_iterations: int
+    line_search: bool
+    loose: float  #: relative residual accepted once Newton stagnates (< 0: none)
+    contraction: float  #: keep the factors while the residual falls below this fraction of
+    #: the previous one (< 0: a fresh tangent at every iteration)
+    max_stagnation: int  #: give up after this many stagnating iterations in a row (0: never)
+
+
+class Equation(NamedTuple):
+    """The equation R(z) = Tᵀ[Q(T z + g) - λ Q_e] + a M_r (z - z₀) + c = 0 of the Newton core,
+    with the tangent K_r + a M_r: statics for a = 0, a backward-Euler step of dynamic
+    relaxation for a = 1/h² + c_d/h and c = -M_r v₀/h."""
+
+    external: np.ndarray  #: Q_e (n), N
+    load_factor: float  #: λ
+    mass: ReducedMass  #: M_r (empty arrays where a = 0)
+    mass_factor: float  #: a, 1/s²
+    start: np.ndarray  #: z₀ (m; empty where a = 0)
+    constant: np.ndarray  #: c (m), N (empty where a = 0)
+
+
+class NewtonWork(NamedTuple):
+    """The Newton core's buffers and the state that it keeps between calls (a solve may be
+    run in chunks of iterations, :func:`ancf2d.solvers.newton.iterate`)."""
+
+    residual: np.ndarray  #: R at the current iterate (m), N
+    static: np.ndarray  #: its static part Tᵀ[Q - λ Q_e] (m), N, where a != 0
+    values: np.ndarray  #: float64: relative residual, its floor, the previous one, last step
+    counts: np.ndarray  #: int64: iterations, growth, stagnation, started, factorizations,
+    #: factors valid (the last kept across solves)
 
 
 class FactorizedMass(NamedTuple):

@@ -39,27 +39,12 @@ retried shorter. After every converged step the tangent is factorised at the con
 
 import numpy as np
 
-from .._jit import njit
-from ..compiled.sparse import csr_matvec, expand
 from ..errors import SolverError
-from ..kernel import assemble
-from ..linalg import factorize_storage, solve_storage
+from ..linalg import solve_storage
 from .convergence import is_at_roundoff
-from .static import _residual_and_floor
+from .newton import factorize_tangent, new_work, residual_and_floor, static_equation
 
 GROWTH, TARGET_ITERATIONS = 2.0, 5
-
-
-@njit(cache=True)
-def factorize_tangent(kernel, reduction, linear, z):
-    """Assemble and factorise the reduced tangent Tᵀ K(T z + g) T (into ``linear``'s storage
-    or SuperLU slot); returns False when it is singular."""
-    r = reduction
-    expand(r.t_indptr, r.t_indices, r.t_data, r.offset, z, r.displacement)
-    assemble(kernel, r.displacement, r.force, bool(True), bool(False))  # noqa: UP018
-    csr_matvec(linear.op_indptr, linear.op_indices, linear.op_data, kernel.tangent,
-               linear.storage)
-    return factorize_storage(linear.kind, linear.key, linear.storage, linear.band_rows)
 
 
 class _Tangent:
@@ -71,14 +56,16 @@ class _Tangent:
         self.linear = self.arrays[2]
         self.load = reduced_load
         self.scale = float(np.linalg.norm(reduced_load))
-        self.buffer = np.empty(reduced_load.shape[0])
+        self.work = new_work(reduced_load.shape[0])
 
     def residual(self, z, load_factor):
         """(r(z, λ) (a copy), ‖r‖ / ‖q‖, its round-off floor / ‖q‖)."""
-        norm, floor = _residual_and_floor(self.arrays[0], self.arrays[1],
-                                          self.problem.external_force, load_factor, z,
-                                          self.buffer)
-        return self.buffer.copy(), norm / self.scale, floor / self.scale
+        buffer = self.work.residual
+        norm, floor = residual_and_floor(self.arrays[0], self.arrays[1],
+                                         static_equation(self.problem.external_force,
+                                                         load_factor), z, buffer,
+                                         self.work.static)
+        return buffer.copy(), norm / self.scale, floor / self.scale
 
     def factorize(self, z):
         return factorize_tangent(*self.arrays, z)

@@ -5,15 +5,18 @@ the displacement of the coordinates from the undeformed ones, Q the elastic forc
 external load and T, g the exact elimination of the supports (written for u).
 Each load step starts from the last converged state; a step whose Newton iteration fails
 (non-finite or growing residual, a singular tangent, too many iterations) is cut back to half
-and retried, and the step grows back (doubling, up to the initial increment) after easy steps.
-A step is converged when the residual, relative to the full external load, is below
-``tolerance`` and the last increment is small compared with the size of the body. Where the
-tolerance asks for more than the arithmetic can give, the residual's round-off floor (1000 ε
-times the sum of the magnitudes of the force contributions) takes its place; and a step whose
-Newton increment is at the round-off of the coordinates (1e3 ε of their norm) is converged when
-its residual is below √tolerance: in slender bodies the strains are formed from rotations much
-larger than themselves, and the residual stalls above the floor while the state no longer
-changes.
+and retried, and the step grows back (doubling, up to the initial increment) after two easy
+steps (at most six iterations; :mod:`ancf2d.solvers.stepping`, the controller that relaxation
+shares). The iterations of a load step are one call of the compiled Newton core
+(:mod:`ancf2d.solvers.newton`), in chunks when a progress line is drawn, so that a long load
+step shows its iterations and residual there. A step is converged when the residual, relative
+to the full external load, is below ``tolerance`` and the last increment is small compared
+with the size of the body. Where the tolerance asks for more than the arithmetic can give,
+the residual's round-off floor (1000 ε times the sum of the magnitudes of the force
+contributions) takes its place; and a step whose Newton increment is at the round-off of the
+coordinates (1e3 ε of their norm) is converged when its residual is below √tolerance: in
+slender bodies the strains are formed from rotations much larger than themselves, and the
+residual stalls above the floor while the state no longer changes.
 
 ``line_search`` adds an energy line search to the Newton update (off by default: measured, it
 costs 2 to 4 times the iterations on the paper's benchmarks). ``control = "arc-length"``
@@ -30,124 +33,20 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .._jit import load_compiled, njit
+from .._jit import load_compiled
 from ..compiled.abi import NewtonSettings
-from ..compiled.sparse import csr_matvec, expand, reduce
 from ..errors import SolverError
-from ..kernel import assemble
-from ..linalg import Factorization, factorize_storage, solve_storage
-from .convergence import is_at_roundoff, vector_norm
+from ..linalg import Factorization
+from . import newton as core
+from .convergence import vector_norm
 from .inversion import check_inversion
 from .linear import tiny_load_answer
-from .status import CONVERGED, NON_FINITE, NOT_CONVERGED, SINGULAR
+from .status import CONVERGED
+from .stepping import StepController
 
-EPSILON = float(np.finfo(float).eps)
 CONTROLS = ("load", "arc-length", "auto")
 LINE_SEARCH = False  # the default of StaticProblem(line_search=...)
-
-
-@njit(cache=True)
-def _residual_and_floor(kernel, reduction, external, load_factor, z, residual):
-    """Tᵀ(Q(u) - λ Q_e) into ``residual`` at u = T z + g (``kernel``: ElementArrays with a
-    magnitude buffer, ``reduction``: Reduction); returns (‖residual‖, its round-off floor
-    1000 ε ‖Tᵀ(|Q| + λ|Q_e|)‖, the magnitudes summed by parts)."""
-    r = reduction
-    expand(r.t_indptr, r.t_indices, r.t_data, r.offset, z, r.displacement)
-    assemble(kernel, r.displacement, r.force, bool(False), bool(True))  # noqa: UP018
-    reduce(r.t_indptr, r.t_indices, r.t_data, r.force - load_factor * external, residual)
-    scale = np.empty(residual.shape[0])
-    reduce(r.t_indptr, r.t_indices, r.t_data, kernel.magnitude + load_factor * np.abs(external),
-           scale)
-    return vector_norm(residual), 1000.0 * EPSILON * vector_norm(scale)
-
-
-@njit(cache=True)
-def _dot(a, b):
-    s = 0.0
-    for i in range(a.shape[0]):
-        s += a[i] * b[i]
-    return s
-
-
-@njit(cache=True)
-def newton(kernel, reduction, linear, external, load_factor, z, settings):
-    """Newton iterations at a fixed load factor, in one compiled call; ``z`` is updated.
-
-    ``kernel``, ``reduction``, ``linear``, ``settings``: the records of
-    :mod:`ancf2d.compiled.abi` (ElementArrays with tangent and magnitude buffers, Reduction,
-    LinearSystem, NewtonSettings). Returns (status, iterations, relative residual, size of the
-    last correction in m).
-
-    The line search (Crisfield, Non-linear Finite Element Analysis of Solids and Structures,
-    vol. 1, 1991, Sec. 9.5) looks along the Newton correction d for the minimum of the total
-    potential Π(z - α d), whose slope is -dᵀ r(z - α d): where the tangent is definite
-    (dᵀ r(z) > 0) and the full step overshoots (dᵀ r(z - d) < -0.8 dᵀ r(z)), α is cut by
-    regula falsi on dᵀ r, within [0.1 α, 0.9 α], up to eight times. Near the solution the full
-    step is kept (dᵀ r(z - d) is of second order), so Newton's quadratic convergence stays.
-    """
-    scale, tolerance = settings.load_norm, settings.tolerance
-    increment_tolerance, extent = settings.increment_tolerance, settings.extent
-    max_iterations, line_search = settings.max_iterations, settings.line_search
-    residual = np.empty(z.shape[0])
-    norm, floor = _residual_and_floor(kernel, reduction, external, load_factor, z, residual)
-    norm /= scale
-    growth = 0
-    for iteration in range(1, max_iterations + 1):
-        # tangent at the current u (left in ``displacement`` by the residual)
-        assemble(kernel, reduction.displacement, reduction.force, bool(True),  # noqa: UP018
-                 bool(False))  # noqa: UP018
-        csr_matvec(linear.op_indptr, linear.op_indices, linear.op_data, kernel.tangent,
-                   linear.storage)
-        if not factorize_storage(linear.kind, linear.key, linear.storage, linear.band_rows):
-            return SINGULAR, iteration - 1, norm, np.inf
-        # solved for the residual scaled to unit norm, so that a tiny one (a load of 1e-320 N)
-        # does not lose its digits to subnormal arithmetic in the substitutions
-        size = vector_norm(residual)
-        correction = solve_storage(linear.kind, linear.key, linear.storage, linear.band_rows,
-                                   linear.order,
-                                   residual / size if size > 0.0 else residual) * size
-        step = vector_norm(correction)
-        slope = _dot(correction, residual)  # -dΠ/dα at α = 0: > 0 where K is definite
-        if not np.isfinite(step):
-            return NON_FINITE, iteration - 1, norm, np.inf
-        for i in range(z.shape[0]):
-            z[i] -= correction[i]
-        previous = norm
-        norm, floor = _residual_and_floor(kernel, reduction, external, load_factor, z,
-                                          residual)
-        norm /= scale
-        if line_search and slope > 0.0:
-            # energy line search: the total potential Π along z - α d has the slope
-            # -dᵀ r(z - α d); where the full step overshoots its minimum (dᵀ r turns
-            # negative beyond -η dᵀ r(z), η = 0.8) α is cut by regula falsi on dᵀ r
-            alpha = 1.0
-            after = _dot(correction, residual) if np.isfinite(norm) else -np.inf
-            for _ in range(8):
-                if after >= -0.8 * slope:
-                    break
-                trial = alpha * slope / (slope - after) if np.isfinite(after) else 0.5 * alpha
-                trial = min(max(trial, 0.1 * alpha), 0.9 * alpha)
-                for i in range(z.shape[0]):
-                    z[i] += (alpha - trial) * correction[i]
-                alpha = trial
-                norm, floor = _residual_and_floor(kernel, reduction, external, load_factor,
-                                                  z, residual)
-                norm /= scale
-                after = _dot(correction, residual) if np.isfinite(norm) else -np.inf
-            step *= alpha
-        if not np.isfinite(norm):
-            return NON_FINITE, iteration, norm, np.inf
-        growth = growth + 1 if norm > previous else 0
-        if growth >= 3 or norm > 1e6 * max(previous, 1.0):
-            return NOT_CONVERGED, iteration, norm, step
-        # converged: residual below the tolerance, or at its round-off floor, with a small
-        # last increment; or an increment at the round-off of the coordinates themselves
-        # (nothing left to improve in double precision) with a residual below √tolerance
-        if norm <= max(tolerance, floor / scale) and step <= increment_tolerance:
-            return CONVERGED, iteration, norm, step
-        if is_at_roundoff(step, norm, z, extent, tolerance):
-            return CONVERGED, iteration, norm, step
-    return NOT_CONVERGED, max_iterations, norm, np.inf
+EASY_ITERATIONS = 6  # a load step that took at most this many iterations is easy
 
 
 @dataclass
@@ -268,34 +167,41 @@ class StaticProblem:
                                               * self.external_force)
 
     def _newton(self, z, load_factor, reduced_load):
-        """Newton iterations at a fixed load factor (:func:`newton`, compiled). Returns (z,
-        iterations, relative residual, converged).
+        """Newton iterations at a fixed load factor (the compiled core,
+        :func:`~ancf2d.solvers.newton.newton`). Returns (z, iterations, relative residual,
+        converged).
 
         The residual is evaluated after every update (a force-only pass), so a converged
-        iterate costs no extra tangent.
+        iterate costs no extra tangent. With a live progress line, a long solve reports its
+        iterations (:meth:`_report_iteration`).
         """
         self._prepare()
         settings = NewtonSettings(vector_norm(reduced_load), self.tolerance,
                                   self.increment_tolerance, self._extent,
-                                  self.max_iterations, bool(self.line_search))
+                                  self.max_iterations, bool(self.line_search), -1.0, -1.0, 0)
         z = np.array(z, dtype=float)
-        status, iterations, norm, self._last_step = newton(*self._arrays, self.external_force,
-                                                           load_factor, z,
-                                          settings)
+        report = None
+        if self._live_progress():
+            def report(iteration, norm):
+                self._report_iteration(load_factor, iteration, norm)
+        work = self._work
+        equation = core.static_equation(self.external_force, load_factor)
+        status = core.iterate(self._arrays, equation, z, settings, work, report)
+        iterations = int(work.counts[core.ITERATIONS])
+        self._last_step = float(work.values[core.STEP])
         self.stats.newton_iterations += iterations
-        return z, iterations, norm, status == CONVERGED
+        return z, iterations, float(work.values[core.NORM]), status == CONVERGED
 
     def prepare(self):
         """Build the compiled loops' arrays and load their code (part of the set-up, so that
-        ``stats.wall_time_s`` is the solve alone): the Newton loop and the tangent
+        ``stats.wall_time_s`` is the solve alone): the Newton core and the tangent
         factorisation of the stability count."""
-        from .continuation import factorize_tangent
-
         z = np.zeros(self.elimination.T.shape[1])
         arrays = self._prepare()
-        load_compiled(newton, *arrays, self.external_force, 1.0, z,
-                      NewtonSettings(1.0, 1.0, 1.0, 1.0, 1, False))
-        load_compiled(factorize_tangent, *arrays, z)
+        load_compiled(core.newton, *arrays, core.static_equation(self.external_force, 1.0), z,
+                      NewtonSettings(1.0, 1.0, 1.0, 1.0, 1, False, -1.0, -1.0, 0),
+                      core.new_work(z.shape[0]), 1)
+        load_compiled(core.factorize_tangent, *arrays, z)
 
     def _prepare(self):
         """Build the compiled loops' arrays once."""
@@ -305,6 +211,7 @@ class StaticProblem:
             self._factors = Factorization(pattern, storage)  # its SuperLU slot, if any
             self._arrays = (kernel.element_arrays(tangent=True, magnitude=True),
                             kernel.reduction(self.elimination), self._factors.linear_system())
+            self._work = core.new_work(self.elimination.T.shape[1])
         return self._arrays
 
     def _inertia(self, z, iterations, load):
@@ -317,9 +224,7 @@ class StaticProblem:
         is zero to within 1e-8 of the matrix, a state singular to the precision of the count."""
         settled = self._last_step <= 1e-8 * (float(np.linalg.norm(z)) + self._extent)
         if iterations <= 1 or (load >= 1.0 - 1e-14 and not settled):
-            from .continuation import factorize_tangent
-
-            if not factorize_tangent(*self._prepare(), z):
+            if not core.factorize_tangent(*self._prepare(), z):
                 return self._pattern.size  # singular: reported as not stable
         return self._factors.negative_pivots()
 
@@ -375,11 +280,10 @@ class StaticProblem:
         if self.control == "arc-length":
             return self._arc_length(z, 0.0, reduced_load, 1.0 / self.load_steps, start)
         nominal = 1.0 / self.load_steps
-        step = nominal
+        steps = StepController(nominal, self.min_step * nominal, EASY_ITERATIONS)
         load = 0.0
-        easy = 0
         while load < 1.0 - 1e-14:
-            step = min(step, 1.0 - load)
+            step = steps.propose(1.0 - load)
             self._report(load, f"Newton at load factor {load + step:.4g}")
             trial, iterations, norm, ok = self._newton(z, load + step, reduced_load)
             if ok:
@@ -388,21 +292,18 @@ class StaticProblem:
                 self.stats.load_steps += 1
                 self.stats.history.append((load, iterations, float(norm)))
                 self._record(z, load, self._inertia(z, iterations, load))
-                easy = easy + 1 if iterations <= 6 else 0
-                if easy >= 2 and step < nominal:
-                    step, easy = min(2.0 * step, nominal), 0
+                steps.accept(iterations)
                 continue
             self.stats.cutbacks += 1
-            step *= 0.5
-            easy = 0
-            if step < self.min_step * nominal:
+            if not steps.reject():
+                failed = steps.failed
                 if self.control == "auto":
                     self.stats.control = "load+arc-length"
-                    return self._arc_length(z, load, reduced_load, 2 * step, start)
+                    return self._arc_length(z, load, reduced_load, failed, start)
                 self.stats.wall_time_s = time.perf_counter() - start
                 raise SolverError(
-                    f"Newton failed at load factor {load + 2 * step:.6g} even with a load "
-                    f"increment of {2 * step:.3g}; last converged load factor {load:.6g} "
+                    f"Newton failed at load factor {load + failed:.6g} even with a load "
+                    f"increment of {failed:.3g}; last converged load factor {load:.6g} "
                     f"after {self.stats.load_steps} load steps; {self.diagnosis(z)}",
                     load_factor=load, displacement=elim.expand(z))
         self._report(1.0, "")
@@ -426,10 +327,8 @@ class StaticProblem:
         u = self.elimination.expand(z)
         what = "beam stretch |r'|" if self.model.is_beam else "det F"
         text = f"there the smallest {what} is {smallest_jacobian(self.model, u):.3g}"
-        from .continuation import factorize_tangent
-
         arrays = self._prepare()
-        if factorize_tangent(*arrays, z):
+        if core.factorize_tangent(*arrays, z):
             negative = self._factors.negative_pivots()
             text += (f" and the tangent has {negative} negative eigenvalue"
                      f"{'' if negative == 1 else 's'}")
@@ -439,11 +338,21 @@ class StaticProblem:
                 "instability) stops load control; try analysis.control = \"arc-length\" or "
                 "\"auto\", or analysis.type = \"relaxation\"")
 
-    def _report(self, load, note):
+    def _live_progress(self):
+        """Whether a progress line is drawn (a callback whose ``enabled`` is not False)."""
+        return self.progress is not None and getattr(self.progress, "enabled", True)
+
+    def _report(self, load, note, force=True):
         if self.progress is not None:
             stats = self.stats
             self.progress(load, f"{stats.load_steps} steps, {stats.newton_iterations} Newton "
-                                f"iterations{'; ' + note if note else ''}", force=True)
+                                f"iterations{'; ' + note if note else ''}", force=force)
+
+    def _report_iteration(self, target, iteration, norm):
+        """Within a long Newton solve at load factor ``target``: its iteration and relative
+        residual on the progress line (drawn at the bar's pace, not forced)."""
+        self._report(self.load_factor, f"Newton at load factor {target:.4g}: iteration "
+                                       f"{iteration}, residual {norm:.2e}", force=False)
 
 
 def smallest_jacobian(model, u):

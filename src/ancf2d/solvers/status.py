@@ -14,9 +14,11 @@ class Status(IntEnum):
     NOT_CONVERGED = 1  #: Newton did not converge within its iterations, or diverged
     SINGULAR = 2  #: a tangent could not be factorised
     NON_FINITE = 3  #: the state or an update became non-finite
+    RUNNING = 4  #: stopped after the iterations asked for, to be resumed (the Newton core)
 
 
 CONVERGED = int(Status.CONVERGED)
 NOT_CONVERGED = int(Status.NOT_CONVERGED)
 SINGULAR = int(Status.SINGULAR)
 NON_FINITE = int(Status.NON_FINITE)
+RUNNING = int(Status.RUNNING)

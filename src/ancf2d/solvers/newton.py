@@ -1,0 +1,279 @@
+r"""The one Newton core: the static Newton iterations and the pseudo-time steps of dynamic
+relaxation, compiled.
+
+It solves R(z) = 0 for the equation of an :class:`~ancf2d.compiled.abi.Equation`,
+
+    R(z) = Tᵀ[Q(T z + g) - λ Q_e] + a M_r (z - z₀) + c,      tangent  K_r(z) + a M_r,
+
+with Q the elastic force of the kernel, T, g the elimination of the supports and M_r = Tᵀ M T:
+
+* a = 0: static equilibrium at the load factor λ (:mod:`ancf2d.solvers.static`, and the final
+  step of arc-length continuation);
+* a = 1/h² + c_d/h, c = -M_r v₀/h, λ = 1: the backward-Euler step z₀ → z of damped dynamic
+  relaxation M_r z̈ + c_d M_r ż + Tᵀ[Q - Q_e] = 0 (:mod:`ancf2d.solvers.relaxation`), the
+  affine residual of :func:`ancf2d.kernel.affine_residual_loop` with α = 1.
+
+Convergence (relative to ``settings.load_norm`` = ‖Tᵀ Q_e‖):
+
+* the residual below the tolerance, or below its round-off floor (1000 ε times the summed
+  magnitudes of its contributions) where that is higher, with the last correction below
+  ``increment_tolerance``;
+* or the last correction at the round-off of the coordinates, 1e3 ε (‖z‖ + ``extent``), with
+  the residual below √tolerance (:func:`~ancf2d.solvers.convergence.is_at_roundoff`): in
+  slender bodies the residual stalls above the first floor while the state no longer changes;
+* or, where ``loose`` >= 0, the residual below ``loose`` once Newton stagnates (a residual
+  that falls by less than half).
+
+Newton gives up when the residual grows three times in a row, jumps by 1e6, stagnates
+``max_stagnation`` times in a row (where > 0), turns non-finite, when the tangent is singular,
+or after ``max_iterations``. The tangent is assembled and factorised at every iteration
+(``contraction`` < 0: statics) or kept, across iterations and across solves, while each
+residual is below ``contraction`` times the previous one (relaxation: the factors of the
+step's matrix K_r + a M_r serve many steps).
+
+The state of a solve lives in a :class:`~ancf2d.compiled.abi.NewtonWork`, so that
+:func:`iterate` can run it in chunks of iterations and report between them (the progress
+line of a long load step) with the same iterates as in one call.
+"""
+
+import time
+
+import numpy as np
+
+from .._jit import njit
+from ..compiled.sparse import csr_matvec, expand, reduce
+from ..kernel import assemble
+from ..linalg import factorize_storage, solve_storage
+from .convergence import is_at_roundoff, vector_norm
+from .status import CONVERGED, NON_FINITE, NOT_CONVERGED, RUNNING, SINGULAR
+
+EPSILON = float(np.finfo(float).eps)
+
+# NewtonWork.values
+NORM, FLOOR, PREVIOUS, STEP = range(4)
+# NewtonWork.counts
+ITERATIONS, GROWTH, STAGNATION, STARTED, FACTORIZATIONS, FACTORED = range(6)
+
+#: A solve with a progress report runs in chunks of iterations that last about this long, s.
+REPORT_INTERVAL = 0.25
+
+
+@njit(cache=True)
+def residual_and_floor(kernel, reduction, equation, z, residual, static):
+    """R(z) of ``equation`` into ``residual`` (its static part Tᵀ[Q - λ Q_e] also into
+    ``static`` where a != 0); returns (‖R‖, its round-off floor 1000 ε ‖Tᵀ(|Q| + λ|Q_e|)
+    + |a M_r (z - z₀)| + |c|‖, the magnitudes summed by parts), N.
+
+    ``kernel``: ElementArrays with a magnitude buffer; leaves u = T z + g in
+    ``reduction.displacement``."""
+    r, e = reduction, equation
+    expand(r.t_indptr, r.t_indices, r.t_data, r.offset, z, r.displacement)
+    assemble(kernel, r.displacement, r.force, bool(False), bool(True))  # noqa: UP018
+    reduce(r.t_indptr, r.t_indices, r.t_data, r.force - e.load_factor * e.external, residual)
+    scale = np.empty(residual.shape[0])
+    reduce(r.t_indptr, r.t_indices, r.t_data,
+           kernel.magnitude + e.load_factor * np.abs(e.external), scale)
+    if e.mass_factor != 0.0:
+        mass, a = e.mass, e.mass_factor
+        for i in range(residual.shape[0]):
+            static[i] = residual[i]
+            signed = 0.0
+            size = 0.0
+            for p in range(mass.indptr[i], mass.indptr[i + 1]):
+                term = mass.data[p] * (z[mass.indices[p]] - e.start[mass.indices[p]])
+                signed += term
+                size += abs(term)
+            residual[i] += a * signed + e.constant[i]
+            scale[i] += abs(a) * size + abs(e.constant[i])
+    return vector_norm(residual), 1000.0 * EPSILON * vector_norm(scale)
+
+
+@njit(cache=True)
+def factorize_at(kernel, reduction, linear, mass_storage, mass_factor, z):
+    """Assemble the reduced tangent Tᵀ K(T z + g) T, add a M_r (``mass_storage``: M_r in the
+    tangent's storage; nothing where a = 0) and factorise it into ``linear``'s storage or
+    SuperLU slot; returns False when it is singular."""
+    r = reduction
+    expand(r.t_indptr, r.t_indices, r.t_data, r.offset, z, r.displacement)
+    assemble(kernel, r.displacement, r.force, bool(True), bool(False))  # noqa: UP018
+    storage = linear.storage
+    csr_matvec(linear.op_indptr, linear.op_indices, linear.op_data, kernel.tangent, storage)
+    if mass_factor != 0.0:
+        for i in range(storage.shape[0]):
+            storage[i] += mass_factor * mass_storage[i]
+    return factorize_storage(linear.kind, linear.key, storage, linear.band_rows)
+
+
+@njit(cache=True)
+def factorize_tangent(kernel, reduction, linear, z):
+    """Assemble and factorise the reduced tangent Tᵀ K(T z + g) T (statics: its inertia, the
+    arc-length predictor); returns False when it is singular."""
+    return factorize_at(kernel, reduction, linear, kernel.placeholder, 0.0, z)
+
+
+@njit(cache=True)
+def _dot(a, b):
+    s = 0.0
+    for i in range(a.shape[0]):
+        s += a[i] * b[i]
+    return s
+
+
+@njit(cache=True)
+def _converged(norm, floor, step, stagnation, z, settings):
+    """The convergence tests of the module docstring (``norm``, ``floor`` relative)."""
+    s = settings
+    if norm <= max(s.tolerance, floor) and step <= s.increment_tolerance:
+        return True
+    if stagnation > 0 and norm <= s.loose:
+        return True
+    return is_at_roundoff(step, norm, z, s.extent, s.tolerance)
+
+
+@njit(cache=True)
+def newton(kernel, reduction, linear, equation, z, settings, work, budget):
+    """Newton iterations on ``equation``, at most ``budget`` of them in this call; ``z`` and
+    ``work`` are updated.
+
+    ``kernel``, ``reduction``, ``linear``, ``equation``, ``settings``, ``work``: the records
+    of :mod:`ancf2d.compiled.abi` (ElementArrays with tangent and magnitude buffers,
+    Reduction, LinearSystem, Equation, NewtonSettings, NewtonWork). A solve begins with
+    ``work.counts[:FACTORED] = 0`` (:func:`begin`); its initial residual is tested too (with
+    no last correction). Returns a status of :mod:`ancf2d.solvers.status`: ``RUNNING`` when
+    the budget is spent first (call again to go on). ``work.values`` holds the relative
+    residual, its floor and the size of the last correction (m; inf after a failure),
+    ``work.counts`` the iterations and factorisations.
+
+    The line search (``settings.line_search``; Crisfield, Non-linear Finite Element Analysis
+    of Solids and Structures, vol. 1, 1991, Sec. 9.5) looks along the Newton correction d for
+    the minimum of the total potential Π(z - α d), whose slope is -dᵀ r(z - α d): where the
+    tangent is definite (dᵀ r(z) > 0) and the full step overshoots (dᵀ r(z - d) < -0.8 dᵀ
+    r(z)), α is cut by regula falsi on dᵀ r, within [0.1 α, 0.9 α], up to eight times. Near
+    the solution the full step is kept (dᵀ r(z - d) is of second order), so Newton's quadratic
+    convergence stays.
+    """
+    s = settings
+    scale = s.load_norm
+    values, counts, residual, static = work.values, work.counts, work.residual, work.static
+    mass_storage, mass_factor = equation.mass.storage, equation.mass_factor
+    if counts[STARTED] == 0:
+        counts[STARTED] = 1
+        norm, floor = residual_and_floor(kernel, reduction, equation, z, residual, static)
+        values[NORM], values[FLOOR] = norm / scale, floor / scale
+        values[PREVIOUS], values[STEP] = np.inf, np.inf
+        if not np.isfinite(values[NORM]):
+            return NON_FINITE
+        if _converged(values[NORM], values[FLOOR], np.inf, 0, z, s):
+            return CONVERGED
+    norm, previous = values[NORM], values[PREVIOUS]
+    for _ in range(budget):
+        iteration = counts[ITERATIONS] + 1
+        if iteration > s.max_iterations:
+            values[STEP] = np.inf
+            return NOT_CONVERGED
+        if counts[FACTORED] == 0 or s.contraction < 0.0 or norm > s.contraction * previous:
+            counts[FACTORED] = 0
+            counts[FACTORIZATIONS] += 1
+            if not factorize_at(kernel, reduction, linear, mass_storage, mass_factor, z):
+                values[STEP] = np.inf
+                return SINGULAR
+            counts[FACTORED] = 1
+        # solved for the residual scaled to unit norm, so that a tiny one (a load of 1e-320 N)
+        # does not lose its digits to subnormal arithmetic in the substitutions
+        size = vector_norm(residual)
+        correction = solve_storage(linear.kind, linear.key, linear.storage, linear.band_rows,
+                                   linear.order,
+                                   residual / size if size > 0.0 else residual) * size
+        step = vector_norm(correction)
+        slope = _dot(correction, residual)  # -dΠ/dα at α = 0: > 0 where K is definite
+        if not np.isfinite(step):
+            values[STEP] = np.inf
+            return NON_FINITE
+        for i in range(z.shape[0]):
+            z[i] -= correction[i]
+        counts[ITERATIONS] = iteration
+        previous = norm
+        norm, floor = residual_and_floor(kernel, reduction, equation, z, residual, static)
+        norm /= scale
+        if s.line_search and slope > 0.0:
+            # energy line search: the total potential Π along z - α d has the slope
+            # -dᵀ r(z - α d); where the full step overshoots its minimum (dᵀ r turns
+            # negative beyond -η dᵀ r(z), η = 0.8) α is cut by regula falsi on dᵀ r
+            alpha = 1.0
+            after = _dot(correction, residual) if np.isfinite(norm) else -np.inf
+            for _ in range(8):
+                if after >= -0.8 * slope:
+                    break
+                trial = alpha * slope / (slope - after) if np.isfinite(after) else 0.5 * alpha
+                trial = min(max(trial, 0.1 * alpha), 0.9 * alpha)
+                for i in range(z.shape[0]):
+                    z[i] += (alpha - trial) * correction[i]
+                alpha = trial
+                norm, floor = residual_and_floor(kernel, reduction, equation, z, residual,
+                                                 static)
+                norm /= scale
+                after = _dot(correction, residual) if np.isfinite(norm) else -np.inf
+            step *= alpha
+        floor /= scale
+        values[NORM], values[FLOOR], values[PREVIOUS], values[STEP] = norm, floor, previous, step
+        if not np.isfinite(norm):
+            values[STEP] = np.inf
+            return NON_FINITE
+        stagnation = counts[STAGNATION] + 1 if norm > 0.5 * previous else 0
+        counts[STAGNATION] = stagnation
+        if _converged(norm, floor, step, stagnation, z, s):
+            return CONVERGED
+        growth = counts[GROWTH] + 1 if norm > previous else 0
+        counts[GROWTH] = growth
+        if (growth >= 3 or norm > 1e6 * max(previous, 1.0)
+                or (s.max_stagnation > 0 and stagnation >= s.max_stagnation)):
+            return NOT_CONVERGED
+    return RUNNING
+
+
+def static_equation(external, load_factor):
+    """The :class:`~ancf2d.compiled.abi.Equation` of statics, Tᵀ[Q - λ Q_e] = 0 (a = 0)."""
+    from ..compiled.abi import Equation, ReducedMass
+
+    empty, index = np.zeros(0), np.zeros(0, np.int64)
+    return Equation(external, float(load_factor), ReducedMass(index, index, empty, empty), 0.0,
+                    empty, empty)
+
+
+def new_work(size):
+    """A :class:`~ancf2d.compiled.abi.NewtonWork` for ``size`` unknowns (factors not valid)."""
+    from ..compiled.abi import NewtonWork
+
+    return NewtonWork(np.zeros(size), np.zeros(size), np.zeros(4), np.zeros(6, np.int64))
+
+
+def begin(work):
+    """Start a new solve in ``work`` (the validity of the factors is kept)."""
+    work.counts[:FACTORED] = 0
+
+
+def iterate(arrays, equation, z, settings, work, report=None):
+    """Run the Newton core (:func:`newton`) from ``z`` (updated) to its end; returns its
+    status.
+
+    ``arrays``: (ElementArrays, Reduction, LinearSystem). Without ``report`` the solve is one
+    compiled call. With ``report`` it runs in chunks of iterations that last about
+    ``REPORT_INTERVAL`` (the first chunk one iteration, to measure them), and
+    ``report(iteration, relative residual)`` is called after each chunk that did not end the
+    solve: the same iterates, at the price of one more call per solve where iterations are
+    fast.
+    """
+    begin(work)
+    kernel, reduction, linear = arrays
+    if report is None:
+        return newton(kernel, reduction, linear, equation, z, settings, work,
+                      settings.max_iterations + 1)
+    budget = 1
+    while True:
+        start = time.perf_counter()
+        status = newton(kernel, reduction, linear, equation, z, settings, work, budget)
+        if status != RUNNING:
+            return status
+        report(int(work.counts[ITERATIONS]), float(work.values[NORM]))
+        elapsed = time.perf_counter() - start
+        budget = max(1, int(REPORT_INTERVAL * budget / max(elapsed, 1e-9)))
