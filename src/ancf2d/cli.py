@@ -197,6 +197,8 @@ def _run(args, session):
             activity.at = f"at t = {value:.6g} s of {total:.6g} s"
         return bar(value, *rest, **options)
 
+    progress.enabled = bar.enabled  # no line drawn: the solvers skip their iteration reports
+
     activity("setting up the model")
     from .problem import problem_from_scene  # heavy (numba): only once the input is valid
 

@@ -260,8 +260,8 @@ def iterate(arrays, equation, z, settings, work, report=None):
     compiled call. With ``report`` it runs in chunks of iterations that last about
     ``REPORT_INTERVAL`` (the first chunk one iteration, to measure them), and
     ``report(iteration, relative residual)`` is called after each chunk that did not end the
-    solve: the same iterates, at the price of one more call per solve where iterations are
-    fast.
+    solve once the solve has run for ``REPORT_INTERVAL``: the same iterates, at the price of
+    one more call per solve where iterations are fast (and then no report).
     """
     begin(work)
     kernel, reduction, linear = arrays
@@ -269,11 +269,13 @@ def iterate(arrays, equation, z, settings, work, report=None):
         return newton(kernel, reduction, linear, equation, z, settings, work,
                       settings.max_iterations + 1)
     budget = 1
+    begun = time.perf_counter()
     while True:
         start = time.perf_counter()
         status = newton(kernel, reduction, linear, equation, z, settings, work, budget)
         if status != RUNNING:
             return status
-        report(int(work.counts[ITERATIONS]), float(work.values[NORM]))
-        elapsed = time.perf_counter() - start
-        budget = max(1, int(REPORT_INTERVAL * budget / max(elapsed, 1e-9)))
+        now = time.perf_counter()
+        if now - begun >= REPORT_INTERVAL:
+            report(int(work.counts[ITERATIONS]), float(work.values[NORM]))
+        budget = max(1, int(REPORT_INTERVAL * budget / max(now - start, 1e-9)))

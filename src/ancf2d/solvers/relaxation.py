@@ -52,26 +52,46 @@ i.e. 1e3 - 1e5 steps per period. The equations are integrated instead by the imp
     v_{n+1} = (z_{n+1} - z_n)/h,  a_{n+1} = (v_{n+1} - v_n)/h,
     R(z_{n+1}) = M_r (a_{n+1} + c v_{n+1}) + r(z_{n+1}) = 0,
 
-solved by Newton with the consistent tangent K_r(z) + (1/h² + c/h) M_r. Why backward Euler
+solved by Newton with the consistent tangent K_r(z) + (1/h² + c/h) M_r: the compiled Newton
+core that statics uses (:mod:`ancf2d.solvers.newton`), on the equation
+R(z) = Tᵀ[Q - Q_e] + a M_r (z - z_n) + c with a = 1/h² + c/h and c = -M_r v_n/h (the
+kernel's affine residual), the tangent reduced into the storage of
+:class:`~ancf2d.linalg.ReducedPattern` (band LDLᵀ or SuperLU). Why backward Euler
 and not the average-acceleration Newmark rule: it is L-stable, so the modes that the step does
 not resolve (ω h ≫ 1) are annihilated within a step, whereas the trapezoidal rule keeps them
 ringing at amplification → 1, and the residual, which weighs the modes by ω², would stall; its
 first-order error only changes the transient, and at h = T/20 its numerical damping of the
 lowest mode (≈ 15 % of c) is small. It is also the simplest. The Newton iteration reuses the
-factorised tangent across iterations and steps while the residual falls by at least a factor 4
+factorised matrix across iterations and steps while the residual falls by at least a factor 4
 per iteration (then it only needs the elastic force, not the tangent), and refactorises at the
 current state otherwise; ``newton_iterations`` counts the linear solves, ``factorizations``
 the refactorisations. Each step is solved to a relative residual of max(tolerance/10, 1e-3 ×
-the current static residual), or ten times that once Newton stagnates (the round-off floor of
-the residual of a fine mesh can lie near tolerance/10): an inexact step only perturbs the
-transient, and a state at rest is a fixed point of the step whatever the inner tolerance. A
-step whose Newton iteration fails is halved and retried (``cutbacks``); the step grows back
-after easy steps.
+the current static residual), or ten times that once Newton stagnates, or to the step
+residual's round-off floor (1000 ε times its summed magnitudes, the mass terms included), or
+until the Newton correction is at the round-off of the coordinates (1e3 ε ‖z‖) with the
+residual below the square root of the step's tolerance (the static solver's tests): an
+inexact step only perturbs the transient, and a state at rest is a fixed point of the step
+whatever the inner tolerance. A step whose Newton iteration fails is halved and retried
+(``cutbacks``); the step grows back after two steps (:mod:`ancf2d.solvers.stepping`, the
+controller that statics shares).
 
 The run stops when ‖r(z)‖ ≤ tolerance ‖Tᵀ Q_e‖ (the static criterion) and the damping force is
 negligible too, ‖c M_r ż‖ ≤ tolerance ‖Tᵀ Q_e‖ (so that a state passing through equilibrium
-with speed does not count as converged). A run that does not get there within ``max_steps``
-steps raises :class:`~ancf2d.errors.SolverError` with the residual reached and the pseudo-time.
+with speed does not count as converged); or, where the tolerance asks for more than double
+precision gives, when the body is at rest to the round-off of its coordinates: a nominal step
+at the current speed, h ‖ż‖, changes z by at most 1e3 ε ‖z‖, with ‖r(z)‖ below √tolerance
+‖Tᵀ Q_e‖ (:func:`~ancf2d.solvers.convergence.is_at_roundoff`, the static Newton's test on its
+correction). The residual of a slender body has a floor far above the force round-off: the
+strains are small differences of large coordinates (positions and slopes), so an error of one
+ulp in the coordinates moves the residual by about ε ‖|K_r| |z|‖, measured 1e-8 of the load on
+a 2432 strip of 20 x 4 cells with L/h = 50 at every load scale (the kernel works on the
+displacement, so that floor is relative to it). Below the floor the run would never stop;
+at rest to round-off it agrees with Newton's answer to ~1e-12. The round-off test is relative
+to ‖z‖ (plus ‖g‖ of prescribed displacements), not to the body's size as in the static test:
+under a small load, 1e3 ε times the body's size would pass a body still moving by far more
+than the round-off of its displacement. A run that
+gets to neither within ``max_steps`` steps raises :class:`~ancf2d.errors.SolverError` with
+the residual reached and the pseudo-time.
 """
 
 import math
@@ -83,10 +103,15 @@ import scipy.linalg as la
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
+from .._jit import load_compiled
+from ..compiled.abi import Equation, NewtonSettings
 from ..errors import SolverError
-from .convergence import vector_norm
+from .convergence import is_at_roundoff, vector_norm
 from .inversion import check_inversion
 from .linear import tiny_load_answer
+from .newton import FACTORED, FACTORIZATIONS, ITERATIONS, factorize_at, iterate, new_work, newton
+from .status import CONVERGED
+from .stepping import StepController
 
 PERIOD_METHODS = ("eigen", "trial")
 
@@ -120,10 +145,6 @@ class RelaxationStats:
                 "relative_residual": self.relative_residual,
                 "factorizations": self.factorizations, "load_steps": 1,
                 "cutbacks": self.cutbacks, "min_jacobian": self.min_jacobian}
-
-
-class _StepFailed(Exception):
-    """Internal: Newton on one pseudo-time step failed."""
 
 
 class RelaxationProblem:
@@ -187,12 +208,19 @@ class RelaxationProblem:
         self._Tt = elimination.T.T.tocsr()
         self._reduced_load = self._Tt @ self.external_force
         self._mass_r = None
-        self._lu = None
-        self._lu_shift = None
+        self._compiled = None
+        self._factored_shift = None
+        self._offset_norm = float(vector_norm(np.ascontiguousarray(elimination.g, dtype=float)))
 
     def prepare(self):
-        """Load the compiled element loop (set-up time, not solve time)."""
+        """Build the compiled step's arrays and load its code: the element loop, the Newton
+        core and the factorisation (set-up time, not solve time)."""
         self.model.kernel.prepare()
+        arrays, mass, work = self._prepare()
+        z = np.zeros(work.residual.shape[0])
+        load_compiled(newton, *arrays, Equation(self.external_force, 1.0, mass, 1.0, z, z), z,
+                      self._settings(1.0, 1.0), work, 1)
+        load_compiled(factorize_at, *arrays, mass.storage, 1.0, z)
 
     def _report(self, first, relative, moving):
         """The progress bar: decades of max(residual, damping force) from the first step's
@@ -310,51 +338,67 @@ class RelaxationProblem:
         return self.eigen_period()
 
     # -- one step ----------------------------------------------------------------------------
-    def _factor(self, z, shift):
-        tangent = self.elimination.reduce_matrix(
-            self.model.kernel.tangent(self.elimination.expand(z)))
-        try:
-            self._lu = spla.splu(sp.csc_matrix(tangent + shift * self._reduced_mass()))
-        except RuntimeError:  # singular
-            self._lu = None
-            raise _StepFailed from None
-        self._lu_shift = shift
-        self.stats.factorizations += 1
+    def _prepare(self):
+        """The compiled step's arrays, built once: (ElementArrays, Reduction, LinearSystem) of
+        the kernel and the reduced pattern, M_r as a
+        :class:`~ancf2d.compiled.abi.ReducedMass` (CSR and the tangent's storage) and the
+        Newton core's work record."""
+        if self._compiled is None:
+            from ..compiled.abi import ReducedMass
+            from ..linalg import Factorization
 
-    def _step(self, z0, v0, h, damping, inner, loose):
-        """One backward-Euler step. Returns (z, v, r): state and static residual r(z).
+            kernel, elim = self.model.kernel, self.elimination
+            pattern = kernel.reduced_pattern(elim)
+            mass = sp.csr_matrix(self._reduced_mass())
+            mass.sort_indices()
+            self._mass_csr = mass
+            reduced_mass = ReducedMass(mass.indptr.astype(np.int64),
+                                       mass.indices.astype(np.int64),
+                                       np.ascontiguousarray(mass.data, dtype=float),
+                                       pattern.reduce(kernel.pattern_data(self.mass_matrix)))
+            self._factors = Factorization(pattern, np.empty(int(np.prod(pattern.shape))))
+            arrays = (kernel.element_arrays(tangent=True, magnitude=True),
+                      kernel.reduction(elim), self._factors.linear_system())
+            self._compiled = (arrays, reduced_mass, new_work(pattern.size))
+        return self._compiled
 
-        Converged when the step residual is below ``inner``, or below ``loose`` once Newton
-        stagnates (the round-off floor of the residual).
-        """
-        mass = self._reduced_mass()
+    def _settings(self, scale, relative):
+        """The Newton core's settings for a step taken where the static residual is
+        ``relative``: tolerance max(tolerance/10, 1e-3 relative), ``loose`` ten times that once
+        Newton stagnates, no test on the increment, the factors kept while the residual falls
+        by a factor 4, the coordinates' round-off relative to themselves (the kernel works on
+        displacements, so their round-off scales with them)."""
+        return NewtonSettings(scale, max(0.1 * self.tolerance, 1e-3 * relative), np.inf,
+                              self._offset_norm, self.max_iterations, False,
+                              max(self.tolerance, 1e-2 * relative), 0.25, 4)
+
+    def _step(self, z0, v0, h, damping, settings):
+        """One backward-Euler step from (z0, v0) (compiled Newton core). Returns (z, r): the
+        state and its static residual r(z) = Tᵀ[Q - Q_e]; None when Newton fails."""
+        arrays, mass, work = self._prepare()
+        stats = self.stats
         shift = 1.0 / h**2 + damping / h
-        if self._lu is None or self._lu_shift != shift:
-            self._factor(z0, shift)
-        kernel, elim = self.model.kernel, self.elimination
+        if not work.counts[FACTORED] or self._factored_shift != shift:
+            work.counts[FACTORED] = 0
+            stats.factorizations += 1
+            if not factorize_at(*arrays, mass.storage, shift, z0):  # at the step's start
+                return None
+            work.counts[FACTORED], self._factored_shift = 1, shift
         z = z0 + h * v0
-        previous, growth, stagnation = math.inf, 0, 0
-        for _ in range(self.max_iterations):
-            static = self._Tt @ kernel.force(elim.expand(z)) - self._reduced_load
-            residual = mass @ (shift * (z - z0) - v0 / h) + static
-            norm = float(vector_norm(residual))
-            if not math.isfinite(norm):
-                raise _StepFailed
-            stagnation = stagnation + 1 if norm > 0.5 * previous else 0
-            if norm <= inner or (norm <= loose and stagnation):
-                return z, (z - z0) / h, static
-            growth = growth + 1 if norm > previous else 0
-            if growth >= 3 or stagnation >= 4:
-                raise _StepFailed
-            if norm > 0.25 * previous:  # slow: a fresh tangent at the current state
-                self._factor(z, shift)
-            dz = self._lu.solve(-residual)
-            if not np.all(np.isfinite(dz)):
-                raise _StepFailed
-            z = z + dz
-            self.stats.newton_iterations += 1
-            previous = norm
-        raise _StepFailed
+        equation = Equation(self.external_force, 1.0, mass, shift, z0.copy(),
+                            -(self._mass_csr @ v0) / h)
+        report = None
+        if self.progress is not None and getattr(self.progress, "enabled", True):
+            def report(iteration, norm):
+                self.progress(self._progress_shown, f"{stats.pseudo_time_steps} steps; step "
+                              f"{stats.pseudo_time_steps + 1}: Newton iteration {iteration}, "
+                              f"residual {norm:.2e}", force=False)
+        status = iterate(arrays, equation, z, settings, work, report)
+        stats.newton_iterations += int(work.counts[ITERATIONS])
+        stats.factorizations += int(work.counts[FACTORIZATIONS])
+        if status != CONVERGED:
+            return None
+        return z, work.static.copy()
 
     # -- driver ------------------------------------------------------------------------------
     def solve(self):
@@ -402,32 +446,32 @@ class RelaxationProblem:
         stats.period_wall_time_s = time.perf_counter() - start
         damping = 4.0 * math.pi / period
         nominal = period / self.steps_per_period
-        mass = self._reduced_mass()
+        self._prepare()
+        mass = self._mass_csr
         v = np.zeros_like(z)
-        t, h, easy, moving = 0.0, nominal, 0, 0.0
+        t, moving = 0.0, 0.0
+        steps = StepController(nominal, nominal * 2.0**-12)
         relative = float(vector_norm(self._Tt @ self.model.kernel.force(elim.expand(z))
                                         - self._reduced_load)) / scale
         stats.relative_residual = relative
         while stats.pseudo_time_steps < self.max_steps:
-            inner = max(0.1 * self.tolerance, 1e-3 * relative) * scale
-            loose = max(self.tolerance, 1e-2 * relative) * scale
-            try:
-                z_new, v_new, static = self._step(z, v, h, damping, inner, loose)
-            except _StepFailed:
+            h = steps.propose()
+            step = self._step(z, v, h, damping, self._settings(scale, relative))
+            if step is None:
                 stats.cutbacks += 1
-                easy = 0
-                h *= 0.5
-                self._lu = None
-                if h < nominal * 2.0**-12:
+                self._prepare()[2].counts[FACTORED] = 0
+                if not steps.reject():
                     stats.wall_time_s = time.perf_counter() - start
                     raise SolverError(
                         f"dynamic relaxation: Newton failed on the pseudo-time step after t = "
-                        f"{t:.6g} s even with a step of {2 * h:.3g} s (T = {period:.6g} s); "
-                        f"last converged pseudo-time {t:.6g} s ({t / period:.3g} periods, "
+                        f"{t:.6g} s even with a step of {steps.failed:.3g} s (T = {period:.6g} "
+                        f"s); last converged pseudo-time {t:.6g} s ({t / period:.3g} periods, "
                         f"{stats.pseudo_time_steps} steps) with relative residual "
-                        f"{relative:.3g}", displacement=self.displacement) from None
+                        f"{relative:.3g}", displacement=self.displacement)
                 continue
-            z, v, t = z_new, v_new, t + h
+            z_new, static = step
+            v = (z_new - z) / h
+            z, t = z_new, t + h
             stats.pseudo_time_steps += 1
             self.displacement = elim.expand(z)
             relative = float(vector_norm(static)) / scale
@@ -437,12 +481,12 @@ class RelaxationProblem:
             if self.progress is not None:
                 self._report(stats.history[0][1] if stats.history else relative, relative,
                              moving)
-            if relative <= self.tolerance and moving <= self.tolerance:
+            if (relative <= self.tolerance and moving <= self.tolerance) or is_at_roundoff(
+                    nominal * float(vector_norm(v)), relative, z, self._offset_norm,
+                    self.tolerance):
                 stats.wall_time_s = time.perf_counter() - start
                 return self.displacement
-            easy += 1
-            if h < nominal and easy >= 2:
-                h, easy = min(2.0 * h, nominal), 0
+            steps.accept()
         stats.wall_time_s = time.perf_counter() - start
         raise SolverError(
             f"dynamic relaxation did not reach the tolerance {self.tolerance:.3g} within "
