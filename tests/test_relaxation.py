@@ -99,6 +99,42 @@ def test_relaxation_converges_where_a_single_newton_step_fails():
     assert expected[1] < -0.4  # a large deflection: the tip drops by most of the length
 
 
+def slender_strip(p):
+    """A 2432 strip of 20 x 4 cells with L/h = 50, clamped on the left, a tip force at the
+    middle of the free end: p = P L² / EI."""
+    length, height = 1.0, 0.02
+    return {
+        "mesh": {"element": "2432", "rectangle": {"length": length, "height": height,
+                                                  "nx": 20, "ny": 4}},
+        "material": {"E": E, "nu": 0.3, "thickness": B},
+        "support": [{"on": "left", "fix": "clamp"}],
+        "load": [{"at": [length, height / 2],
+                  "force": [0.0, -p * E * B * height**3 / 12 / length**2]}],
+        "analysis": {"type": "static"},
+        "probes": {"tip": [length, height / 2]},
+    }
+
+
+@pytest.mark.parametrize("p", [1e-3, 1.0])
+def test_relaxation_of_a_slender_strip_stops_at_rest_to_round_off(p):
+    """Its residual has a floor of ~1e-8 of the load (one ulp of the coordinates moves it that
+    much), far above the tolerance 1e-10, at every scale of the load. Relaxation used to stall
+    there: a step's tolerance fell below the floor, the step was halved to nothing, and the
+    run failed at a relative residual of ~3e-7. Newton solves it (its correction reaches the
+    coordinates' round-off); relaxation now stops when the body is at rest to round-off."""
+    data = slender_strip(p)
+    model, elimination, force, points = build(data)
+    newton = StaticProblem(model, elimination, force, load_steps=10)
+    expected = newton.solve()
+    assert newton.stats.relative_residual > 1e-10  # the floor: the tolerance is out of reach
+    problem = RelaxationProblem(model, elimination, force)
+    got = problem.solve()
+    assert np.linalg.norm(got - expected) <= 1e-9 * np.linalg.norm(expected)
+    stats = problem.stats
+    assert stats.relative_residual <= 1e-7  # at the floor, far below √tolerance
+    assert stats.cutbacks == 0 and stats.pseudo_time_steps < 200
+
+
 def test_eigen_and_trial_periods_agree():
     model, elimination, force, _ = build(strip(8, 0.025))
     problem = RelaxationProblem(model, elimination, force)
