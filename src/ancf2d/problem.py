@@ -316,7 +316,10 @@ def problem_from_scene(scene, progress=None) -> Problem:
         Transient runs call ``progress(t)`` with the simulated time (s) as they go; statics
         ``progress(load_factor, note, force=True)`` at each load step, relaxation
         ``progress(fraction, note, force=True)`` with the fraction of the residual's decades
-        from its start to the tolerance (:class:`ancf2d.progress.ProgressBar` takes both).
+        from its start to the tolerance (:class:`ancf2d.progress.ProgressBar` takes both);
+        within a long Newton solve (a load step, a pseudo-time step) both add notes with the
+        iteration and its residual (``force=False``), unless ``progress.enabled`` is False
+        (no line is drawn).
 
     Raises
     ------

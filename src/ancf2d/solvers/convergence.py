@@ -12,7 +12,9 @@ Two floors matter here:
   residual stalls while the state no longer changes.
 
 The second floor cannot be priced without a tangent norm; it is recognised instead by its
-effect: the Newton correction has shrunk to the round-off of the coordinates.
+effect: the Newton correction has shrunk to the round-off of the coordinates (the Newton core,
+:mod:`ancf2d.solvers.newton`), or, in dynamic relaxation, the motion has (a pseudo-time step
+that no longer changes the coordinates beyond their round-off).
 """
 
 import numpy as np
