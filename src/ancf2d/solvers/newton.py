@@ -41,6 +41,7 @@ import time
 import numpy as np
 
 from .._jit import njit
+from ..compiled.abi import Equation, NewtonWork, ReducedMass
 from ..compiled.sparse import csr_matvec, expand, reduce
 from ..kernel import assemble
 from ..linalg import factorize_storage, solve_storage
@@ -89,12 +90,11 @@ def residual_and_floor(kernel, reduction, equation, z, residual, static):
 
 
 @njit(cache=True)
-def factorize_at(kernel, reduction, linear, mass_storage, mass_factor, z):
-    """Assemble the reduced tangent Tᵀ K(T z + g) T, add a M_r (``mass_storage``: M_r in the
-    tangent's storage; nothing where a = 0) and factorise it into ``linear``'s storage or
-    SuperLU slot; returns False when it is singular."""
+def _factorize_current(kernel, reduction, linear, mass_storage, mass_factor):
+    """Assemble the reduced tangent at the displacement u in ``reduction.displacement``, add
+    a M_r (``mass_storage``: M_r in the tangent's storage; nothing where a = 0) and factorise
+    it into ``linear``'s storage or SuperLU slot; returns False when it is singular."""
     r = reduction
-    expand(r.t_indptr, r.t_indices, r.t_data, r.offset, z, r.displacement)
     assemble(kernel, r.displacement, r.force, bool(True), bool(False))  # noqa: UP018
     storage = linear.storage
     csr_matvec(linear.op_indptr, linear.op_indices, linear.op_data, kernel.tangent, storage)
@@ -102,6 +102,14 @@ def factorize_at(kernel, reduction, linear, mass_storage, mass_factor, z):
         for i in range(storage.shape[0]):
             storage[i] += mass_factor * mass_storage[i]
     return factorize_storage(linear.kind, linear.key, storage, linear.band_rows)
+
+
+@njit(cache=True)
+def factorize_at(kernel, reduction, linear, mass_storage, mass_factor, z):
+    """Factorise Tᵀ K(T z + g) T + a M_r (:func:`_factorize_current` at u = T z + g)."""
+    r = reduction
+    expand(r.t_indptr, r.t_indices, r.t_data, r.offset, z, r.displacement)
+    return _factorize_current(kernel, reduction, linear, mass_storage, mass_factor)
 
 
 @njit(cache=True)
@@ -137,12 +145,13 @@ def newton(kernel, reduction, linear, equation, z, settings, work, budget):
 
     ``kernel``, ``reduction``, ``linear``, ``equation``, ``settings``, ``work``: the records
     of :mod:`ancf2d.compiled.abi` (ElementArrays with tangent and magnitude buffers,
-    Reduction, LinearSystem, Equation, NewtonSettings, NewtonWork). A solve begins with
-    ``work.counts[:FACTORED] = 0`` (:func:`begin`); its initial residual is tested too (with
-    no last correction). Returns a status of :mod:`ancf2d.solvers.status`: ``RUNNING`` when
-    the budget is spent first (call again to go on). ``work.values`` holds the relative
-    residual, its floor and the size of the last correction (m; inf after a failure),
-    ``work.counts`` the iterations and factorisations.
+    Reduction, LinearSystem, Equation, NewtonSettings, NewtonWork). A solve begins where
+    ``work.counts[STARTED]`` is 0 (:func:`begin`), with its counters reset and its initial
+    residual tested too (with no last correction). Returns a status of
+    :mod:`ancf2d.solvers.status`: ``RUNNING`` when the budget is spent first (call again to
+    go on). ``work.values`` holds the relative residual, its floor, the one before and the
+    size of the last correction (m; inf after a failure), ``work.counts`` the iterations,
+    the growth and stagnation counts and the factorisations.
 
     The line search (``settings.line_search``; Crisfield, Non-linear Finite Element Analysis
     of Solids and Structures, vol. 1, 1991, Sec. 9.5) looks along the Newton correction d for
@@ -158,6 +167,7 @@ def newton(kernel, reduction, linear, equation, z, settings, work, budget):
     mass_storage, mass_factor = equation.mass.storage, equation.mass_factor
     if counts[STARTED] == 0:
         counts[STARTED] = 1
+        counts[ITERATIONS] = counts[GROWTH] = counts[STAGNATION] = counts[FACTORIZATIONS] = 0
         norm, floor = residual_and_floor(kernel, reduction, equation, z, residual, static)
         values[NORM], values[FLOOR] = norm / scale, floor / scale
         values[PREVIOUS], values[STEP] = np.inf, np.inf
@@ -165,18 +175,21 @@ def newton(kernel, reduction, linear, equation, z, settings, work, budget):
             return NON_FINITE
         if _converged(values[NORM], values[FLOOR], np.inf, 0, z, s):
             return CONVERGED
-    norm, previous = values[NORM], values[PREVIOUS]
+    norm, floor, previous = values[NORM], values[FLOOR], values[PREVIOUS]
+    iteration, growth, stagnation = counts[ITERATIONS], counts[GROWTH], counts[STAGNATION]
+    status = RUNNING
+    step = np.inf
     for _ in range(budget):
-        iteration = counts[ITERATIONS] + 1
-        if iteration > s.max_iterations:
-            values[STEP] = np.inf
-            return NOT_CONVERGED
+        if iteration >= s.max_iterations:
+            status = NOT_CONVERGED
+            break
         if counts[FACTORED] == 0 or s.contraction < 0.0 or norm > s.contraction * previous:
             counts[FACTORED] = 0
             counts[FACTORIZATIONS] += 1
-            if not factorize_at(kernel, reduction, linear, mass_storage, mass_factor, z):
-                values[STEP] = np.inf
-                return SINGULAR
+            # at the current iterate: the last residual left its u in ``displacement``
+            if not _factorize_current(kernel, reduction, linear, mass_storage, mass_factor):
+                status = SINGULAR
+                break
             counts[FACTORED] = 1
         # solved for the residual scaled to unit norm, so that a tiny one (a load of 1e-320 N)
         # does not lose its digits to subnormal arithmetic in the substitutions
@@ -187,11 +200,11 @@ def newton(kernel, reduction, linear, equation, z, settings, work, budget):
         step = vector_norm(correction)
         slope = _dot(correction, residual)  # -dΠ/dα at α = 0: > 0 where K is definite
         if not np.isfinite(step):
-            values[STEP] = np.inf
-            return NON_FINITE
+            status = NON_FINITE
+            break
         for i in range(z.shape[0]):
             z[i] -= correction[i]
-        counts[ITERATIONS] = iteration
+        iteration += 1
         previous = norm
         norm, floor = residual_and_floor(kernel, reduction, equation, z, residual, static)
         norm /= scale
@@ -215,41 +228,40 @@ def newton(kernel, reduction, linear, equation, z, settings, work, budget):
                 after = _dot(correction, residual) if np.isfinite(norm) else -np.inf
             step *= alpha
         floor /= scale
-        values[NORM], values[FLOOR], values[PREVIOUS], values[STEP] = norm, floor, previous, step
         if not np.isfinite(norm):
-            values[STEP] = np.inf
-            return NON_FINITE
-        stagnation = counts[STAGNATION] + 1 if norm > 0.5 * previous else 0
-        counts[STAGNATION] = stagnation
+            status = NON_FINITE
+            break
+        stagnation = stagnation + 1 if norm > 0.5 * previous else 0
         if _converged(norm, floor, step, stagnation, z, s):
-            return CONVERGED
-        growth = counts[GROWTH] + 1 if norm > previous else 0
-        counts[GROWTH] = growth
+            status = CONVERGED
+            break
+        growth = growth + 1 if norm > previous else 0
         if (growth >= 3 or norm > 1e6 * max(previous, 1.0)
                 or (s.max_stagnation > 0 and stagnation >= s.max_stagnation)):
-            return NOT_CONVERGED
-    return RUNNING
+            status = NOT_CONVERGED
+            break
+    values[NORM], values[FLOOR], values[PREVIOUS] = norm, floor, previous
+    values[STEP] = step if status == CONVERGED or status == RUNNING else np.inf
+    counts[ITERATIONS], counts[GROWTH], counts[STAGNATION] = iteration, growth, stagnation
+    return status
+
+
+_NO_MASS = ReducedMass(np.zeros(0, np.int64), np.zeros(0, np.int64), np.zeros(0), np.zeros(0))
 
 
 def static_equation(external, load_factor):
     """The :class:`~ancf2d.compiled.abi.Equation` of statics, Tᵀ[Q - λ Q_e] = 0 (a = 0)."""
-    from ..compiled.abi import Equation, ReducedMass
-
-    empty, index = np.zeros(0), np.zeros(0, np.int64)
-    return Equation(external, float(load_factor), ReducedMass(index, index, empty, empty), 0.0,
-                    empty, empty)
+    return Equation(external, float(load_factor), _NO_MASS, 0.0, _NO_MASS.data, _NO_MASS.data)
 
 
 def new_work(size):
     """A :class:`~ancf2d.compiled.abi.NewtonWork` for ``size`` unknowns (factors not valid)."""
-    from ..compiled.abi import NewtonWork
-
     return NewtonWork(np.zeros(size), np.zeros(size), np.zeros(4), np.zeros(6, np.int64))
 
 
 def begin(work):
     """Start a new solve in ``work`` (the validity of the factors is kept)."""
-    work.counts[:FACTORED] = 0
+    work.counts[STARTED] = 0
 
 
 def iterate(arrays, equation, z, settings, work, report=None):

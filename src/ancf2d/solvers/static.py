@@ -159,6 +159,7 @@ class StaticProblem:
         self._last_step = np.inf  # size of Newton's last correction, m
         self._pattern = model.kernel.reduced_pattern(elimination)
         self._arrays = None
+        self._settings = None  # (the reduced load they are for, NewtonSettings)
 
     def residual(self, z, load_factor):
         """Reduced residual Tᵀ(Q(u) - λ Q_e)."""
@@ -176,9 +177,11 @@ class StaticProblem:
         iterations (:meth:`_report_iteration`).
         """
         self._prepare()
-        settings = NewtonSettings(vector_norm(reduced_load), self.tolerance,
-                                  self.increment_tolerance, self._extent,
-                                  self.max_iterations, bool(self.line_search), -1.0, -1.0, 0)
+        if self._settings is None or self._settings[0] is not reduced_load:
+            self._settings = (reduced_load, NewtonSettings(
+                vector_norm(reduced_load), self.tolerance, self.increment_tolerance,
+                self._extent, self.max_iterations, bool(self.line_search), -1.0, -1.0, 0))
+        settings = self._settings[1]
         z = np.array(z, dtype=float)
         report = None
         if self._live_progress():
