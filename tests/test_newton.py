@@ -227,3 +227,22 @@ def test_a_long_load_step_shows_its_iterations_on_a_terminal(chunked):
     text = stream.getvalue()
     assert "Newton at load factor 1: iteration 1, residual " in text
     assert "Newton at load factor 1: iteration 5, residual " in text
+
+
+def test_statics_and_relaxation_run_one_compiled_core():
+    """The same machine code: the core's argument types are those of one specialisation."""
+    import numba
+
+    model, elimination, force = parts(beam(8, 1.0))
+    static = StaticProblem(model, elimination, force)
+    static.prepare()
+    relaxation = RelaxationProblem(model, elimination, force)
+    relaxation.prepare()
+    z = np.zeros(elimination.T.shape[1])
+    arrays, mass, work = relaxation._prepare()
+    step = Equation(force, 1.0, mass, 2.0, z.copy(), z.copy())
+    types = [tuple(numba.typeof(value) for value in args) for args in (
+        (*static._prepare(), core.static_equation(force, 0.5), z, static._settings_of(z),
+         static._work, 1),
+        (*arrays, step, z, relaxation._settings(1.0, 1.0), work, 1))]
+    assert types[0] == types[1]

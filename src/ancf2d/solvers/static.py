@@ -177,11 +177,7 @@ class StaticProblem:
         iterations (:meth:`_report_iteration`).
         """
         self._prepare()
-        if self._settings is None or self._settings[0] is not reduced_load:
-            self._settings = (reduced_load, NewtonSettings(
-                vector_norm(reduced_load), self.tolerance, self.increment_tolerance,
-                self._extent, self.max_iterations, bool(self.line_search), -1.0, -1.0, 0))
-        settings = self._settings[1]
+        settings = self._settings_of(reduced_load)
         z = np.array(z, dtype=float)
         report = None
         if self._live_progress():
@@ -195,6 +191,15 @@ class StaticProblem:
         self.stats.newton_iterations += iterations
         return z, iterations, float(work.values[core.NORM]), status == CONVERGED
 
+    def _settings_of(self, reduced_load):
+        """The Newton core's settings for the reduced load Tᵀ Q_e (built once for it): a fresh
+        tangent at every iteration, no stagnation tests."""
+        if self._settings is None or self._settings[0] is not reduced_load:
+            self._settings = (reduced_load, NewtonSettings(
+                vector_norm(reduced_load), self.tolerance, self.increment_tolerance,
+                self._extent, self.max_iterations, bool(self.line_search), -1.0, -1.0, 0))
+        return self._settings[1]
+
     def prepare(self):
         """Build the compiled loops' arrays and load their code (part of the set-up, so that
         ``stats.wall_time_s`` is the solve alone): the Newton core and the tangent
@@ -202,8 +207,7 @@ class StaticProblem:
         z = np.zeros(self.elimination.T.shape[1])
         arrays = self._prepare()
         load_compiled(core.newton, *arrays, core.static_equation(self.external_force, 1.0), z,
-                      NewtonSettings(1.0, 1.0, 1.0, 1.0, 1, False, -1.0, -1.0, 0),
-                      core.new_work(z.shape[0]), 1)
+                      self._settings_of(z), self._work, 1)
         load_compiled(core.factorize_tangent, *arrays, z)
 
     def _prepare(self):
@@ -225,8 +229,8 @@ class StaticProblem:
         correction was below 1e-8 of the coordinates: the tangent then differs from the one
         factorised by that much, and so could only change its inertia for an eigenvalue that
         is zero to within 1e-8 of the matrix, a state singular to the precision of the count."""
-        settled = self._last_step <= 1e-8 * (float(np.linalg.norm(z)) + self._extent)
-        if iterations <= 1 or (load >= 1.0 - 1e-14 and not settled):
+        if iterations <= 1 or (load >= 1.0 - 1e-14 and not self._last_step <= 1e-8 * (
+                float(np.linalg.norm(z)) + self._extent)):
             if not core.factorize_tangent(*self._prepare(), z):
                 return self._pattern.size  # singular: reported as not stable
         return self._factors.negative_pivots()
