@@ -188,6 +188,18 @@ def _warm_sparse_calls():
     _sparse_calls_ready = True
 
 
+@njit(cache=True)
+def banded_negative_pivots(storage, band_rows):
+    """Negative pivots of a band LDLᵀ factorised in ``storage``: the negative entries of D
+    (row 0 of the band); compiled, so that the Newton core counts them where it factorises."""
+    n = storage.shape[0] // band_rows
+    count = 0
+    for j in range(n):
+        if storage[j] < 0.0:
+            count += 1
+    return count
+
+
 def negative_pivot_count(kind, key, storage, band_rows):
     """Negative pivots of a matrix factorised by :func:`factorize_storage`: the number of its
     negative eigenvalues (Sylvester's law of inertia; the factorisations do not pivot off the
@@ -197,7 +209,7 @@ def negative_pivot_count(kind, key, storage, band_rows):
     exists only for a positive definite matrix: none.
     """
     if kind == BANDED:
-        return int(np.count_nonzero(storage.reshape((band_rows, -1))[0] < 0.0))
+        return int(banded_negative_pivots(storage, band_rows))
     slot = _SPARSE_SLOTS[key]
     lu = slot.lu
     if getattr(lu, "positive_definite", False):  # CHOLMOD factorises only these

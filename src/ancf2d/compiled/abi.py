@@ -98,7 +98,7 @@ class NewtonWork(NamedTuple):
     static: np.ndarray  #: its static part Tᵀ[Q - λ Q_e] (m), N, where a != 0
     values: np.ndarray  #: float64: relative residual, its floor, the previous one, last step
     counts: np.ndarray  #: int64: iterations, growth, stagnation, started, factorizations,
-    #: factors valid (the last kept across solves)
+    #: factors valid (kept across solves), negative pivots of the last factorisation
 
 
 class FactorizedMass(NamedTuple):

@@ -44,7 +44,7 @@ from .._jit import njit
 from ..compiled.abi import Equation, NewtonWork, ReducedMass
 from ..compiled.sparse import csr_matvec, expand, reduce
 from ..kernel import assemble
-from ..linalg import factorize_storage, solve_storage
+from ..linalg import BANDED, banded_negative_pivots, factorize_storage, solve_storage
 from .convergence import is_at_roundoff, vector_norm
 from .status import CONVERGED, NON_FINITE, NOT_CONVERGED, RUNNING, SINGULAR
 
@@ -53,7 +53,7 @@ EPSILON = float(np.finfo(float).eps)
 # NewtonWork.values
 NORM, FLOOR, PREVIOUS, STEP = range(4)
 # NewtonWork.counts
-ITERATIONS, GROWTH, STAGNATION, STARTED, FACTORIZATIONS, FACTORED = range(6)
+ITERATIONS, GROWTH, STAGNATION, STARTED, FACTORIZATIONS, FACTORED, NEGATIVE = range(7)
 
 #: A solve with a progress report runs in chunks of iterations that last about this long, s.
 REPORT_INTERVAL = 0.25
@@ -151,7 +151,8 @@ def newton(kernel, reduction, linear, equation, z, settings, work, budget):
     :mod:`ancf2d.solvers.status`: ``RUNNING`` when the budget is spent first (call again to
     go on). ``work.values`` holds the relative residual, its floor, the one before and the
     size of the last correction (m; inf after a failure), ``work.counts`` the iterations,
-    the growth and stagnation counts and the factorisations.
+    the growth and stagnation counts, the factorisations and the negative pivots of the last
+    one (its inertia; -1 where it is SuperLU's, counted from Python).
 
     The line search (``settings.line_search``; Crisfield, Non-linear Finite Element Analysis
     of Solids and Structures, vol. 1, 1991, Sec. 9.5) looks along the Newton correction d for
@@ -191,6 +192,8 @@ def newton(kernel, reduction, linear, equation, z, settings, work, budget):
                 status = SINGULAR
                 break
             counts[FACTORED] = 1
+            counts[NEGATIVE] = (banded_negative_pivots(linear.storage, linear.band_rows)
+                                if linear.kind == BANDED else -1)
         # solved for the residual scaled to unit norm, so that a tiny one (a load of 1e-320 N)
         # does not lose its digits to subnormal arithmetic in the substitutions
         size = vector_norm(residual)
@@ -256,7 +259,7 @@ def static_equation(external, load_factor):
 
 def new_work(size):
     """A :class:`~ancf2d.compiled.abi.NewtonWork` for ``size`` unknowns (factors not valid)."""
-    return NewtonWork(np.zeros(size), np.zeros(size), np.zeros(4), np.zeros(6, np.int64))
+    return NewtonWork(np.zeros(size), np.zeros(size), np.zeros(4), np.zeros(7, np.int64))
 
 
 def begin(work):

@@ -233,7 +233,9 @@ class StaticProblem:
                 float(np.linalg.norm(z)) + self._extent)):
             if not core.factorize_tangent(*self._prepare(), z):
                 return self._pattern.size  # singular: reported as not stable
-        return self._factors.negative_pivots()
+            return self._factors.negative_pivots()
+        negative = int(self._work.counts[core.NEGATIVE])  # counted by the core (band LDLᵀ)
+        return negative if negative >= 0 else self._factors.negative_pivots()
 
     def _record(self, z, load_factor, negative):
         """Append a converged state to ``path`` and note a change of the stability count."""
