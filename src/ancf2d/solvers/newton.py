@@ -60,41 +60,58 @@ REPORT_INTERVAL = 0.25
 
 
 @njit(cache=True)
+def _static_part(kernel, reduction, external, load_factor, z, residual):
+    """Tᵀ[Q(u) - λ Q_e] into ``residual`` at u = T z + g (left in ``reduction.displacement``);
+    returns the magnitudes Tᵀ(|Q| + λ|Q_e|) of its contributions, N."""
+    r = reduction
+    expand(r.t_indptr, r.t_indices, r.t_data, r.offset, z, r.displacement)
+    assemble(kernel, r.displacement, r.force, bool(False), bool(True))  # noqa: UP018
+    reduce(r.t_indptr, r.t_indices, r.t_data, r.force - load_factor * external, residual)
+    scale = np.empty(residual.shape[0])
+    reduce(r.t_indptr, r.t_indices, r.t_data, kernel.magnitude + load_factor * np.abs(external),
+           scale)
+    return scale
+
+
+@njit(cache=True)
+def _mass_part(mass, mass_factor, start, constant, z, residual, static, scale):
+    """Adds a M_r (z - z₀) + c to ``residual`` (keeping its static part in ``static``) and
+    the magnitudes of those terms to ``scale``."""
+    for i in range(residual.shape[0]):
+        static[i] = residual[i]
+        signed = 0.0
+        size = 0.0
+        for p in range(mass.indptr[i], mass.indptr[i + 1]):
+            term = mass.data[p] * (z[mass.indices[p]] - start[mass.indices[p]])
+            signed += term
+            size += abs(term)
+        residual[i] += mass_factor * signed + constant[i]
+        scale[i] += abs(mass_factor) * size + abs(constant[i])
+
+
+@njit(cache=True)
 def residual_and_floor(kernel, reduction, equation, z, residual, static):
     """R(z) of ``equation`` into ``residual`` (its static part Tᵀ[Q - λ Q_e] also into
     ``static`` where a != 0); returns (‖R‖, its round-off floor 1000 ε ‖Tᵀ(|Q| + λ|Q_e|)
     + |a M_r (z - z₀)| + |c|‖, the magnitudes summed by parts), N.
 
     ``kernel``: ElementArrays with a magnitude buffer; leaves u = T z + g in
-    ``reduction.displacement``."""
-    r, e = reduction, equation
-    expand(r.t_indptr, r.t_indices, r.t_data, r.offset, z, r.displacement)
-    assemble(kernel, r.displacement, r.force, bool(False), bool(True))  # noqa: UP018
-    reduce(r.t_indptr, r.t_indices, r.t_data, r.force - e.load_factor * e.external, residual)
-    scale = np.empty(residual.shape[0])
-    reduce(r.t_indptr, r.t_indices, r.t_data,
-           kernel.magnitude + e.load_factor * np.abs(e.external), scale)
+    ``reduction.displacement``. (The core runs the same two parts itself, so that the static
+    equation's unused mass arrays are not passed on at every call.)"""
+    e = equation
+    scale = _static_part(kernel, reduction, e.external, e.load_factor, z, residual)
     if e.mass_factor != 0.0:
-        mass, a = e.mass, e.mass_factor
-        for i in range(residual.shape[0]):
-            static[i] = residual[i]
-            signed = 0.0
-            size = 0.0
-            for p in range(mass.indptr[i], mass.indptr[i + 1]):
-                term = mass.data[p] * (z[mass.indices[p]] - e.start[mass.indices[p]])
-                signed += term
-                size += abs(term)
-            residual[i] += a * signed + e.constant[i]
-            scale[i] += abs(a) * size + abs(e.constant[i])
+        _mass_part(e.mass, e.mass_factor, e.start, e.constant, z, residual, static, scale)
     return vector_norm(residual), 1000.0 * EPSILON * vector_norm(scale)
 
 
 @njit(cache=True)
-def _factorize_current(kernel, reduction, linear, mass_storage, mass_factor):
-    """Assemble the reduced tangent at the displacement u in ``reduction.displacement``, add
-    a M_r (``mass_storage``: M_r in the tangent's storage; nothing where a = 0) and factorise
-    it into ``linear``'s storage or SuperLU slot; returns False when it is singular."""
+def factorize_at(kernel, reduction, linear, mass_storage, mass_factor, z):
+    """Assemble the reduced tangent Tᵀ K(T z + g) T, add a M_r (``mass_storage``: M_r in the
+    tangent's storage; nothing where a = 0) and factorise it into ``linear``'s storage or
+    SuperLU slot; returns False when it is singular."""
     r = reduction
+    expand(r.t_indptr, r.t_indices, r.t_data, r.offset, z, r.displacement)
     assemble(kernel, r.displacement, r.force, bool(True), bool(False))  # noqa: UP018
     storage = linear.storage
     csr_matvec(linear.op_indptr, linear.op_indices, linear.op_data, kernel.tangent, storage)
@@ -102,14 +119,6 @@ def _factorize_current(kernel, reduction, linear, mass_storage, mass_factor):
         for i in range(storage.shape[0]):
             storage[i] += mass_factor * mass_storage[i]
     return factorize_storage(linear.kind, linear.key, storage, linear.band_rows)
-
-
-@njit(cache=True)
-def factorize_at(kernel, reduction, linear, mass_storage, mass_factor, z):
-    """Factorise Tᵀ K(T z + g) T + a M_r (:func:`_factorize_current` at u = T z + g)."""
-    r = reduction
-    expand(r.t_indptr, r.t_indices, r.t_data, r.offset, z, r.displacement)
-    return _factorize_current(kernel, reduction, linear, mass_storage, mass_factor)
 
 
 @njit(cache=True)
@@ -165,12 +174,20 @@ def newton(kernel, reduction, linear, equation, z, settings, work, budget):
     s = settings
     scale = s.load_norm
     values, counts, residual, static = work.values, work.counts, work.residual, work.static
-    mass_storage, mass_factor = equation.mass.storage, equation.mass_factor
+    # the equation's parts, so that the static equation's empty mass arrays are not passed
+    # on to every residual (each array passed to a call costs reference counting)
+    external, load_factor = equation.external, equation.load_factor
+    mass, mass_factor = equation.mass, equation.mass_factor
+    start, constant = equation.start, equation.constant
+    r = reduction
     if counts[STARTED] == 0:
         counts[STARTED] = 1
         counts[ITERATIONS] = counts[GROWTH] = counts[STAGNATION] = counts[FACTORIZATIONS] = 0
-        norm, floor = residual_and_floor(kernel, reduction, equation, z, residual, static)
-        values[NORM], values[FLOOR] = norm / scale, floor / scale
+        magnitudes = _static_part(kernel, r, external, load_factor, z, residual)
+        if mass_factor != 0.0:
+            _mass_part(mass, mass_factor, start, constant, z, residual, static, magnitudes)
+        values[NORM] = vector_norm(residual) / scale
+        values[FLOOR] = 1000.0 * EPSILON * vector_norm(magnitudes) / scale
         values[PREVIOUS], values[STEP] = np.inf, np.inf
         if not np.isfinite(values[NORM]):
             return NON_FINITE
@@ -180,24 +197,31 @@ def newton(kernel, reduction, linear, equation, z, settings, work, budget):
     iteration, growth, stagnation = counts[ITERATIONS], counts[GROWTH], counts[STAGNATION]
     status = RUNNING
     step = np.inf
+    storage = linear.storage
     for _ in range(budget):
         if iteration >= s.max_iterations:
             status = NOT_CONVERGED
             break
         if counts[FACTORED] == 0 or s.contraction < 0.0 or norm > s.contraction * previous:
+            # the tangent at the current iterate: the last residual left its u in displacement
             counts[FACTORED] = 0
             counts[FACTORIZATIONS] += 1
-            # at the current iterate: the last residual left its u in ``displacement``
-            if not _factorize_current(kernel, reduction, linear, mass_storage, mass_factor):
+            assemble(kernel, r.displacement, r.force, bool(True), bool(False))  # noqa: UP018
+            csr_matvec(linear.op_indptr, linear.op_indices, linear.op_data, kernel.tangent,
+                       storage)
+            if mass_factor != 0.0:
+                for i in range(storage.shape[0]):
+                    storage[i] += mass_factor * mass.storage[i]
+            if not factorize_storage(linear.kind, linear.key, storage, linear.band_rows):
                 status = SINGULAR
                 break
             counts[FACTORED] = 1
-            counts[NEGATIVE] = (banded_negative_pivots(linear.storage, linear.band_rows)
+            counts[NEGATIVE] = (banded_negative_pivots(storage, linear.band_rows)
                                 if linear.kind == BANDED else -1)
         # solved for the residual scaled to unit norm, so that a tiny one (a load of 1e-320 N)
         # does not lose its digits to subnormal arithmetic in the substitutions
         size = vector_norm(residual)
-        correction = solve_storage(linear.kind, linear.key, linear.storage, linear.band_rows,
+        correction = solve_storage(linear.kind, linear.key, storage, linear.band_rows,
                                    linear.order,
                                    residual / size if size > 0.0 else residual) * size
         step = vector_norm(correction)
@@ -209,28 +233,28 @@ def newton(kernel, reduction, linear, equation, z, settings, work, budget):
             z[i] -= correction[i]
         iteration += 1
         previous = norm
-        norm, floor = residual_and_floor(kernel, reduction, equation, z, residual, static)
-        norm /= scale
-        if s.line_search and slope > 0.0:
-            # energy line search: the total potential Π along z - α d has the slope
-            # -dᵀ r(z - α d); where the full step overshoots its minimum (dᵀ r turns
-            # negative beyond -η dᵀ r(z), η = 0.8) α is cut by regula falsi on dᵀ r
-            alpha = 1.0
-            after = _dot(correction, residual) if np.isfinite(norm) else -np.inf
-            for _ in range(8):
-                if after >= -0.8 * slope:
-                    break
+        alpha, after = 1.0, 0.0
+        for search in range(9):
+            if search > 0:  # energy line search: see the docstring
                 trial = alpha * slope / (slope - after) if np.isfinite(after) else 0.5 * alpha
                 trial = min(max(trial, 0.1 * alpha), 0.9 * alpha)
                 for i in range(z.shape[0]):
                     z[i] += (alpha - trial) * correction[i]
                 alpha = trial
-                norm, floor = residual_and_floor(kernel, reduction, equation, z, residual,
-                                                 static)
-                norm /= scale
-                after = _dot(correction, residual) if np.isfinite(norm) else -np.inf
-            step *= alpha
-        floor /= scale
+            magnitudes = _static_part(kernel, r, external, load_factor, z, residual)
+            if mass_factor != 0.0:
+                _mass_part(mass, mass_factor, start, constant, z, residual, static, magnitudes)
+            norm = vector_norm(residual) / scale
+            floor = 1000.0 * EPSILON * vector_norm(magnitudes) / scale
+            if not (s.line_search and slope > 0.0):
+                break
+            # the total potential Π along z - α d has the slope -dᵀ r(z - α d); where the
+            # full step overshoots its minimum (dᵀ r turns negative beyond -η dᵀ r(z),
+            # η = 0.8) α is cut by regula falsi on dᵀ r, up to eight times
+            after = _dot(correction, residual) if np.isfinite(norm) else -np.inf
+            if after >= -0.8 * slope:
+                break
+        step *= alpha
         if not np.isfinite(norm):
             status = NON_FINITE
             break
