@@ -435,8 +435,8 @@ class Timed:
 def profile(path, n=16, steps=10, repeat=20):
     """Where the ancf2d static solve spends its time (n = 16, 10 load steps).
 
-    The solve is split into the compiled Newton iterations (``newton.newton``, the Newton
-    core, one call per load step) and the rest (load stepping, set-up) over ``repeat`` solves
+    The solve is split into the compiled Newton iterations (``newton.static_newton``, the
+    Newton core, one call per load step) and the rest (load stepping, set-up) over ``repeat`` solves
     (the quickest of 5 passes); the compiled pieces are then timed one by one from Python at
     the solution (an upper bound: each call also pays numba's dispatch of its arguments). Then
     a cProfile of the same solves lists the top functions by own time."""
@@ -459,8 +459,8 @@ def profile(path, n=16, steps=10, repeat=20):
     solve()
     plain, (stats, u) = best_of(solve, repeat)
     totals = {}
-    newton = core.newton
-    core.newton = Timed(newton, "newton", totals)
+    newton = core.static_newton
+    core.static_newton = Timed(newton, "newton", totals)
     try:
         best = (np.inf, None, 0)
         for _ in range(5):  # the quietest of 5 passes (other processes share the cores)
@@ -472,7 +472,7 @@ def profile(path, n=16, steps=10, repeat=20):
                 best = (elapsed, dict(totals), iterations)
         wrapped, totals, iterations = best
     finally:
-        core.newton = newton
+        core.static_newton = newton
 
     # the compiled pieces at the solution, called from Python
     arrays = problems[-1]._arrays
@@ -511,7 +511,7 @@ def profile(path, n=16, steps=10, repeat=20):
               f"points): {1e3 * plain:.3f} ms per solve, {stats.newton_iterations} Newton "
               f"iterations, {1e6 * plain / stats.newton_iterations:.1f} µs per iteration\n\n")
     out.write("| part of a solve | ms | share |\n|---|---|---|\n")
-    out.write(f"| compiled Newton iterations (newton.newton, one call per load step) | "
+    out.write(f"| compiled Newton iterations (newton.static_newton, one call per load step) | "
               f"{1e3 * compiled:.3f} | {compiled / per_solve:.0%} |\n")
     out.write(f"| Python: load stepping, set-up | {1e3 * (per_solve - compiled):.3f} | "
               f"{(per_solve - compiled) / per_solve:.0%} |\n")

@@ -235,9 +235,10 @@ def test_statics_and_relaxation_run_one_compiled_core():
 
     model, elimination, force = parts(beam(8, 1.0))
     static = StaticProblem(model, elimination, force)
-    static.prepare()
+    static.solve()
     relaxation = RelaxationProblem(model, elimination, force)
-    relaxation.prepare()
+    relaxation.solve()
+    assert len(core.newton.signatures) == 1  # statics (through static_newton) and relaxation
     z = np.zeros(elimination.T.shape[1])
     arrays, mass, work = relaxation._prepare()
     step = Equation(force, 1.0, mass, 2.0, z.copy(), z.copy())

@@ -291,27 +291,37 @@ def begin(work):
     work.counts[STARTED] = 0
 
 
-def iterate(arrays, equation, z, settings, work, report=None):
-    """Run the Newton core (:func:`newton`) from ``z`` (updated) to its end; returns its
-    status.
+@njit(cache=True)
+def static_newton(kernel, reduction, linear, external, load_factor, z, settings, work, budget):
+    """:func:`newton` on the static equation Tᵀ[Q - λ Q_e] = 0 (a = 0), the equation built
+    here: a call from Python then does not pay for unboxing its empty mass part (measured
+    1.5-2 µs of a 55 µs solve of a 1222 beam of 4 elements)."""
+    index = np.empty(0, np.int64)
+    empty = np.empty(0)
+    equation = Equation(external, load_factor, ReducedMass(index, index, empty, empty), 0.0,
+                        empty, empty)
+    return newton(kernel, reduction, linear, equation, z, settings, work, budget)
 
-    ``arrays``: (ElementArrays, Reduction, LinearSystem). Without ``report`` the solve is one
-    compiled call. With ``report`` it runs in chunks of iterations that last about
-    ``REPORT_INTERVAL`` (the first chunk one iteration, to measure them), and
-    ``report(iteration, relative residual)`` is called after each chunk that did not end the
-    solve once the solve has run for ``REPORT_INTERVAL``: the same iterates, at the price of
-    one more call per solve where iterations are fast (and then no report).
+
+def iterate(core, arguments, work, max_iterations, report=None):
+    """Run a Newton solve, ``core(*arguments, budget)`` (:func:`newton` or
+    :func:`static_newton`, with ``work`` among the ``arguments``; the iterate in them is
+    updated), to its end; returns its status.
+
+    Without ``report`` the solve is one compiled call. With ``report`` it runs in chunks of
+    iterations that last about ``REPORT_INTERVAL`` (the first chunk one iteration, to measure
+    them), and ``report(iteration, relative residual)`` is called after each chunk that did
+    not end the solve once the solve has run for ``REPORT_INTERVAL``: the same iterates, at
+    the price of one more call per solve where iterations are fast (and then no report).
     """
     begin(work)
-    kernel, reduction, linear = arrays
     if report is None:
-        return newton(kernel, reduction, linear, equation, z, settings, work,
-                      settings.max_iterations + 1)
+        return core(*arguments, max_iterations + 1)
     budget = 1
     begun = time.perf_counter()
     while True:
         start = time.perf_counter()
-        status = newton(kernel, reduction, linear, equation, z, settings, work, budget)
+        status = core(*arguments, budget)
         if status != RUNNING:
             return status
         now = time.perf_counter()

@@ -393,7 +393,8 @@ class RelaxationProblem:
                 self.progress(self._progress_shown, f"{stats.pseudo_time_steps} steps; step "
                               f"{stats.pseudo_time_steps + 1}: Newton iteration {iteration}, "
                               f"residual {norm:.2e}", force=False)
-        status = iterate(arrays, equation, z, settings, work, report)
+        status = iterate(newton, (*arrays, equation, z, settings, work), work,
+                         settings.max_iterations, report)
         stats.newton_iterations += int(work.counts[ITERATIONS])
         stats.factorizations += int(work.counts[FACTORIZATIONS])
         if status != CONVERGED:

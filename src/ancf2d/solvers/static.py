@@ -169,7 +169,7 @@ class StaticProblem:
 
     def _newton(self, z, load_factor, reduced_load):
         """Newton iterations at a fixed load factor (the compiled core,
-        :func:`~ancf2d.solvers.newton.newton`). Returns (z, iterations, relative residual,
+        :func:`~ancf2d.solvers.newton.static_newton`). Returns (z, iterations, relative residual,
         converged).
 
         The residual is evaluated after every update (a force-only pass), so a converged
@@ -184,8 +184,9 @@ class StaticProblem:
             def report(iteration, norm):
                 self._report_iteration(load_factor, iteration, norm)
         work = self._work
-        equation = core.static_equation(self.external_force, load_factor)
-        status = core.iterate(self._arrays, equation, z, settings, work, report)
+        status = core.iterate(core.static_newton, (*self._arrays, self.external_force,
+                                                   float(load_factor), z, settings, work),
+                              work, settings.max_iterations, report)
         iterations = int(work.counts[core.ITERATIONS])
         self._last_step = float(work.values[core.STEP])
         self.stats.newton_iterations += iterations
@@ -206,7 +207,7 @@ class StaticProblem:
         factorisation of the stability count."""
         z = np.zeros(self.elimination.T.shape[1])
         arrays = self._prepare()
-        load_compiled(core.newton, *arrays, core.static_equation(self.external_force, 1.0), z,
+        load_compiled(core.static_newton, *arrays, self.external_force, 1.0, z,
                       self._settings_of(z), self._work, 1)
         load_compiled(core.factorize_tangent, *arrays, z)
 
