@@ -124,8 +124,14 @@ def factorize_at(kernel, reduction, linear, mass_storage, mass_factor, z):
 @njit(cache=True)
 def factorize_tangent(kernel, reduction, linear, z):
     """Assemble and factorise the reduced tangent Tᵀ K(T z + g) T (statics: its inertia, the
-    arc-length predictor); returns False when it is singular."""
-    return factorize_at(kernel, reduction, linear, kernel.placeholder, 0.0, z)
+    arc-length predictor); returns False when it is singular. :func:`factorize_at` with
+    a = 0, written out: a call through it would cost the reference counts of every array."""
+    r = reduction
+    expand(r.t_indptr, r.t_indices, r.t_data, r.offset, z, r.displacement)
+    assemble(kernel, r.displacement, r.force, bool(True), bool(False))  # noqa: UP018
+    csr_matvec(linear.op_indptr, linear.op_indices, linear.op_data, kernel.tangent,
+               linear.storage)
+    return factorize_storage(linear.kind, linear.key, linear.storage, linear.band_rows)
 
 
 @njit(cache=True)
