@@ -33,7 +33,9 @@ step's matrix K_r + a M_r serve many steps).
 
 The state of a solve lives in a :class:`~ancf2d.compiled.abi.NewtonWork`, so that
 :func:`iterate` can run it in chunks of iterations and report between them (the progress
-line of a long load step) with the same iterates as in one call.
+line of a long load step) with the same iterates as in one call. Statics enters through
+:func:`static_newton`, which builds its equation in compiled code; relaxation calls
+:func:`newton` with its step's equation: one compiled specialisation serves both.
 """
 
 import time
