@@ -53,10 +53,8 @@ def advance(kernel, reduction, mass, settings, load, state, before, clock, stats
     z_before, v_before = before
     damping, dt, t_end = settings.damping, settings.dt, settings.t_end
     m = z.shape[0]
-    z_new = np.empty(m)
-    v_half = np.empty(m)
-    internal = np.empty(m)
-    rhs = np.empty(m)
+    work = np.empty((4, m))
+    z_new, v_half, internal, rhs = work[0], work[1], work[2], work[3]
     t = clock[TIME]
     while t < t_end - 1e-12:
         h = min(dt, t_end - t)

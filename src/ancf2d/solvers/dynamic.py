@@ -92,12 +92,12 @@ ENERGY_TOLERANCE = 1.0
 class DynamicStats:
     """Counters of a transient run."""
 
-    steps: int = 0
-    rejected_steps: int = 0
-    newton_iterations: int = 0
-    jacobian_evaluations: int = 0
-    force_evaluations: int = 0
-    wall_time_s: float = 0.0
+    steps: int = 0  #: accepted time steps
+    rejected_steps: int = 0  #: steps halved by the adaptive integrator (rk45)
+    newton_iterations: int = 0  #: over all steps (implicit integrators)
+    jacobian_evaluations: int = 0  #: effective-tangent assemblies and factorisations
+    force_evaluations: int = 0  #: elastic-force (residual) evaluations
+    wall_time_s: float = 0.0  #: the integration alone, s (set-up is ``setup_s``)
     min_jacobian: float = 1.0  # smallest det F (plane) or stretch |r'| (beam) at the samples
     energy_error: float = 0.0  # J, largest |total + dissipated - initial| at the samples
     energy_scale: float = 0.0  # J, |Q_e|_1 times the body's size
@@ -130,9 +130,8 @@ class DynamicProblem:
 
     Parameters
     ----------
-    model : ancf2d.model.Model
-    elimination : ancf2d.constraints.Elimination
-        The supports, eliminated for the displacement u.
+    model, elimination
+        As for :class:`~ancf2d.solvers.static.StaticProblem`.
     gravity_force, other_force : ndarray
         Constant generalised loads (N): gravity, and all other dead loads.
     integrator : str

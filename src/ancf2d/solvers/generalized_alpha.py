@@ -138,12 +138,9 @@ def advance(kernel, reduction, mass, linear, settings, load, state, before, cloc
     load_norm, max_newton = s.load_norm, s.max_newton
     alpha = 1.0 - af
     m = z.shape[0]
-    constant = np.empty(m)
-    r0 = np.empty(m)
-    increment = np.empty(m)
-    residual = np.empty(m)
+    work = np.empty((5, m))
+    constant, r0, increment, residual, trial = work[0], work[1], work[2], work[3], work[4]
     correction = np.zeros(m)
-    trial = np.empty(m)
     t = clock[TIME]
     while t < t_end - 1e-12:
         h = min(dt, t_end - t)

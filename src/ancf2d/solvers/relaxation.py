@@ -152,11 +152,9 @@ class RelaxationProblem:
 
     Parameters
     ----------
-    model : ancf2d.model.Model
-    elimination : ancf2d.constraints.Elimination
-        The supports, eliminated for the displacement u.
-    external_force : ndarray
-        Dead generalised load Q_e, N, applied in full from the start.
+    model, elimination, external_force
+        As for :class:`~ancf2d.solvers.static.StaticProblem`; the load Q_e is applied in full
+        from the start.
     tolerance : float
         Relative residual ‖Tᵀ(Q - Q_e)‖ / ‖Tᵀ Q_e‖ at convergence (the damping force must be
         below it too).

@@ -53,10 +53,10 @@ EASY_ITERATIONS = 6  # a load step that took at most this many iterations is eas
 class StaticStats:
     """Counters of a static solve."""
 
-    newton_iterations: int = 0
-    load_steps: int = 0
-    cutbacks: int = 0
-    wall_time_s: float = 0.0
+    newton_iterations: int = 0  #: over all load steps
+    load_steps: int = 0  #: converged load steps
+    cutbacks: int = 0  #: halved load steps
+    wall_time_s: float = 0.0  #: the solve alone, s (set-up is ``setup_s``)
     history: list = field(default_factory=list)  # (load factor, iterations, relative residual)
     arc_length_steps: int = 0  # converged steps of the arc-length continuation
     control: str = "load"  # how the path was followed: "load", "arc-length" or "load+arc-length"
