@@ -179,37 +179,97 @@ def affine_residual_loop(kernel, reduction, mass, z0, increment, alpha, mass_fac
     return np.sqrt(norm)
 
 
+@njit(cache=True)
+def _scalar_pattern(elements, n_scalar):
+    """CSR pattern (indptr, indices in increasing order in each row) of the coupling of the
+    scalar DOF by the elements: row a holds every b that shares an element with a."""
+    nel, nb = elements.shape
+    # the elements of each DOF (CSR by DOF)
+    first = np.zeros(n_scalar + 1, np.int64)
+    for e in range(nel):
+        for k in range(nb):
+            first[elements[e, k] + 1] += 1
+    for a in range(n_scalar):
+        first[a + 1] += first[a]
+    fill = first[:-1].copy()
+    owners = np.empty(first[n_scalar], np.int64)
+    for e in range(nel):
+        for k in range(nb):
+            a = elements[e, k]
+            owners[fill[a]] = e
+            fill[a] += 1
+    marker = np.full(n_scalar, -1, np.int64)
+    indptr = np.zeros(n_scalar + 1, np.int64)
+    for sweep in range(2):  # count the columns of each row, then place them
+        indices = np.empty(indptr[n_scalar] if sweep else 0, np.int64)
+        for a in range(n_scalar):
+            count = 0
+            stamp = a + sweep * n_scalar
+            for q in range(first[a], first[a + 1]):
+                e = owners[q]
+                for k in range(nb):
+                    b = elements[e, k]
+                    if marker[b] != stamp:
+                        marker[b] = stamp
+                        if sweep:
+                            indices[indptr[a] + count] = b
+                        count += 1
+            if sweep:
+                indices[indptr[a]:indptr[a] + count].sort()
+            else:
+                indptr[a + 1] = indptr[a] + count
+    return indptr, indices
+
+
+@njit(cache=True)
+def _spread_to_vector(elements, scalar_indptr, scalar_indices, indptr, indices, scatter):
+    """The vector pattern's ``indices`` and the ``scatter`` map from the scalar pattern: row
+    2 a + c holds the columns 2 b + d of scalar row a in order, so entry (2 a + c, 2 b + d) is
+    at indptr[2 a + c] + 2 (position of b in scalar row a) + d (found by bisection)."""
+    for a in range(len(scalar_indptr) - 1):
+        for c in range(2):
+            start = indptr[2 * a + c] - 2 * scalar_indptr[a]
+            for q in range(scalar_indptr[a], scalar_indptr[a + 1]):
+                indices[start + 2 * q] = 2 * scalar_indices[q]
+                indices[start + 2 * q + 1] = 2 * scalar_indices[q] + 1
+    nel, nb = elements.shape
+    for e in range(nel):
+        for a in range(nb):
+            row = elements[e, a]
+            for b in range(nb):
+                column = elements[e, b]
+                lo, hi = scalar_indptr[row], scalar_indptr[row + 1]
+                while hi - lo > 1:
+                    mid = (lo + hi) // 2
+                    if scalar_indices[mid] <= column:
+                        lo = mid
+                    else:
+                        hi = mid
+                within = lo - scalar_indptr[row]
+                for c in range(2):
+                    start = indptr[2 * row + c] + 2 * within
+                    for d in range(2):
+                        scatter[e, ((2 * a + c) * nb + b) * 2 + d] = start + d
+
+
 def _vector_pattern(elements, n_scalar):
     """CSR pattern (indptr, indices) of the element coupling of the 2 n_scalar coordinates and
     the map ``scatter[e, k]`` of entry k of element e's matrix (row-major over (a, c), (b, d))
     into its data.
 
-    The pattern is found among the scalar DOF (np.unique on nel nb² keys, a quarter of the
-    coordinate pairs) and spread to the 2 x 2 blocks: row 2 a + c holds the columns 2 b + d of
-    the scalar row a in order, so the position of (2 a + c, 2 b + d) is
-    indptr[2 a + c] + 2 (position of b in scalar row a) + d.
+    The pattern is found among the scalar DOF (:func:`_scalar_pattern`) and spread to the
+    2 x 2 blocks (:func:`_spread_to_vector`). The indices and the scatter map are int32 where
+    the pattern has fewer than 2³¹ entries (always within ``limits.MAX_CELLS``).
     """
     nel, nb = elements.shape
-    key, inverse = np.unique((elements[:, :, None] * n_scalar + elements[:, None, :]).ravel(),
-                             return_inverse=True)
-    scalar_rows, scalar_cols = np.divmod(key, n_scalar)
-    scalar_indptr = np.searchsorted(scalar_rows, np.arange(n_scalar + 1))
-    counts = np.diff(scalar_indptr)
+    scalar_indptr, scalar_indices = _scalar_pattern(elements, n_scalar)
     indptr = np.zeros(2 * n_scalar + 1, np.int64)
-    indptr[1:] = np.cumsum(np.repeat(2 * counts, 2))
-    indices = np.empty(indptr[-1], np.int32)
-    # row 2a + c: the 2 counts[a] columns (2b, 2b + 1) for b in scalar row a
-    within = np.arange(len(key)) - scalar_indptr[scalar_rows]  # position of b in its row
-    for c in range(2):
-        start = indptr[2 * scalar_rows + c] + 2 * within
-        indices[start] = 2 * scalar_cols
-        indices[start + 1] = 2 * scalar_cols + 1
-    position = (inverse - scalar_indptr[scalar_rows[inverse]]).reshape(nel, nb, nb)  # (e, a, b)
-    row_a = elements[:, :, None, None, None] * 2 + np.arange(2)[None, None, :, None, None]
-    scatter = (indptr[row_a] + 2 * position[:, :, None, :, None]
-               + np.arange(2)[None, None, None, None, :])  # (e, a, c, b, d)
-    return indptr, indices, np.ascontiguousarray(scatter.reshape(nel, 4 * nb * nb),
-                                                 dtype=np.int64)
+    indptr[1:] = np.cumsum(np.repeat(2 * np.diff(scalar_indptr), 2))
+    index = np.int32 if indptr[-1] < 2**31 else np.int64
+    indices = np.empty(indptr[-1], index)
+    scatter = np.empty((nel, 4 * nb * nb), index)
+    _spread_to_vector(elements, scalar_indptr, scalar_indices, indptr, indices, scatter)
+    return indptr, indices, scatter
 
 
 class ElasticKernel:
