@@ -99,17 +99,17 @@ def boundary_rows(model, boundary, fix):
         raise error.renamed("boundary") from None
     n_scalar = model.n_scalar
     dofnames = model.element.dofnames
-    position = model.basis.nodal_dofs[0, nodes]
+    position = model.dofs.nodal_dofs[0, nodes]
     rows = [_component_rows(_unit_rows(position, n_scalar), comps)]
     if model.is_beam:
         if fix == "clamp":
-            slope = model.basis.nodal_dofs[dofnames.index("u_x"), nodes]
+            slope = model.dofs.nodal_dofs[dofnames.index("u_x"), nodes]
             rows.append(_component_rows(_unit_rows(slope, n_scalar), (1,)))
         return sp.vstack(rows, format="csr")
     if "u_x" in dofnames:
         tangents = _nodal_tangents(model, boundary, nodes)
-        ux = model.basis.nodal_dofs[dofnames.index("u_x"), nodes]
-        uy = model.basis.nodal_dofs[dofnames.index("u_y"), nodes]
+        ux = model.dofs.nodal_dofs[dofnames.index("u_x"), nodes]
+        uy = model.dofs.nodal_dofs[dofnames.index("u_y"), nodes]
         k = len(nodes)
         scalar = sp.csr_matrix((np.concatenate([tangents[:, 0], tangents[:, 1]]),
                                 (np.tile(np.arange(k), 2), np.concatenate([ux, uy]))),
@@ -361,9 +361,9 @@ def _piece_modes(model, cells, extent):
     ``extent`` and slopes as they are, so that the three motions (x, y, rotation about the
     centre) weigh alike whatever the units, the scale and the distance from the origin; the
     columns are scaled to unit norm."""
-    dofs = np.unique(model.basis.element_dofs[:, cells])
+    dofs = np.unique(model.dofs.element_dofs[:, cells])
     reference = model.reference.reshape(-1, 2)[dofs]
-    is_position = np.isin(dofs, model.basis.nodal_dofs[0])
+    is_position = np.isin(dofs, model.dofs.nodal_dofs[0])
     modes = np.zeros((len(dofs), 2, 3))
     modes[is_position, 0, 0] = 1.0
     modes[is_position, 1, 1] = 1.0
@@ -419,8 +419,8 @@ def check_restrained(model, C):
     motions = sp.csr_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
                             shape=(model.n, k))
     scaling = np.ones(model.n)
-    scaling[2 * model.basis.nodal_dofs[0]] = extent
-    scaling[2 * model.basis.nodal_dofs[0] + 1] = extent
+    scaling[2 * model.dofs.nodal_dofs[0]] = extent
+    scaling[2 * model.dofs.nodal_dofs[0] + 1] = extent
     scaled = C @ sp.diags(scaling)
     if scaled.shape[0]:
         row_scale = abs(scaled).max(axis=1).toarray().ravel()

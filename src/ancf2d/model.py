@@ -1,6 +1,7 @@
 """A planar ANCF body: mesh + element family + material, and its constant operators.
 
-:class:`Model` owns the scalar scikit-fem basis, the undeformed coordinates ``reference``, the
+:class:`Model` owns the scalar DOF numbering (scikit-fem's ``Dofs``; the scikit-fem basis at the
+quadrature points only where a form needs it), the undeformed coordinates ``reference``, the
 elastic kernel (force and tangent), the constant mass matrix (Eq. 21), and the maps from
 coordinates to material points: evaluation ``r(X) = S(X) e`` and the generalised force of a dead
 point load ``S(X)ᵀ F``. Global coordinate vectors interleave the two components of each scalar
@@ -15,6 +16,7 @@ from functools import cached_property
 import numpy as np
 import scipy.sparse as sp
 from skfem import BilinearForm, CellBasis, FacetBasis, LinearForm
+from skfem.assembly import Dofs
 
 from .elements.registry import ElementFamily
 from .errors import ArgumentError
@@ -88,13 +90,22 @@ class Model:
         if not self.is_beam:
             check_cells(mesh)  # inverted, non-convex or degenerate cells: an input error
         self.element = family.make_scalar()  # a fresh instance per basis
-        self.basis = CellBasis(mesh, self.element, intorder=family.intorder)
-        self.n_scalar = self.basis.N
+        self.mapping = mesh._mapping()
+        self.dofs = Dofs(mesh, self.element)  # the scalar DOF numbering (scikit-fem's)
+        self.n_scalar = self.dofs.N
         self.n = 2 * self.n_scalar
         self.reference = self._reference_coordinates()
         self.kernel = self._make_kernel()
 
     # -- set-up ------------------------------------------------------------------------------
+    @cached_property
+    def basis(self):
+        """The scalar scikit-fem basis at the quadrature points (the mass matrix, gravity),
+        built where first asked for: statics with point loads and tractions never need it,
+        and its values at every point are the largest arrays of the set-up."""
+        return CellBasis(self.mesh, self.element, mapping=self.mapping,
+                         intorder=self.family.intorder, dofs=self.dofs)
+
     @property
     def section_area(self):
         """Cross-section area b h of a beam, or the thickness b of a plane body (m² or m)."""
@@ -108,7 +119,7 @@ class Model:
         if points.shape[1] == 1:
             points = np.column_stack([points[:, 0], np.zeros(len(points))])
         for j, name in enumerate(self.element.dofnames):
-            dofs = self.basis.nodal_dofs[j]
+            dofs = self.dofs.nodal_dofs[j]
             if name == "u":
                 e0[dofs] = points
             elif name == "u_x":
@@ -118,17 +129,31 @@ class Model:
         return e0.ravel()
 
     def _make_kernel(self):
-        fields = [b[0] for b in self.basis.basis]
+        """The elastic kernel: the derivatives of the scalar functions at the quadrature points
+        (gradient, or slope and curvature along a beam) and the weights (CellBasis's ``dx``),
+        evaluated by a throwaway element instance, so that nothing of it outlives the set-up."""
+        from skfem.quadrature import get_quadrature
+
+        X, W = get_quadrature(self.mesh.refdom, self.family.intorder)
+        nel = self.mesh.t.shape[1]
+        dx = np.abs(self.mapping.detDF(X)) * np.broadcast_to(W, (nel, W.shape[-1]))
+        element = self.family.make_scalar()
+        nb = self.dofs.element_dofs.shape[0]
+        d = np.empty((nel, W.shape[-1], 2, nb))
+        for j in range(nb):
+            field = element.gbasis(self.mapping, X, j)[0]
+            d[:, :, 0, j] = field.grad[0]
+            d[:, :, 1, j] = field.hess[0, 0] if self.is_beam else field.grad[1]
+            del field
+        del element
         if self.is_beam:
-            d = np.stack([np.stack([f.grad[0], f.hess[0, 0]], axis=-1) for f in fields], axis=-1)
             ei = self.material.young * self.material.thickness * self.section_height**3 / 12
             law = ThinBeam(self.material.young * self.section_area, ei)
-            weights = self.basis.dx
+            weights = dx
         else:
-            d = np.stack([np.stack([f.grad[0], f.grad[1]], axis=-1) for f in fields], axis=-1)
             law = PlaneStressStVenantKirchhoff(self.material.young, self.material.poisson)
-            weights = self.basis.dx * self.material.thickness
-        return ElasticKernel(d, weights, self.basis.element_dofs.T, self.n_scalar, law)
+            weights = dx * self.material.thickness
+        return ElasticKernel(d, weights, self.dofs.element_dofs.T, self.n_scalar, law)
 
     # -- constant operators -----------------------------------------------------------------
     def _density(self, purpose):
@@ -152,7 +177,7 @@ class Model:
         """ρ b A (plane) or ρ b h L (beam), kg."""
         integral_of_one = LinearForm(lambda v, w: v).assemble(self.basis)
         return float(self._density("the mass") * self.section_area
-                     * integral_of_one[self.basis.nodal_dofs[0]].sum())
+                     * integral_of_one[self.dofs.nodal_dofs[0]].sum())
 
     def gravity_force(self, acceleration):
         """Generalised gravity force ρ b ∫ Sᵀ g dA, N, for a constant acceleration g, m/s²."""
@@ -175,7 +200,7 @@ class Model:
         if self.is_beam:
             nodes = self.mesh.facets[0, facets]
             force = np.zeros((self.n_scalar, 2))
-            force[self.basis.nodal_dofs[0, nodes]] += traction * self.section_area
+            force[self.dofs.nodal_dofs[0, nodes]] += traction * self.section_area
             return force.ravel()
         fbasis = FacetBasis(self.mesh, self.element, facets=facets, intorder=self.family.intorder)
         integral = LinearForm(lambda v, w: v).assemble(fbasis) * self.material.thickness
@@ -288,8 +313,8 @@ class Model:
 
     def _local_fields(self, points):
         cells, local = self.locate(points)
-        fields = [self.element.gbasis(self.basis.mapping, local[:, :, None], a, tind=cells)[0]
-                  for a in range(self.basis.Nbfun)]
+        fields = [self.element.gbasis(self.mapping, local[:, :, None], a, tind=cells)[0]
+                  for a in range(self.dofs.element_dofs.shape[0])]
         return cells, fields
 
     def shape_matrix(self, points, derivative=None):
@@ -321,7 +346,7 @@ class Model:
         values = np.array([(f if derivative is None else f.grad[derivative]).reshape(npoints)
                            for f in fields])  # (nb, npoints)
         rows = np.tile(np.arange(npoints), (len(fields), 1))
-        cols = self.basis.element_dofs[:, cells]
+        cols = self.dofs.element_dofs[:, cells]
         return sp.csr_matrix((values.ravel(), (rows.ravel(), cols.ravel())),
                              shape=(npoints, self.n_scalar))
 
@@ -362,7 +387,7 @@ class Model:
         and scaled by 1/extent so that the three columns are of comparable size.
         """
         modes = np.zeros((self.n_scalar, 2, 3))
-        position_dofs = self.basis.nodal_dofs[0]
+        position_dofs = self.dofs.nodal_dofs[0]
         modes[position_dofs, 0, 0] = 1.0
         modes[position_dofs, 1, 1] = 1.0
         about = self.reference.reshape(-1, 2).copy()
