@@ -120,13 +120,13 @@ def _sparse_factorize(key, data):
     from .sparse_backends import cholesky
 
     slot = _SPARSE_SLOTS[key]
-    matrix = sp.csc_matrix(sp.csr_matrix((data, slot.indices, slot.indptr),
-                                         shape=(slot.size, slot.size)))
+    slot.lu = None  # the old factors go before the new ones are made, not after
+    matrix = sp.csr_matrix((data, slot.indices, slot.indptr), shape=(slot.size, slot.size))
     slot.lu = cholesky(matrix)
     if slot.lu is not None:
         return True
     try:
-        slot.lu = spla.splu(matrix, permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0,
+        slot.lu = spla.splu(matrix.tocsc(), permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0,
                             options={"SymmetricMode": True})
     except RuntimeError:  # a zero pivot
         slot.lu = None
@@ -265,31 +265,120 @@ class Factorization:
 
 
 @njit(cache=True)
-def _reduction_triplets(k_indptr, k_indices, t_indptr, t_indices, t_data):
-    """Entries of Tᵀ K T: for every stored K entry p = (a, b) and every pair of T entries
-    T[a, i], T[b, j], the triplet (i, j, p, T[a, i] T[b, j])."""
+def _reduced_row(i, stamp, k_indptr, k_indices, t_indptr, t_indices, tt_indptr, tt_indices,
+                 marker, out, start):
+    """The columns j of row i of Tᵀ K T (T[a, i] K[a, b] T[b, j] stored for some a, b), each
+    once: written from ``out[start]`` on where ``out`` is not empty; returns their number.
+    ``marker[j] == stamp`` marks a column already seen in this row."""
     count = 0
-    for a in range(len(k_indptr) - 1):
-        na = t_indptr[a + 1] - t_indptr[a]
+    for qa in range(tt_indptr[i], tt_indptr[i + 1]):
+        a = tt_indices[qa]
         for p in range(k_indptr[a], k_indptr[a + 1]):
             b = k_indices[p]
-            count += na * (t_indptr[b + 1] - t_indptr[b])
-    rows = np.empty(count, np.int64)
-    cols = np.empty(count, np.int64)
-    source = np.empty(count, np.int64)
-    weight = np.empty(count)
-    k = 0
+            for qb in range(t_indptr[b], t_indptr[b + 1]):
+                j = t_indices[qb]
+                if marker[j] != stamp:
+                    marker[j] = stamp
+                    if out.shape[0] > 0:
+                        out[start + count] = j
+                    count += 1
+    return count
+
+
+@njit(cache=True)
+def _reduced_csr(k_indptr, k_indices, t_indptr, t_indices, tt_indptr, tt_indices):
+    """CSR pattern (indptr, indices in increasing order in each row) of Tᵀ K T, for the CSR
+    pattern of K and T (n x m) by rows (``t_``) and by columns (``tt_``: Tᵀ by rows)."""
+    m = len(tt_indptr) - 1
+    marker = np.full(m, -1, np.int64)
+    indptr = np.zeros(m + 1, np.int64)
+    none = np.empty(0, np.int32)
+    for i in range(m):
+        indptr[i + 1] = indptr[i] + _reduced_row(i, i, k_indptr, k_indices, t_indptr,
+                                                 t_indices, tt_indptr, tt_indices, marker,
+                                                 none, 0)
+    indices = np.empty(indptr[m], np.int32)
+    for i in range(m):
+        _reduced_row(i, m + i, k_indptr, k_indices, t_indptr, t_indices, tt_indptr,
+                     tt_indices, marker, indices, indptr[i])
+        indices[indptr[i]:indptr[i + 1]].sort()
+    return indptr, indices
+
+
+@njit(cache=True)
+def _bandwidth(indptr, indices, position):
+    """Largest |position[i] - position[j]| over the entries (i, j) of a CSR pattern."""
+    band = 0
+    for i in range(len(indptr) - 1):
+        for p in range(indptr[i], indptr[i + 1]):
+            band = max(band, abs(position[i] - position[indices[p]]))
+    return band
+
+
+@njit(cache=True)
+def _storage_index(i, j, indptr, indices, position, banded, m):
+    """Where entry (i, j) of Tᵀ K T is kept: its position in the band storage (lower part,
+    permuted: ``[pi - pj, pj]`` flattened, -1 above the diagonal) or in the CSR storage (by
+    bisection in row i)."""
+    if banded:
+        pi, pj = position[i], position[j]
+        return (pi - pj) * m + pj if pi >= pj else -1
+    lo, hi = indptr[i], indptr[i + 1]
+    while hi - lo > 1:
+        mid = (lo + hi) // 2
+        if indices[mid] <= j:
+            lo = mid
+        else:
+            hi = mid
+    return lo
+
+
+@njit(cache=True)
+def _operator_terms(k_indptr, k_indices, t_indptr, t_indices, t_data, indptr, indices,
+                    position, banded, counts, fill, op_indices, op_data):
+    """The terms T[a, i] T[b, j] K.data[p] of Tᵀ K T, over the stored entries p = (a, b) of K
+    in order: counted into ``counts[s + 1]`` (``op_indices`` empty) or placed at ``fill[s]``
+    of the storage entry s that keeps (i, j)."""
+    m = len(position)
+    place = op_indices.shape[0] > 0
     for a in range(len(k_indptr) - 1):
         for p in range(k_indptr[a], k_indptr[a + 1]):
             b = k_indices[p]
             for qa in range(t_indptr[a], t_indptr[a + 1]):
                 for qb in range(t_indptr[b], t_indptr[b + 1]):
-                    rows[k] = t_indices[qa]
-                    cols[k] = t_indices[qb]
-                    source[k] = p
-                    weight[k] = t_data[qa] * t_data[qb]
-                    k += 1
-    return rows, cols, source, weight
+                    s = _storage_index(t_indices[qa], t_indices[qb], indptr, indices,
+                                       position, banded, m)
+                    if s < 0:
+                        continue
+                    if place:
+                        op_indices[fill[s]] = p
+                        op_data[fill[s]] = t_data[qa] * t_data[qb]
+                        fill[s] += 1
+                    else:
+                        counts[s + 1] += 1
+
+
+def _reduction_operator(k_indptr, k_indices, t_indptr, t_indices, t_data, indptr, indices,
+                        position, banded, size, columns):
+    """The operator (CSR: indptr, indices, data) from the CSR data of K (``columns``
+    entries) to the storage (``size`` entries) of Tᵀ K T: storage[s] is the sum of its terms
+    T[a, i] T[b, j] K.data[p] in increasing p (:func:`_operator_terms`). Its indices are
+    int32 where they fit (always within ``limits.MAX_CELLS``): half the memory, and scipy's
+    view of the operator (:meth:`ReducedPattern.reduce`) then shares the arrays."""
+    counts = np.zeros(size + 1, np.int64)
+    empty = np.empty(0, np.int32)
+    _operator_terms(k_indptr, k_indices, t_indptr, t_indices, t_data, indptr, indices,
+                    position, banded, counts, empty, empty, np.empty(0))
+    np.cumsum(counts, out=counts)
+    index = np.int32 if max(int(counts[-1]), columns) < 2**31 else np.int64
+    op_indptr = counts.astype(index)
+    del counts
+    op_indices = np.empty(op_indptr[-1], index)
+    op_data = np.empty(op_indptr[-1])
+    _operator_terms(k_indptr, k_indices, t_indptr, t_indices, t_data, indptr, indices,
+                    position, banded, np.empty(0, np.int64), op_indptr[:-1].copy(), op_indices,
+                    op_data)
+    return op_indptr, op_indices, op_data
 
 
 class ReducedPattern:
@@ -317,64 +406,53 @@ class ReducedPattern:
         T = sp.csr_matrix(T)
         m = T.shape[1]
         self.size = m
-        rows, cols, source, weight = _reduction_triplets(
-            indptr.astype(np.int64), indices.astype(np.int64), T.indptr.astype(np.int64),
-            T.indices.astype(np.int64), T.data.astype(float))
-        key = rows * m + cols
-        # already in CSR order without repeats (T a selection that keeps the order of the
-        # coordinates, as for supports on nodes): no sorting needed below
-        in_order = len(key) > 0 and bool(np.all(key[1:] > key[:-1]))
-        if in_order:
-            graph = sp.csr_matrix((np.ones(len(rows)), cols, np.searchsorted(rows, np.arange(
-                m + 1))), shape=(m, m))
-        else:
-            graph = sp.csr_matrix((np.ones(len(rows)), (rows, cols)), shape=(m, m))
+        t_indptr, t_indices = T.indptr.astype(np.int64), T.indices.astype(np.int64)
+        Tt = sp.csr_matrix(T.T)
+        k_indptr = np.ascontiguousarray(indptr, np.int64)
+        k_indices = np.ascontiguousarray(indices)  # the kernel's int32
+        csr_indptr, csr_indices = _reduced_csr(k_indptr, k_indices, t_indptr, t_indices,
+                                               Tt.indptr.astype(np.int64),
+                                               Tt.indices.astype(np.int64))
         # nothing free (every coordinate held): an empty matrix, banded and trivially factorised
-        order = (reverse_cuthill_mckee(graph, symmetric_mode=True) if m
-                 else np.zeros(0, np.int32))
+        if m:
+            graph = sp.csr_matrix((np.ones(len(csr_indices), np.int8), csr_indices, csr_indptr),
+                                  shape=(m, m))
+            order = reverse_cuthill_mckee(graph, symmetric_mode=True)
+            del graph
+        else:
+            order = np.zeros(0, np.int32)
         position = np.empty(m, np.int64)
         position[order] = np.arange(m)
-        band = int(np.max(np.abs(position[rows] - position[cols]), initial=0))
+        band = int(_bandwidth(csr_indptr, csr_indices, position))
         self.kind = "banded" if m * band * band <= band_flops else "csr"
-        if self.kind == "banded":
+        banded = self.kind == "banded"
+        if banded:
             self.order, self.band = order, band
             self.shape = (band + 1, m)  # lower band: [i - j, j] for i >= j
-            pr, pc = position[rows], position[cols]
-            lower = pr >= pc
-            targets = ((pr - pc) * m + pc)[lower]
-            source, weight = source[lower], weight[lower]
         else:
-            if in_order:  # each entry is its own target
-                targets = None
-            else:
-                key, targets = np.unique(key, return_inverse=True)
-            csr_rows, csr_cols = np.divmod(key, m)
-            self.indptr = np.searchsorted(csr_rows, np.arange(m + 1))
-            self.indices = csr_cols.astype(np.int32)
-            self.shape = (len(key),)
+            self.indptr, self.indices = csr_indptr, csr_indices
+            self.shape = (len(csr_indices),)
             self.order, self.band = np.zeros(0, np.int64), 0
-        self.kind_code = BANDED if self.kind == "banded" else SPARSE
+        self.kind_code = BANDED if banded else SPARSE
         if self.kind_code == SPARSE:
             _warm_sparse_calls()
-        self.band_rows = self.shape[0] if self.kind == "banded" else 1
+        self.band_rows = self.shape[0] if banded else 1
         self.order = np.ascontiguousarray(self.order, dtype=np.int64)
-        shape = (int(np.prod(self.shape)), len(indices))
-        if targets is None:  # one source entry per storage entry, in order
-            self._operator = sp.csr_matrix((weight, source, np.arange(len(source) + 1)),
-                                           shape=shape)
-        else:
-            self._operator = sp.csr_matrix((weight, (targets, source)), shape=shape)
+        size = int(np.prod(self.shape))
+        self._columns = len(indices)
+        self._operator_arrays = _reduction_operator(
+            k_indptr, k_indices, t_indptr, t_indices, T.data.astype(float), csr_indptr,
+            csr_indices, position, banded, size, self._columns)
 
     def reduce(self, data):
         """Storage of Tᵀ A T from the CSR data of A (in the kernel's pattern)."""
-        return self._operator @ data
+        op_indptr, op_indices, op_data = self._operator_arrays
+        operator = sp.csr_matrix((op_data, op_indices, op_indptr),
+                                 shape=(len(op_indptr) - 1, self._columns))
+        return operator @ data
 
     def operator_arrays(self):
         """CSR arrays (indptr, indices, data) of the operator from A's data to the storage."""
-        if getattr(self, "_operator_arrays", None) is None:
-            op = self._operator
-            self._operator_arrays = (op.indptr.astype(np.int64), op.indices.astype(np.int64),
-                                     np.ascontiguousarray(op.data, dtype=float))
         return self._operator_arrays
 
     def factorize(self, data):
