@@ -101,15 +101,57 @@ def _banded_solve_permuted(factors, order, rhs):
 
 
 class _SparseSlot:
-    """Where the SuperLU factors of one :class:`Factorization` of ``csr`` storage are kept."""
+    """Where the SuperLU (or CHOLMOD) factors of one :class:`Factorization` of ``csr`` storage
+    are kept, with the map to the lower triangle that CHOLMOD reads (built at its first use)."""
 
     def __init__(self, indptr, indices, size):
         self.indptr, self.indices, self.size = indptr, indices, size
         self.lu = None
+        self.lower = None
 
 
 _SPARSE_SLOTS = {}
 _slot_keys = itertools.count(1)
+
+
+@njit(cache=True)
+def _lower_by_columns(indptr, indices, lower_indptr, source, lower_indices):
+    """The entries (i, j), j <= i, of a CSR pattern by columns (rows in increasing order in
+    each): counted into ``lower_indptr[j + 1]`` where ``source`` is empty, else their places
+    in the CSR data into ``source`` and their rows into ``lower_indices`` (``lower_indptr``
+    then the column starts)."""
+    place = source.shape[0] > 0
+    fill = lower_indptr[:-1].copy()
+    for i in range(len(indptr) - 1):
+        for p in range(indptr[i], indptr[i + 1]):
+            j = indices[p]
+            if j <= i:
+                if place:
+                    source[fill[j]] = p
+                    lower_indices[fill[j]] = i
+                    fill[j] += 1
+                else:
+                    lower_indptr[j + 1] += 1
+
+
+def lower_by_columns(indptr, indices):
+    """Where the lower triangle (diagonal included) of a CSR matrix sits in its data, by
+    columns: (source, lower_indices, lower_indptr) with ``csc_matrix((data[source],
+    lower_indices, lower_indptr))`` that triangle (all that CHOLMOD reads of a symmetric
+    matrix), int32 where it fits. Built once per pattern, so that each factorisation only
+    gathers its values; no temporaries beyond the result."""
+    n = len(indptr) - 1
+    index = np.int32 if len(indices) < 2**31 else np.int64
+    indptr = np.ascontiguousarray(indptr, np.int64)
+    indices = np.ascontiguousarray(indices, index)
+    lower_indptr = np.zeros(n + 1, np.int64)
+    empty = np.empty(0, index)
+    _lower_by_columns(indptr, indices, lower_indptr, empty, empty)
+    np.cumsum(lower_indptr, out=lower_indptr)
+    source = np.empty(lower_indptr[-1], index)
+    lower_indices = np.empty(lower_indptr[-1], index)
+    _lower_by_columns(indptr, indices, lower_indptr, source, lower_indices)
+    return source, lower_indices, lower_indptr.astype(index)
 
 
 def _sparse_factorize(key, data):
@@ -117,14 +159,17 @@ def _sparse_factorize(key, data):
     first where it is installed and the matrix positive definite, :mod:`.sparse_backends`)."""
     import scipy.sparse.linalg as spla
 
-    from .sparse_backends import cholesky
+    from . import sparse_backends
 
     slot = _SPARSE_SLOTS[key]
     slot.lu = None  # the old factors go before the new ones are made, not after
+    if sparse_backends.wanted(slot.size):
+        if slot.lower is None:
+            slot.lower = lower_by_columns(slot.indptr, slot.indices)
+        slot.lu = sparse_backends.factor(slot.size, data, slot.lower)
+        if slot.lu is not None:
+            return True
     matrix = sp.csr_matrix((data, slot.indices, slot.indptr), shape=(slot.size, slot.size))
-    slot.lu = cholesky(matrix)
-    if slot.lu is not None:
-        return True
     try:
         slot.lu = spla.splu(matrix.tocsc(), permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0,
                             options={"SymmetricMode": True})

@@ -26,6 +26,9 @@ from .laws import PlaneStressStVenantKirchhoff, ThinBeam
 from .mesh import check_cells
 
 _J = np.array([[0.0, -1.0], [1.0, 0.0]])
+#: Elements evaluated at once while the kernel is built (the basis' temporaries, some tens of
+#: arrays of _BLOCK x points, stay at a few tens of MB whatever the mesh).
+_BLOCK = 2048
 
 
 def _format_point(point):
@@ -131,7 +134,8 @@ class Model:
     def _make_kernel(self):
         """The elastic kernel: the derivatives of the scalar functions at the quadrature points
         (gradient, or slope and curvature along a beam) and the weights (CellBasis's ``dx``),
-        evaluated by a throwaway element instance, so that nothing of it outlives the set-up."""
+        evaluated by a throwaway element instance in blocks of elements, so that nothing of it
+        outlives the set-up and its temporaries stay small."""
         from skfem.quadrature import get_quadrature
 
         X, W = get_quadrature(self.mesh.refdom, self.family.intorder)
@@ -140,11 +144,13 @@ class Model:
         element = self.family.make_scalar()
         nb = self.dofs.element_dofs.shape[0]
         d = np.empty((nel, W.shape[-1], 2, nb))
-        for j in range(nb):
-            field = element.gbasis(self.mapping, X, j)[0]
-            d[:, :, 0, j] = field.grad[0]
-            d[:, :, 1, j] = field.hess[0, 0] if self.is_beam else field.grad[1]
-            del field
+        for start in range(0, nel, _BLOCK):  # in blocks: bounded temporaries
+            cells = np.arange(start, min(start + _BLOCK, nel))
+            for j in range(nb):
+                field = element.gbasis(self.mapping, X, j, tind=cells)[0]
+                d[cells, :, 0, j] = field.grad[0]
+                d[cells, :, 1, j] = field.hess[0, 0] if self.is_beam else field.grad[1]
+                del field
         del element
         if self.is_beam:
             ei = self.material.young * self.material.thickness * self.section_height**3 / 12

@@ -80,36 +80,38 @@ class _Cholesky:
         return self._factor.solve_A(rhs)
 
 
-def _lower_by_columns(matrix):
-    """The lower triangle (diagonal included) of a sparse matrix, in CSC: all that CHOLMOD
-    reads of a symmetric matrix, without a copy of the whole."""
-    import numpy as np
+def wanted(size):
+    """Whether a matrix of ``size`` unknowns goes to CHOLMOD first (installed and chosen)."""
+    choice = os.environ.get("ANCF2D_SPARSE_SOLVER", "auto").strip().lower()
+    if choice == "superlu" or (choice == "auto" and size < MIN_SIZE):
+        return False
+    return _cholmod_class() is not None
+
+
+def factor(size, data, lower):
+    """CHOLMOD's Cholesky factors of the symmetric matrix whose CSR data is ``data``, with
+    ``lower`` from :func:`ancf2d.linalg.lower_by_columns` of its pattern; None where it is not
+    positive definite (then SuperLU takes over)."""
     import scipy.sparse as sp
 
-    csr = sp.csr_matrix(matrix)
-    n = csr.shape[0]
-    rows = np.repeat(np.arange(n, dtype=csr.indices.dtype), np.diff(csr.indptr))
-    keep = csr.indices <= rows
-    indptr = np.zeros(n + 1, csr.indptr.dtype)
-    np.cumsum(np.bincount(rows[keep], minlength=n), out=indptr[1:])
-    del rows
-    lower = sp.csr_matrix((csr.data[keep], csr.indices[keep], indptr), shape=csr.shape)
-    return lower.tocsc()
+    source, lower_indices, lower_indptr = lower
+    matrix = sp.csc_matrix((data[source], lower_indices, lower_indptr), shape=(size, size))
+    try:
+        with _quiet_stdout():
+            return _Cholesky(_cholmod_class()(matrix))
+    except ValueError:  # "Matrix is not positive definite!"
+        return None
 
 
 def cholesky(matrix):
     """CHOLMOD's Cholesky factors of a symmetric sparse matrix (its lower triangle is read),
     or None where CHOLMOD is not installed or not chosen, the matrix is too small for it under
     ``auto``, or it is not positive definite (then SuperLU takes over)."""
-    choice = os.environ.get("ANCF2D_SPARSE_SOLVER", "auto").strip().lower()
-    if choice == "superlu" or (choice == "auto" and matrix.shape[0] < MIN_SIZE):
+    if not wanted(matrix.shape[0]):
         return None
-    factor_class = _cholmod_class()
-    if factor_class is None:
-        return None
-    lower = _lower_by_columns(matrix)
-    try:
-        with _quiet_stdout():
-            return _Cholesky(factor_class(lower))
-    except ValueError:  # "Matrix is not positive definite!"
-        return None
+    import scipy.sparse as sp
+
+    from .linalg import lower_by_columns
+
+    csr = sp.csr_matrix(matrix)
+    return factor(csr.shape[0], csr.data, lower_by_columns(csr.indptr, csr.indices))
