@@ -102,12 +102,13 @@ def _banded_solve_permuted(factors, order, rhs):
 
 class _SparseSlot:
     """Where the SuperLU (or CHOLMOD) factors of one :class:`Factorization` of ``csr`` storage
-    are kept, with the map to the lower triangle that CHOLMOD reads (built at its first use)."""
+    are kept, with CHOLMOD's plan for the pattern (:class:`.sparse_backends.CholeskyPlan`, made
+    at its first use)."""
 
     def __init__(self, indptr, indices, size):
         self.indptr, self.indices, self.size = indptr, indices, size
         self.lu = None
-        self.lower = None
+        self.plan = None
 
 
 _SPARSE_SLOTS = {}
@@ -164,9 +165,9 @@ def _sparse_factorize(key, data):
     slot = _SPARSE_SLOTS[key]
     slot.lu = None  # the old factors go before the new ones are made, not after
     if sparse_backends.wanted(slot.size):
-        if slot.lower is None:
-            slot.lower = lower_by_columns(slot.indptr, slot.indices)
-        slot.lu = sparse_backends.factor(slot.size, data, slot.lower)
+        if slot.plan is None or slot.plan.provider != sparse_backends.provider():
+            slot.plan = sparse_backends.CholeskyPlan(slot.indptr, slot.indices, slot.size)
+        slot.lu = slot.plan.factor(data)
         if slot.lu is not None:
             return True
     matrix = sp.csr_matrix((data, slot.indices, slot.indptr), shape=(slot.size, slot.size))
@@ -361,40 +362,33 @@ def _bandwidth(indptr, indices, position):
 
 
 @njit(cache=True)
-def _storage_index(i, j, indptr, indices, position, banded, m):
-    """Where entry (i, j) of Tᵀ K T is kept: its position in the band storage (lower part,
-    permuted: ``[pi - pj, pj]`` flattened, -1 above the diagonal) or in the CSR storage (by
-    bisection in row i)."""
-    if banded:
-        pi, pj = position[i], position[j]
-        return (pi - pj) * m + pj if pi >= pj else -1
-    lo, hi = indptr[i], indptr[i + 1]
-    while hi - lo > 1:
-        mid = (lo + hi) // 2
-        if indices[mid] <= j:
-            lo = mid
-        else:
-            hi = mid
-    return lo
-
-
-@njit(cache=True)
 def _operator_terms(k_indptr, k_indices, t_indptr, t_indices, t_data, indptr, indices,
                     position, banded, counts, fill, op_indices, op_data):
     """The terms T[a, i] T[b, j] K.data[p] of Tᵀ K T, over the stored entries p = (a, b) of K
     in order: counted into ``counts[s + 1]`` (``op_indices`` empty) or placed at ``fill[s]``
-    of the storage entry s that keeps (i, j)."""
+    of the storage entry s that keeps (i, j): in the band storage (lower part, permuted:
+    ``[pi - pj, pj]`` flattened, none above the diagonal) or in the CSR storage (row i's
+    positions spread into ``where`` once per (a, i))."""
     m = len(position)
     place = op_indices.shape[0] > 0
+    where = np.empty(0 if banded else m, np.int64)
     for a in range(len(k_indptr) - 1):
-        for p in range(k_indptr[a], k_indptr[a + 1]):
-            b = k_indices[p]
-            for qa in range(t_indptr[a], t_indptr[a + 1]):
+        for qa in range(t_indptr[a], t_indptr[a + 1]):
+            i = t_indices[qa]
+            if not banded:
+                for s in range(indptr[i], indptr[i + 1]):
+                    where[indices[s]] = s
+            for p in range(k_indptr[a], k_indptr[a + 1]):
+                b = k_indices[p]
                 for qb in range(t_indptr[b], t_indptr[b + 1]):
-                    s = _storage_index(t_indices[qa], t_indices[qb], indptr, indices,
-                                       position, banded, m)
-                    if s < 0:
-                        continue
+                    j = t_indices[qb]
+                    if banded:
+                        pi, pj = position[i], position[j]
+                        if pi < pj:
+                            continue
+                        s = (pi - pj) * m + pj
+                    else:
+                        s = where[j]
                     if place:
                         op_indices[fill[s]] = p
                         op_data[fill[s]] = t_data[qa] * t_data[qb]

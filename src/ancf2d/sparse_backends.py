@@ -2,15 +2,24 @@
 
 SuperLU (scipy) is the factorisation that always works: :mod:`ancf2d.linalg` uses it in
 symmetric mode for the ``csr`` storage of plane meshes. With the extra ``ancf2d[fast]``
-(``pip install "ancf2d[fast]"``, the ``sksparse-minimal`` wheel: CHOLMOD with METIS, no compiler
-needed) matrices of at least :data:`MIN_SIZE` unknowns are first given to CHOLMOD's supernodal
-Cholesky, about twice as fast as SuperLU on the tangents of 2432 strips with 3e4-6e4 unknowns
-(benchmarks/README.md). CHOLMOD needs a positive definite matrix; where the tangent is not (past
-a limit point, under compression beyond buckling) it refuses, and SuperLU factorises as
-before, so answers never depend on the backend, only the time does.
+(``pip install "ancf2d[fast]"``, wheels, no compiler needed) matrices of at least
+:data:`MIN_SIZE` unknowns are first given to CHOLMOD's supernodal Cholesky. Two wheels carry
+CHOLMOD, used in this order where installed (:data:`PROVIDERS`):
+
+* ``cvxopt`` (CHOLMOD with AMD ordering and OpenBLAS): the symbolic analysis (ordering,
+  elimination tree, supernodes) is done once per pattern (:class:`CholeskyPlan`) and only the
+  numeric factorisation is repeated; about 3-5x faster than SuperLU on the tangents of 2432
+  strips with 6e4 unknowns (benchmarks/README.md);
+* ``sksparse-minimal`` (CHOLMOD with METIS and the reference BLAS): analysis and factorisation
+  in every call, about twice as fast as SuperLU there.
+
+CHOLMOD needs a positive definite matrix; where the tangent is not (past a limit point, under
+compression beyond buckling) it refuses, and SuperLU factorises as before, so answers never
+depend on the backend, only the time (and the last digits) do.
 
 ``ANCF2D_SPARSE_SOLVER`` picks: ``auto`` (the default: CHOLMOD where installed), ``superlu``
-(always SuperLU) or ``cholmod`` (CHOLMOD at every size; SuperLU still where it refuses).
+(always SuperLU), ``cholmod`` (CHOLMOD at every size; SuperLU still where it refuses), or a
+provider by name, ``cvxopt`` or ``sksparse-minimal`` (that one at every size, for comparisons).
 """
 
 import contextlib
@@ -19,27 +28,50 @@ import sys
 
 #: Smallest matrix (unknowns) given to CHOLMOD under ``auto``: below it both take milliseconds.
 MIN_SIZE = 5000
+#: The Python packages that carry CHOLMOD, in the order they are tried.
+PROVIDERS = ("cvxopt", "sksparse-minimal")
 
-_cholmod = None  # the SparseCholesky class once looked up; False when not installed
+_modules = {}  # provider -> its imported module, or False when not installed
+
+
+def _installed(provider):
+    if provider not in _modules:
+        try:
+            if provider == "cvxopt":
+                import cvxopt.cholmod as module
+            else:
+                import sksparse_minimal as module
+        except ImportError:
+            module = False
+        _modules[provider] = module
+    return _modules[provider] or None
+
+
+def _choice():
+    """(the CHOLMOD provider chosen, or None for SuperLU alone; whether at every size)."""
+    choice = os.environ.get("ANCF2D_SPARSE_SOLVER", "auto").strip().lower()
+    if choice == "superlu":
+        return None, False
+    if choice in PROVIDERS:
+        return (choice if _installed(choice) else None), True
+    installed = [name for name in PROVIDERS if _installed(name)]
+    return (installed[0] if installed else None), choice == "cholmod"
 
 
 def backend():
     """The sparse backend in use: ``"cholmod"`` or ``"superlu"``."""
-    choice = os.environ.get("ANCF2D_SPARSE_SOLVER", "auto").strip().lower()
-    if choice == "superlu" or _cholmod_class() is None:
-        return "superlu"
-    return "cholmod"
+    return "superlu" if _choice()[0] is None else "cholmod"
 
 
-def _cholmod_class():
-    global _cholmod
-    if _cholmod is None:
-        try:
-            from sksparse_minimal import SparseCholesky
-        except ImportError:
-            SparseCholesky = False
-        _cholmod = SparseCholesky
-    return _cholmod or None
+def provider():
+    """The CHOLMOD provider in use (one of :data:`PROVIDERS`), or None."""
+    return _choice()[0]
+
+
+def wanted(size):
+    """Whether a matrix of ``size`` unknowns goes to CHOLMOD first (installed and chosen)."""
+    name, every_size = _choice()
+    return name is not None and (every_size or size >= MIN_SIZE)
 
 
 @contextlib.contextmanager
@@ -69,38 +101,90 @@ def _quiet_stdout():
 
 
 class _Cholesky:
-    """CHOLMOD's factors with SuperLU's ``solve(rhs)``."""
+    """CHOLMOD's factors (of either provider) with SuperLU's ``solve(rhs)``."""
 
     positive_definite = True
 
-    def __init__(self, factor):
-        self._factor = factor
-
-    def solve(self, rhs):
-        return self._factor.solve_A(rhs)
+    def __init__(self, solve):
+        self.solve = solve
 
 
-def wanted(size):
-    """Whether a matrix of ``size`` unknowns goes to CHOLMOD first (installed and chosen)."""
-    choice = os.environ.get("ANCF2D_SPARSE_SOLVER", "auto").strip().lower()
-    if choice == "superlu" or (choice == "auto" and size < MIN_SIZE):
-        return False
-    return _cholmod_class() is not None
+def _cvxopt_solve(factor, rhs):
+    """x with A x = rhs for cvxopt's CHOLMOD factors of A."""
+    import numpy as np
+    from cvxopt import matrix
+
+    x = matrix(np.asarray(rhs, dtype=float))
+    _installed("cvxopt").solve(factor, x)
+    return np.array(x, dtype=float).ravel()
 
 
-def factor(size, data, lower):
-    """CHOLMOD's Cholesky factors of the symmetric matrix whose CSR data is ``data``, with
-    ``lower`` from :func:`ancf2d.linalg.lower_by_columns` of its pattern; None where it is not
-    positive definite (then SuperLU takes over)."""
-    import scipy.sparse as sp
-
-    source, lower_indices, lower_indptr = lower
-    matrix = sp.csc_matrix((data[source], lower_indices, lower_indptr), shape=(size, size))
+@contextlib.contextmanager
+def _cvxopt_options():
+    """cvxopt's CHOLMOD with its defaults for the duration: a supernodal L Lᵀ, which refuses
+    a matrix that is not positive definite (a user's ``options['supernodal'] = 0`` would give
+    an LDLᵀ of any sign, and a wrong stability count)."""
+    options = _installed("cvxopt").options
+    saved = dict(options)
+    options.clear()
+    options["supernodal"] = 2
     try:
-        with _quiet_stdout():
-            return _Cholesky(_cholmod_class()(matrix))
-    except ValueError:  # "Matrix is not positive definite!"
-        return None
+        yield
+    finally:
+        options.clear()
+        options.update(saved)
+
+
+class CholeskyPlan:
+    """CHOLMOD for the matrices of one symmetric CSR pattern (n x n): the map to the lower
+    triangle that CHOLMOD reads (:func:`ancf2d.linalg.lower_by_columns`) and, with cvxopt, the
+    symbolic analysis, made once; :meth:`factor` then gathers the values of each matrix."""
+
+    def __init__(self, indptr, indices, size):
+        from .linalg import lower_by_columns
+
+        self.provider = provider()
+        self.size = size
+        self.source, self.lower_indices, self.lower_indptr = lower_by_columns(indptr, indices)
+        self._matrix = self._symbolic = None
+
+    def factor(self, data):
+        """CHOLMOD's factors of the matrix whose CSR data is ``data`` (positive definite),
+        with ``solve(rhs)``; None where it is not positive definite."""
+        values = data[self.source]
+        if self.provider == "cvxopt":
+            return self._cvxopt_factor(values)
+        import scipy.sparse as sp
+
+        matrix = sp.csc_matrix((values, self.lower_indices, self.lower_indptr),
+                               shape=(self.size, self.size))
+        try:
+            with _quiet_stdout():
+                return _Cholesky(_installed("sksparse-minimal").SparseCholesky(matrix).solve_A)
+        except ValueError:  # "Matrix is not positive definite!"
+            return None
+
+    def _cvxopt_factor(self, values):
+        import numpy as np
+        from cvxopt import matrix, spmatrix
+
+        cholmod = _installed("cvxopt")
+        with _cvxopt_options():
+            if self._matrix is None:  # rows sorted in each column: the values stay in order
+                columns = np.repeat(np.arange(self.size), np.diff(self.lower_indptr))
+                self._matrix = spmatrix(matrix(values), matrix(self.lower_indices.astype(int)),
+                                        matrix(columns), (self.size, self.size))
+                del columns
+                self._symbolic = cholmod.symbolic(self._matrix, uplo="L")
+            else:
+                self._matrix.V = matrix(values)
+            try:
+                with _quiet_stdout():
+                    cholmod.numeric(self._matrix, self._symbolic)
+            except ArithmeticError:  # not positive definite
+                return None
+        factor = self._symbolic  # valid until this plan factorises again
+        return _Cholesky(lambda rhs: _cvxopt_solve(factor, rhs))
 
 
 def cholesky(matrix):
@@ -111,7 +195,5 @@ def cholesky(matrix):
         return None
     import scipy.sparse as sp
 
-    from .linalg import lower_by_columns
-
     csr = sp.csr_matrix(matrix)
-    return factor(csr.shape[0], csr.data, lower_by_columns(csr.indptr, csr.indices))
+    return CholeskyPlan(csr.indptr, csr.indices, csr.shape[0]).factor(csr.data)
