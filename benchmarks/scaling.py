@@ -3,21 +3,26 @@
 The small cantilever of ``studies/scenes/small_cantilever.toml`` (0.5 m x 0.05 m, clamped left,
 tip load 0.025 N, one load step, tolerance 1e-10) meshed with square-ish cells, nx = 10 ny, from
 ~1e3 to ``--max`` unknowns, for 2432 and 2332. Every case runs in a fresh process (after one
-warm-up process, so that numba's cache is filled) and reports
+warm-up process, so that numba's cache is filled), one at a time, and reports
 
-* ``setup_s``: ``problem_from_scene`` (basis, kernel pattern, reduced pattern, loading the
-  compiled code), and, inside it, the scikit-fem basis of the element (``CellBasis``);
-* ``solve_s``: the static solve (``stats.wall_time_s``) and its Newton iterations; one Newton
-  iteration is ``solve_s / iterations`` (each iteration: tangent, reduction, factorisation,
-  solve, residual);
-* ``peak_gb``: the process's peak resident memory.
+* ``setup_s``: ``problem_from_scene`` (kernel, elimination, reduced pattern, loading the
+  compiled code);
+* ``solve_s``: the static solve (``stats.wall_time_s``) and its Newton iterations;
+* ``iteration_s``: one Newton iteration at the answer, warm, best of three: tangent, its
+  reduction, factorisation, solve, residual at the update (the first factorisation of the
+  pattern, with CHOLMOD's symbolic analysis, is ``first_factorization_s``);
+* ``setup_peak_gb`` and ``peak_gb``: the process's peak resident memory after the set-up and
+  after the solve (the interpreter with numpy, scipy, scikit-fem and numba is ~0.12 GB of
+  it, numba's compiler for the SuperLU calls ~0.05 GB more);
+* ``load``: the 1-minute load average when the case started (the machine may be shared).
 
-Backends: ``superlu`` (always) and ``cholmod`` (with ``pip install ".[fast]"``), chosen by
-``ANCF2D_SPARSE_SOLVER``. The exponent p of t ~ N^p is fitted by least squares to the cases
-with at least 1e4 unknowns (where fixed costs no longer dominate). Writes ``scaling.json``,
-``scaling.md`` and ``scaling.png`` (log-log) to ``--out``.
+Backends: ``superlu`` (always) and CHOLMOD through each installed provider (``cvxopt``,
+``sksparse-minimal``; ``pip install ".[fast]"``), chosen by ``ANCF2D_SPARSE_SOLVER``. The
+exponent p of t ~ N^p is fitted by least squares to the cases with at least 1e4 unknowns
+(where fixed costs no longer dominate). Writes ``scaling.json``, ``scaling.md`` and
+``scaling.png`` (log-log) to ``--out``.
 
-    python benchmarks/scaling.py [--max 3e5] [--elements 2432 2332] [--out DIR]
+    python benchmarks/scaling.py [--max 3e5] [--elements 2432 2332] [--backends ...] [--out DIR]
 """
 
 import argparse
@@ -31,42 +36,65 @@ from pathlib import Path
 HERE = Path(__file__).resolve().parent
 SCENE = HERE.parent / "studies" / "scenes" / "small_cantilever.toml"
 UNKNOWNS_PER_NODE = {"2432": 6, "2332": 6}  # three vector coordinates r, r_x, r_y per node
+FITTED = ("iteration_s", "solve_s", "setup_s", "peak_gb")
+PROVIDERS = {"cvxopt": "cvxopt", "sksparse-minimal": "sksparse_minimal"}
 
 CHILD = """
-import json, resource, sys, time
-import ancf2d.model
+import json, os, resource, sys, time
+import numpy as np
 from ancf2d import load_scene, problem_from_scene
+from ancf2d.linalg import Factorization
 
-basis_s = [0.0]
-original = ancf2d.model.CellBasis
-def timed_basis(*args, **kwargs):
-    start = time.perf_counter()
-    basis = original(*args, **kwargs)
-    basis_s[0] += time.perf_counter() - start
-    return basis
-ancf2d.model.CellBasis = timed_basis
+def peak_gb():
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1e6
+
 element, nx, ny, scene_path = sys.argv[1], int(sys.argv[2]), int(sys.argv[3]), sys.argv[4]
 scene = load_scene(scene_path).replace({"mesh.element": element, "mesh.rectangle.nx": nx,
                                         "mesh.rectangle.ny": ny})
+load = os.getloadavg()[0]
 problem = problem_from_scene(scene)
+setup_peak = peak_gb()
 result = problem.solve()
 stats = result.stats
-print(json.dumps({"unknowns": int(problem.elimination.T.shape[1]),
-                  "storage": problem.solver._pattern.kind,
-                  "setup_s": stats["setup_s"], "basis_s": basis_s[0],
-                  "solve_s": stats["wall_time_s"], "newton": stats["newton_iterations"],
+peak = peak_gb()  # before the timed iteration below adds a second set of factors
+
+# one Newton iteration at the answer u: tangent, reduction, factorisation, solve, residual
+kernel, elimination = problem.model.kernel, problem.elimination
+pattern = kernel.reduced_pattern(elimination)
+u = result.displacement
+start = time.perf_counter()
+factorization = Factorization(pattern, pattern.reduce(kernel.tangent_data(u)[1])).factorize()
+first = time.perf_counter() - start
+
+def iteration():
+    force, data = kernel.tangent_data(u)
+    factorization.storage = pattern.reduce(data)
+    factorization.factorize()
+    step = factorization.solve(elimination.reduce_vector(force - problem.external_force))
+    kernel.force(elimination.expand(elimination.restrict(u) - step))
+
+times = []
+for _ in range(3):
+    start = time.perf_counter()
+    iteration()
+    times.append(time.perf_counter() - start)
+print(json.dumps({"unknowns": int(elimination.T.shape[1]), "storage": pattern.kind,
+                  "setup_s": stats["setup_s"], "solve_s": stats["wall_time_s"],
+                  "newton": stats["newton_iterations"], "iteration_s": min(times),
+                  "first_factorization_s": first,
                   "tip": [float(v) for v in result.probes["tip"].displacement],
-                  "peak_gb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1e6}))
+                  "load": load, "setup_peak_gb": setup_peak, "peak_gb": peak}))
 """
 
 
 def backends():
     names = ["superlu"]
-    if subprocess.run([sys.executable, "-c", "import sksparse_minimal"],
-                      capture_output=True).returncode == 0:
-        names.append("cholmod")
-    else:
-        print("sksparse-minimal is not installed (pip install '.[fast]'): SuperLU only",
+    for name, module in PROVIDERS.items():
+        if subprocess.run([sys.executable, "-c", f"import {module}"],
+                          capture_output=True).returncode == 0:
+            names.append(name)
+    if len(names) == 1:
+        print("no CHOLMOD provider is installed (pip install '.[fast]'): SuperLU only",
               file=sys.stderr)
     return names
 
@@ -90,8 +118,7 @@ def run_case(element, nx, ny, backend):
     if run.returncode != 0:
         raise RuntimeError(f"{element} {nx}x{ny} {backend}: {run.stderr[-2000:]}")
     row = json.loads(run.stdout.splitlines()[-1])
-    row.update(element=element, nx=nx, ny=ny, backend=backend,
-               iteration_s=row["solve_s"] / max(row["newton"], 1))
+    row.update(element=element, nx=nx, ny=ny, backend=backend)
     return row
 
 
@@ -107,19 +134,20 @@ def fit_exponent(rows, key, smallest=1e4):
 
 
 def markdown(rows, fits):
-    lines = ["| element | backend | mesh | unknowns | storage | setup_s | of it basis | solve_s "
-             "| Newton | one iteration, s | peak memory, GB |", "|---" * 11 + "|"]
+    lines = ["| element | backend | mesh | unknowns | storage | setup_s | solve_s | Newton "
+             "| one iteration, s | first factorisation, s | peak after set-up, GB "
+             "| peak, GB | load |", "|---" * 13 + "|"]
     for r in rows:
         lines.append(f"| {r['element']} | {r['backend']} | {r['nx']} x {r['ny']} | "
                      f"{r['unknowns']} | {r['storage']} | {r['setup_s']:.3f} | "
-                     f"{r['basis_s']:.3f} | {r['solve_s']:.3f} | {r['newton']} | "
-                     f"{r['iteration_s']:.4f} | {r['peak_gb']:.2f} |")
-    lines += ["", "| element | backend | exponent: one iteration | whole solve | set-up |",
-              "|---|---|---|---|---|"]
+                     f"{r['solve_s']:.3f} | {r['newton']} | {r['iteration_s']:.4f} | "
+                     f"{r['first_factorization_s']:.4f} | {r['setup_peak_gb']:.3f} | "
+                     f"{r['peak_gb']:.3f} | {r['load']:.1f} |")
+    lines += ["", "| element | backend | exponent: one iteration | whole solve | set-up "
+              "| peak memory |", "|---|---|---|---|---|---|"]
     for (element, backend), f in fits.items():
         lines.append(f"| {element} | {backend} | " + " | ".join(
-            "–" if f[k] is None else f"{f[k]:.2f}" for k in ("iteration_s", "solve_s",
-                                                             "setup_s")) + " |")
+            "–" if f[k] is None else f"{f[k]:.2f}" for k in FITTED) + " |")
     return "\n".join(lines)
 
 
@@ -129,10 +157,9 @@ def chart(rows, path):
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, axes = plt.subplots(1, 3, figsize=(15, 4.5))
-    for ax, key, title in zip(axes, ("iteration_s", "solve_s", "setup_s"),
-                              ("one Newton iteration", "whole static solve", "set-up"),
-                              strict=True):
+    fig, axes = plt.subplots(1, 4, figsize=(20, 4.5))
+    for ax, key, title in zip(axes, FITTED, ("one Newton iteration, s", "whole static solve, s",
+                                             "set-up, s", "peak memory, GB"), strict=True):
         for element in sorted({r["element"] for r in rows}):
             for backend in sorted({r["backend"] for r in rows}):
                 mine = [r for r in rows if r["element"] == element and r["backend"] == backend]
@@ -140,7 +167,6 @@ def chart(rows, path):
                     ax.loglog([r["unknowns"] for r in mine], [r[key] for r in mine], "o-",
                               label=f"{element} {backend}")
         ax.set_xlabel("unknowns")
-        ax.set_ylabel("s")
         ax.set_title(title)
         ax.grid(True, which="both", alpha=0.3)
         ax.legend()
@@ -151,26 +177,31 @@ def chart(rows, path):
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--max", type=float, default=3e5, help="largest unknowns (about)")
+    parser.add_argument("--min", type=float, default=0.0, help="smallest unknowns (about)")
     parser.add_argument("--elements", nargs="+", default=["2432", "2332"])
+    parser.add_argument("--backends", nargs="+", default=None,
+                        help="superlu, cvxopt, sksparse-minimal (default: those installed)")
     parser.add_argument("--out", type=Path, default=HERE / "results")
     args = parser.parse_args(argv)
-    names = backends()
+    names = args.backends or backends()
     run_case(args.elements[0], 10, 1, names[0])  # fills numba's cache
     rows = []
     for element in args.elements:
         for nx, ny in meshes(element, args.max):
+            if 10 * ny * ny * UNKNOWNS_PER_NODE[element] < args.min / 1.5:
+                continue
             for backend in names:
                 row = run_case(element, nx, ny, backend)
                 rows.append(row)
                 print(f"{element} {nx}x{ny} {backend}: {row['unknowns']} unknowns, set-up "
                       f"{row['setup_s']:.2f} s, solve {row['solve_s']:.2f} s "
-                      f"({row['newton']} iterations), {row['peak_gb']:.2f} GB", file=sys.stderr)
+                      f"({row['newton']} iterations), one iteration {row['iteration_s']:.3f} s, "
+                      f"{row['peak_gb']:.2f} GB, load {row['load']:.1f}", file=sys.stderr)
     fits = {}
     for element in args.elements:
         for backend in names:
             mine = [r for r in rows if r["element"] == element and r["backend"] == backend]
-            fits[(element, backend)] = {k: fit_exponent(mine, k)
-                                        for k in ("iteration_s", "solve_s", "setup_s")}
+            fits[(element, backend)] = {k: fit_exponent(mine, k) for k in FITTED}
     args.out.mkdir(parents=True, exist_ok=True)
     (args.out / "scaling.json").write_text(json.dumps(
         {"rows": rows, "exponents": [{"element": e, "backend": b, **f}
