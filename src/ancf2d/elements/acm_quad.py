@@ -85,6 +85,8 @@ from skfem.element import Element
 from skfem.element.discrete_field import DiscreteField
 from skfem.refdom import RefQuad
 
+from .last_evaluation import LastEvaluation
+
 # reference corners (ξ_c, η_c) in the order of the mesh's cell (counter-clockwise)
 _XI = np.array([-1.0, 1.0, 1.0, -1.0])
 _ETA = np.array([-1.0, -1.0, 1.0, 1.0])
@@ -182,18 +184,11 @@ class ElementQuadACM(Element):
     refdom = RefQuad
 
     def __init__(self):
-        self._last = None
+        self._last = LastEvaluation()
 
     def _evaluate(self, mesh, X, tind):
-        last = self._last
-        if (last is not None and last[0] is mesh and last[1].shape == X.shape
-                and last[2].shape == tind.shape and np.array_equal(last[1], X)
-                and np.array_equal(last[2], tind)):
-            return last[3]
-        vertices = mesh.p[:, mesh.t[:, tind]]
-        result = acm_basis(vertices, X)
-        self._last = (mesh, X.copy(), tind.copy(), result)
-        return result
+        return self._last.get(mesh, X, tind,
+                              lambda: acm_basis(mesh.p[:, mesh.t[:, tind]], X))
 
     def gbasis(self, mapping, X, i, tind=None):
         mesh = mapping.mesh

@@ -28,6 +28,8 @@ from skfem.element import Element
 from skfem.element.discrete_field import DiscreteField
 from skfem.refdom import RefTri
 
+from .last_evaluation import LastEvaluation
+
 _CYCLIC = ((0, 1, 2), (1, 2, 0), (2, 0, 1))
 
 
@@ -120,13 +122,22 @@ class ElementTriSpecht(Element):
     doflocs = np.array([[0.0, 0.0]] * 3 + [[1.0, 0.0]] * 3 + [[0.0, 1.0]] * 3)
     refdom = RefTri
 
+    def __init__(self):
+        self._last = LastEvaluation()  # all nine functions are evaluated at once
+
+    def _evaluate(self, mapping, X, tind):
+        mesh = mapping.mesh
+        x = mapping.F(X, tind=tind)
+        if x.ndim == 2:
+            x = x[:, None, :]
+        return specht_basis(mesh.p[:, mesh.t[:, tind]], x)
+
     def gbasis(self, mapping, X, i, tind=None):
         mesh = mapping.mesh
         if tind is None:
             tind = np.arange(mesh.t.shape[1])
-        x = mapping.F(X, tind=tind)
-        if x.ndim == 2:
-            x = x[:, None, :]
-        vertices = mesh.p[:, mesh.t[:, tind]]
-        values, gradients = specht_basis(vertices, x)
+        tind = np.asarray(tind)
+        X = np.asarray(X, float)
+        values, gradients = self._last.get(mesh, X, tind,
+                                           lambda: self._evaluate(mapping, X, tind))
         return (DiscreteField(value=values[i], grad=gradients[i]),)
