@@ -145,11 +145,12 @@ class Model:
         nb = self.dofs.element_dofs.shape[0]
         d = np.empty((nel, W.shape[-1], 2, nb))
         for start in range(0, nel, _BLOCK):  # in blocks: bounded temporaries
-            cells = np.arange(start, min(start + _BLOCK, nel))
+            block = slice(start, min(start + _BLOCK, nel))
+            cells = np.arange(block.start, block.stop)
             for j in range(nb):
                 field = element.gbasis(self.mapping, X, j, tind=cells)[0]
-                d[cells, :, 0, j] = field.grad[0]
-                d[cells, :, 1, j] = field.hess[0, 0] if self.is_beam else field.grad[1]
+                d[block, :, 0, j] = field.grad[0]
+                d[block, :, 1, j] = field.hess[0, 0] if self.is_beam else field.grad[1]
                 del field
         del element
         if self.is_beam:
