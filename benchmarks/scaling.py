@@ -10,7 +10,8 @@ warm-up process, so that numba's cache is filled), one at a time, and reports
 * ``solve_s``: the static solve (``stats.wall_time_s``) and its Newton iterations;
 * ``iteration_s``: one Newton iteration at the answer, warm, best of three: tangent, its
   reduction, factorisation, solve, residual at the update (the first factorisation of the
-  pattern, with CHOLMOD's symbolic analysis, is ``first_factorization_s``);
+  pattern, with CHOLMOD's symbolic analysis, is ``first_factorization_s``), and its CPU time
+  (all threads) ``iteration_cpu_s``, less inflated than the wall time on a loaded machine;
 * ``setup_peak_gb`` and ``peak_gb``: the process's peak resident memory after the set-up and
   after the solve (the interpreter with numpy, scipy, scikit-fem and numba is ~0.12 GB of
   it, numba's compiler for the SuperLU calls ~0.05 GB more);
@@ -73,14 +74,16 @@ def iteration():
     step = factorization.solve(elimination.reduce_vector(force - problem.external_force))
     kernel.force(elimination.expand(elimination.restrict(u) - step))
 
-times = []
+times, cpu = [], []
 for _ in range(3):
-    start = time.perf_counter()
+    start, start_cpu = time.perf_counter(), time.process_time()
     iteration()
     times.append(time.perf_counter() - start)
+    cpu.append(time.process_time() - start_cpu)
 print(json.dumps({"unknowns": int(elimination.T.shape[1]), "storage": pattern.kind,
                   "setup_s": stats["setup_s"], "solve_s": stats["wall_time_s"],
                   "newton": stats["newton_iterations"], "iteration_s": min(times),
+                  "iteration_cpu_s": min(cpu),
                   "first_factorization_s": first,
                   "tip": [float(v) for v in result.probes["tip"].displacement],
                   "load": load, "setup_peak_gb": setup_peak, "peak_gb": peak}))
@@ -135,12 +138,13 @@ def fit_exponent(rows, key, smallest=1e4):
 
 def markdown(rows, fits):
     lines = ["| element | backend | mesh | unknowns | storage | setup_s | solve_s | Newton "
-             "| one iteration, s | first factorisation, s | peak after set-up, GB "
+             "| one iteration, s (CPU s) | first factorisation, s | peak after set-up, GB "
              "| peak, GB | load |", "|---" * 13 + "|"]
     for r in rows:
         lines.append(f"| {r['element']} | {r['backend']} | {r['nx']} x {r['ny']} | "
                      f"{r['unknowns']} | {r['storage']} | {r['setup_s']:.3f} | "
-                     f"{r['solve_s']:.3f} | {r['newton']} | {r['iteration_s']:.4f} | "
+                     f"{r['solve_s']:.3f} | {r['newton']} | {r['iteration_s']:.4f} "
+                     f"({r['iteration_cpu_s']:.4f}) | "
                      f"{r['first_factorization_s']:.4f} | {r['setup_peak_gb']:.3f} | "
                      f"{r['peak_gb']:.3f} | {r['load']:.1f} |")
     lines += ["", "| element | backend | exponent: one iteration | whole solve | set-up "
