@@ -23,7 +23,8 @@ exponent p of t ~ N^p is fitted by least squares to the cases with at least 1e4 
 (where fixed costs no longer dominate). Writes ``scaling.json``, ``scaling.md`` and
 ``scaling.png`` (log-log) to ``--out``.
 
-    python benchmarks/scaling.py [--max 3e5] [--elements 2432 2332] [--backends ...] [--out DIR]
+    python benchmarks/scaling.py [--max 3e5] [--min N] [--elements 2432 2332] [--backends ...]
+                                 [--out DIR] [--append]
 """
 
 import argparse
@@ -103,13 +104,18 @@ def backends():
 
 
 def meshes(element, largest):
-    """(nx, ny) with nx = 10 ny from ~1e3 unknowns up to ``largest``, about 2x apart."""
+    """(nx, ny) with nx = 10 ny from ~1e3 unknowns up to ``largest``, about 2x apart, the last
+    with at least ``largest`` unknowns."""
+    per_cell = 10 * UNKNOWNS_PER_NODE[element]  # unknowns ~ 10 ny² x 6 (nodes ~ cells)
     out, target = [], 1e3
     while target <= largest * 1.01:
-        ny = max(1, round(math.sqrt(target / (10 * UNKNOWNS_PER_NODE[element]))))
+        ny = max(1, round(math.sqrt(target / per_cell)))
         if not out or out[-1][1] != ny:
             out.append((10 * ny, ny))
         target *= 2
+    if out and per_cell * out[-1][1] ** 2 < 0.95 * largest:
+        out.append((10 * math.ceil(math.sqrt(largest / per_cell)),
+                    math.ceil(math.sqrt(largest / per_cell))))
     return out
 
 
@@ -147,11 +153,12 @@ def markdown(rows, fits):
                      f"({r['iteration_cpu_s']:.4f}) | "
                      f"{r['first_factorization_s']:.4f} | {r['setup_peak_gb']:.3f} | "
                      f"{r['peak_gb']:.3f} | {r['load']:.1f} |")
-    lines += ["", "| element | backend | exponent: one iteration | whole solve | set-up "
-              "| peak memory |", "|---|---|---|---|---|---|"]
+    lines += ["", "| element | backend | exponent: one iteration (its CPU time) | whole solve "
+              "| set-up | peak memory |", "|---|---|---|---|---|---|"]
     for (element, backend), f in fits.items():
-        lines.append(f"| {element} | {backend} | " + " | ".join(
-            "–" if f[k] is None else f"{f[k]:.2f}" for k in FITTED) + " |")
+        cells = ["–" if f[k] is None else f"{f[k]:.2f}" for k in FITTED]
+        cells[0] += "" if f["iteration_cpu_s"] is None else f" ({f['iteration_cpu_s']:.2f})"
+        lines.append(f"| {element} | {backend} | " + " | ".join(cells) + " |")
     return "\n".join(lines)
 
 
@@ -186,26 +193,34 @@ def main(argv=None):
     parser.add_argument("--backends", nargs="+", default=None,
                         help="superlu, cvxopt, sksparse-minimal (default: those installed)")
     parser.add_argument("--out", type=Path, default=HERE / "results")
+    parser.add_argument("--append", action="store_true",
+                        help="add the cases to those of OUT/scaling.json (large ones one run "
+                             "at a time), replacing a case run again")
     args = parser.parse_args(argv)
     names = args.backends or backends()
     run_case(args.elements[0], 10, 1, names[0])  # fills numba's cache
     rows = []
+    if args.append and (args.out / "scaling.json").exists():
+        rows = json.loads((args.out / "scaling.json").read_text())["rows"]
     for element in args.elements:
         for nx, ny in meshes(element, args.max):
-            if 10 * ny * ny * UNKNOWNS_PER_NODE[element] < args.min / 1.5:
+            if 10 * ny * ny * UNKNOWNS_PER_NODE[element] < 0.9 * args.min:
                 continue
             for backend in names:
                 row = run_case(element, nx, ny, backend)
-                rows.append(row)
+                rows = [r for r in rows if (r["element"], r["nx"], r["ny"], r["backend"])
+                        != (element, nx, ny, backend)] + [row]
                 print(f"{element} {nx}x{ny} {backend}: {row['unknowns']} unknowns, set-up "
                       f"{row['setup_s']:.2f} s, solve {row['solve_s']:.2f} s "
                       f"({row['newton']} iterations), one iteration {row['iteration_s']:.3f} s, "
                       f"{row['peak_gb']:.2f} GB, load {row['load']:.1f}", file=sys.stderr)
+    rows.sort(key=lambda r: (r["element"], r["unknowns"]))
     fits = {}
-    for element in args.elements:
-        for backend in names:
+    for element in sorted({r["element"] for r in rows}):
+        for backend in sorted({r["backend"] for r in rows}):
             mine = [r for r in rows if r["element"] == element and r["backend"] == backend]
-            fits[(element, backend)] = {k: fit_exponent(mine, k) for k in FITTED}
+            fits[(element, backend)] = {k: fit_exponent(mine, k)
+                                        for k in FITTED + ("iteration_cpu_s",)}
     args.out.mkdir(parents=True, exist_ok=True)
     (args.out / "scaling.json").write_text(json.dumps(
         {"rows": rows, "exponents": [{"element": e, "backend": b, **f}
