@@ -10,8 +10,9 @@ warm-up process, so that numba's cache is filled), one at a time, and reports
 * ``solve_s``: the static solve (``stats.wall_time_s``) and its Newton iterations;
 * ``iteration_s``: one Newton iteration at the answer, warm, best of three: tangent, its
   reduction, factorisation, solve, residual at the update (the first factorisation of the
-  pattern, with CHOLMOD's symbolic analysis, is ``first_factorization_s``), and its CPU time
-  (all threads) ``iteration_cpu_s``, less inflated than the wall time on a loaded machine;
+  pattern, with CHOLMOD's symbolic analysis, is ``first_factorization_s``; the factorisation
+  alone in the iteration ``factorization_s``), and its CPU time (all threads)
+  ``iteration_cpu_s``, less inflated than the wall time on a loaded machine;
 * ``setup_peak_gb`` and ``peak_gb``: the process's peak resident memory after the set-up and
   after the solve (the interpreter with numpy, scipy, scikit-fem and numba is ~0.12 GB of
   it, numba's compiler for the SuperLU calls ~0.05 GB more);
@@ -24,7 +25,7 @@ exponent p of t ~ N^p is fitted by least squares to the cases with at least 1e4 
 ``scaling.png`` (log-log) to ``--out``.
 
     python benchmarks/scaling.py [--max 3e5] [--min N] [--elements 2432 2332] [--backends ...]
-                                 [--out DIR] [--append]
+                                 [--mesh NXxNY ...] [--out DIR] [--append]
 """
 
 import argparse
@@ -68,10 +69,14 @@ start = time.perf_counter()
 factorization = Factorization(pattern, pattern.reduce(kernel.tangent_data(u)[1])).factorize()
 first = time.perf_counter() - start
 
+factorizing = []
+
 def iteration():
     force, data = kernel.tangent_data(u)
     factorization.storage = pattern.reduce(data)
+    start = time.perf_counter()
     factorization.factorize()
+    factorizing.append(time.perf_counter() - start)
     step = factorization.solve(elimination.reduce_vector(force - problem.external_force))
     kernel.force(elimination.expand(elimination.restrict(u) - step))
 
@@ -84,7 +89,7 @@ for _ in range(3):
 print(json.dumps({"unknowns": int(elimination.T.shape[1]), "storage": pattern.kind,
                   "setup_s": stats["setup_s"], "solve_s": stats["wall_time_s"],
                   "newton": stats["newton_iterations"], "iteration_s": min(times),
-                  "iteration_cpu_s": min(cpu),
+                  "iteration_cpu_s": min(cpu), "factorization_s": min(factorizing),
                   "first_factorization_s": first,
                   "tip": [float(v) for v in result.probes["tip"].displacement],
                   "load": load, "setup_peak_gb": setup_peak, "peak_gb": peak}))
@@ -144,13 +149,14 @@ def fit_exponent(rows, key, smallest=1e4):
 
 def markdown(rows, fits):
     lines = ["| element | backend | mesh | unknowns | storage | setup_s | solve_s | Newton "
-             "| one iteration, s (CPU s) | first factorisation, s | peak after set-up, GB "
-             "| peak, GB | load |", "|---" * 13 + "|"]
+             "| one iteration, s (CPU s) | its factorisation, s | first factorisation, s "
+             "| peak after set-up, GB | peak, GB | load |", "|---" * 14 + "|"]
     for r in rows:
         lines.append(f"| {r['element']} | {r['backend']} | {r['nx']} x {r['ny']} | "
                      f"{r['unknowns']} | {r['storage']} | {r['setup_s']:.3f} | "
                      f"{r['solve_s']:.3f} | {r['newton']} | {r['iteration_s']:.4f} "
                      f"({r['iteration_cpu_s']:.4f}) | "
+                     f"{r.get('factorization_s', float('nan')):.4f} | "
                      f"{r['first_factorization_s']:.4f} | {r['setup_peak_gb']:.3f} | "
                      f"{r['peak_gb']:.3f} | {r['load']:.1f} |")
     lines += ["", "| element | backend | exponent: one iteration (its CPU time) | whole solve "
@@ -190,6 +196,8 @@ def main(argv=None):
     parser.add_argument("--max", type=float, default=3e5, help="largest unknowns (about)")
     parser.add_argument("--min", type=float, default=0.0, help="smallest unknowns (about)")
     parser.add_argument("--elements", nargs="+", default=["2432", "2332"])
+    parser.add_argument("--mesh", nargs="+", default=None, metavar="NXxNY",
+                        help="these meshes (e.g. 500x20) instead of the series")
     parser.add_argument("--backends", nargs="+", default=None,
                         help="superlu, cvxopt, sksparse-minimal (default: those installed)")
     parser.add_argument("--out", type=Path, default=HERE / "results")
@@ -203,7 +211,9 @@ def main(argv=None):
     if args.append and (args.out / "scaling.json").exists():
         rows = json.loads((args.out / "scaling.json").read_text())["rows"]
     for element in args.elements:
-        for nx, ny in meshes(element, args.max):
+        series = ([tuple(int(v) for v in m.lower().split("x")) for m in args.mesh]
+                  if args.mesh else meshes(element, args.max))
+        for nx, ny in series:
             if 10 * ny * ny * UNKNOWNS_PER_NODE[element] < 0.9 * args.min:
                 continue
             for backend in names:
