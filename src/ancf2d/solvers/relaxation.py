@@ -212,13 +212,15 @@ class RelaxationProblem:
 
     def prepare(self):
         """Build the compiled step's arrays and load its code: the element loop, the Newton
-        core and the factorisation (set-up time, not solve time)."""
+        core, the factorisation and the stop test (set-up time, not solve time)."""
         self.model.kernel.prepare()
         arrays, mass, work = self._prepare()
         z = np.zeros(work.residual.shape[0])
         load_compiled(newton, *arrays, Equation(self.external_force, 1.0, mass, 1.0, z, z), z,
                       self._settings(1.0, 1.0), work, 1)
         load_compiled(factorize_at, *arrays, mass.storage, 1.0, z)
+        load_compiled(is_at_roundoff, 1.0, 1.0, z, 1.0, 1.0)  # the stop at rest
+        load_compiled(vector_norm, z)
 
     def _report(self, first, relative, moving):
         """The progress bar: decades of max(residual, damping force) from the first step's
