@@ -127,8 +127,7 @@ class AlphaSettings(NamedTuple):
     tolerance: float  #: Newton's, on the residual relative to ‖Tᵀ Q_e‖
     root_tolerance: float  #: √tolerance
     extent: float  #: size of the body, m
-    load_norm: float  #: ‖Tᵀ Q_e‖, N (1 without a load)
-    max_newton: int
+    max_newton: int  #: (the residual's scale ‖Tᵀ Q_e‖, 1 without a load, is the loop's own)
 
 
 class CentralSettings(NamedTuple):

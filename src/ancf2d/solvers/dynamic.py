@@ -65,7 +65,6 @@ from ..compiled.abi import AlphaSettings, CentralSettings, FactorizedMass, Reduc
 from ..errors import ArgumentError, SolverError
 from ..linalg import Factorization
 from .central_difference import advance as advance_central_difference
-from .convergence import vector_norm
 from .generalized_alpha import (
     DISSIPATED,
     FORCE_EVALUATIONS,
@@ -73,6 +72,7 @@ from .generalized_alpha import (
     NEWTON_ITERATIONS,
     PREVIOUS_DISSIPATED,
     PREVIOUS_TIME,
+    START,
     STEPS,
     TIME,
 )
@@ -173,7 +173,7 @@ class DynamicProblem:
         self._mass_data = self._pattern.reduce(kernel.pattern_data(model.mass_matrix))
         self.mass = elimination.reduce_matrix(model.mass_matrix).tocsr()  # for products
         self._mass_csr = (self.mass.indptr, self.mass.indices, self.mass.data)
-        self._mass_lu = self._pattern.factorize(self._mass_data.copy())
+        self._mass_factors = None
         self.load = elimination.reduce_vector(self.gravity_force + self.other_force)
         self.trajectory = Trajectory()
         if integrator == "rk45":  # imported here, outside the timed solve
@@ -183,6 +183,14 @@ class DynamicProblem:
         self._dissipated = 0.0
 
     # -- pieces ------------------------------------------------------------------------------
+    @property
+    def _mass_lu(self):
+        """M_r factorised, on first use: generalized-α's loop factorises it itself for the
+        initial acceleration (one compiled entry to load, not three)."""
+        if self._mass_factors is None:
+            self._mass_factors = self._pattern.factorize(self._mass_data.copy())
+        return self._mass_factors
+
     def expand(self, z):
         return self.elimination.expand(z)
 
@@ -322,16 +330,17 @@ class DynamicProblem:
             v = (1 - s) * v0 + s * v1
             self._record(ts, z, v, (1 - s) * dissipated0 + s * self._dissipated)
 
-    def _drive(self, advance, arrays, z, v, on_failure, on_chunk=None, longest=np.inf):
+    def _drive(self, advance, arrays, z, v, on_failure, on_chunk=None, longest=np.inf,
+               start=0.0):
         """Run a compiled step loop ``advance(*arrays, before, clock, counters, t_stop)`` in
         chunks that end at the output samples and progress updates, and last at most
         ``longest`` seconds of simulated time; sample between them.
 
         ``on_failure(status, t)`` raises for a status other than ``CONVERGED``; ``on_chunk(t,
-        z, v)`` runs after each chunk.
+        z, v)`` runs after each chunk; ``start`` goes to ``clock[START]``.
         """
         before = (np.empty_like(z), np.empty_like(v))
-        clock = np.array([0.0, self._dissipated, -1.0, 0.0, self._dissipated])
+        clock = np.array([0.0, self._dissipated, -1.0, 0.0, self._dissipated, start])
         counters = np.zeros(4, np.int64)
         samples = self._sample_times()
         chunk = min(self.t_end / 200 if self.progress else np.inf, longest)
@@ -362,10 +371,11 @@ class DynamicProblem:
         """Load the compiled code of the integrator (from the cache; compiled on a first run)
         while the problem is set up, so that ``stats.wall_time_s`` is the integration alone."""
         self.model.kernel.prepare()
+        self.model.kernel.prepare_min_jacobian()  # the samples' det F
         m = self.mass.shape[0]
         z, v = np.zeros(m), np.zeros(m)
         before = (np.empty(m), np.empty(m))
-        clock, counters = np.zeros(5), np.zeros(4, np.int64)
+        clock, counters = np.zeros(START + 1), np.zeros(4, np.int64)
         if self.integrator == "generalized-alpha":
             load_compiled(advance_alpha, *self._alpha_arrays(z, v), before, clock, counters,
                           0.0)
@@ -377,9 +387,10 @@ class DynamicProblem:
         self.stats.force_evaluations = 0
 
     def _alpha_arrays(self, z, v):
-        """The compiled generalized-α loop's arrays for the state (z, v)."""
+        """The compiled generalized-α loop's arrays for the state (z, v); the loop sets the
+        acceleration from the equation of motion before its first step (``clock[START]``)."""
         am, af, gamma, beta = alpha_coefficients(self.rho_inf)
-        a = self.acceleration(z, v)
+        a = np.zeros_like(z)
         kernel, pattern = self.model.kernel, self._pattern
         storage = np.empty(int(np.prod(pattern.shape)))
         # the effective tangent, kept across calls (its SuperLU slot lives as long as it)
@@ -389,7 +400,7 @@ class DynamicProblem:
             ReducedMass(*self._mass_csr, self._mass_data), factors.linear_system(),
             AlphaSettings(am, af, gamma, beta, self.damping, self.dt, self.t_end,
                           self.newton_tolerance, math.sqrt(self.newton_tolerance),
-                          self._extent(), vector_norm(self.load) or 1.0, self.max_newton),
+                          self._extent(), self.max_newton),
             self.load, (z, v, a))
         return arrays
 
@@ -399,13 +410,23 @@ class DynamicProblem:
         arrays = self._alpha_arrays(z, v)
 
         def failure(status, t):
+            if self.stats.steps == 0 and status != NOT_CONVERGED and self._mass_singular():
+                raise SolverError("generalized-alpha: the reduced mass matrix is singular "
+                                  "(no initial acceleration); no step taken", time=0.0)
             h = min(self.dt, self.t_end - t)
             what = ("Newton did not converge" if status == NOT_CONVERGED
                     else "the effective tangent is singular")
             raise SolverError(f"generalized-alpha: {what} at t = {t + h:.6g} s (dt = {h:g} s);"
                               f" last converged time {t:.6g} s", time=t + h)
 
-        self._drive(advance_alpha, arrays, z, v, failure)
+        self._drive(advance_alpha, arrays, z, v, failure, start=1.0)
+
+    def _mass_singular(self):
+        try:
+            self._mass_lu  # noqa: B018 - factorised for the test
+        except np.linalg.LinAlgError:
+            return True
+        return False
 
     def _central_arrays(self, z, v):
         """The compiled central-difference loop's arrays for the state (z, v)."""

@@ -30,7 +30,7 @@ sample): residual, tangent assembly, its reduction, factorisation and solve are 
 import numpy as np
 
 from .._jit import njit
-from ..compiled.sparse import csr_row
+from ..compiled.sparse import csr_row, expand, reduce
 from ..kernel import affine_residual_loop, assemble
 from ..linalg import factorize_storage, solve_storage
 from .convergence import is_at_roundoff, vector_norm
@@ -39,8 +39,9 @@ from .status import CONVERGED, NOT_CONVERGED, SINGULAR
 # stats counters, in this order
 STEPS, NEWTON_ITERATIONS, JACOBIAN_EVALUATIONS, FORCE_EVALUATIONS = range(4)
 # clock: t, dissipated work, step length of the current factors (<= 0: none), t and the
-# dissipated work before the last step
-TIME, DISSIPATED, FACTORED_STEP, PREVIOUS_TIME, PREVIOUS_DISSIPATED = range(5)
+# dissipated work before the last step, and (generalized-α; nonzero) that the acceleration is
+# still to be set from the equation of motion (``advance`` does it first and clears it)
+TIME, DISSIPATED, FACTORED_STEP, PREVIOUS_TIME, PREVIOUS_DISSIPATED, START = range(6)
 
 
 def coefficients(rho_inf):
@@ -91,6 +92,35 @@ def close_step(clock, stats, t, h, damping, rate_before, m_indptr, m_indices, m_
 
 
 @njit(cache=True)
+def initial_acceleration(kernel, reduction, mass, linear, load, damping, z, v, a):
+    """a = M_r⁻¹ (Tᵀ Q_e - Tᵀ Q(T z + g)) - α v into ``a``, with M_r factorised in the
+    effective tangent's storage (which the next step factorises again); False where M_r is
+    singular. The force, factorisation and solve are the compiled functions that the Python
+    path (:meth:`~ancf2d.solvers.dynamic.DynamicProblem.acceleration`) calls, in the same
+    order: the same bits. A function of its own rather than written out in :func:`advance`:
+    there, second call sites of the factorisation and the solve made the step loop ~5 %
+    slower (the first compile is ~0.6 s dearer this way)."""
+    m = z.shape[0]
+    force = np.empty(m)
+    r = reduction
+    expand(r.t_indptr, r.t_indices, r.t_data, r.offset, z, r.displacement)
+    assemble(kernel, r.displacement, r.force, bool(False), bool(False))  # noqa: UP018
+    reduce(r.t_indptr, r.t_indices, r.t_data, r.force, force)
+    storage = linear.storage
+    for i in range(storage.shape[0]):
+        storage[i] = mass.storage[i]
+    if not factorize_storage(linear.kind, linear.key, storage, linear.band_rows):
+        return False
+    for i in range(m):
+        force[i] = load[i] - force[i]
+    solved = solve_storage(linear.kind, linear.key, storage, linear.band_rows, linear.order,
+                           force)
+    for i in range(m):
+        a[i] = solved[i] - damping * v[i]
+    return True
+
+
+@njit(cache=True)
 def advance(kernel, reduction, mass, linear, settings, load, state, before, clock, stats,
             t_stop):
     """Run generalized-α steps from ``clock[TIME]`` until t >= ``t_stop`` (or t_end).
@@ -125,7 +155,14 @@ def advance(kernel, reduction, mass, linear, settings, load, state, before, cloc
     -------
     int
         ``CONVERGED``; or ``NOT_CONVERGED``/``SINGULAR`` with the state of the last converged
-        step (at ``clock[TIME]``).
+        step (at ``clock[TIME]``); ``SINGULAR`` before any step where ``clock[START]`` asked
+        for the initial acceleration and M_r is singular.
+
+    Notes
+    -----
+    With ``clock[START]`` nonzero, a is first set from the equation of motion at (z, v),
+    (:func:`initial_acceleration`, one force evaluation), so that a process loads this one
+    compiled entry for the whole integration.
     """
     m_indptr, m_indices, m_data = mass.indptr, mass.indices, mass.data
     storage = linear.storage
@@ -135,12 +172,21 @@ def advance(kernel, reduction, mass, linear, settings, load, state, before, cloc
     am, af, gamma, beta, damping, dt, t_end = (s.alpha_m, s.alpha_f, s.gamma, s.beta,
                                                s.damping, s.dt, s.t_end)
     tolerance, root_tolerance, extent = s.tolerance, s.root_tolerance, s.extent
-    load_norm, max_newton = s.load_norm, s.max_newton
+    max_newton = s.max_newton
+    load_norm = vector_norm(load)
+    if load_norm == 0.0:
+        load_norm = 1.0
     alpha = 1.0 - af
     m = z.shape[0]
     work = np.empty((5, m))
     constant, r0, increment, residual, trial = work[0], work[1], work[2], work[3], work[4]
     correction = np.zeros(m)
+    if clock[START] != 0.0:
+        stats[FORCE_EVALUATIONS] += 1
+        clock[FACTORED_STEP] = -1.0
+        if not initial_acceleration(kernel, reduction, mass, linear, load, damping, z, v, a):
+            return SINGULAR
+        clock[START] = 0.0
     t = clock[TIME]
     while t < t_end - 1e-12:
         h = min(dt, t_end - t)
