@@ -59,6 +59,8 @@ ITERATIONS, GROWTH, STAGNATION, STARTED, FACTORIZATIONS, FACTORED, NEGATIVE = ra
 
 #: A solve with a progress report runs in chunks of iterations that last about this long, s.
 REPORT_INTERVAL = 0.25
+#: ``budget`` of :func:`static_newton` that asks for the tangent's factors at z alone
+FACTORIZE_ONLY = -1
 
 
 @njit(cache=True)
@@ -303,7 +305,20 @@ def begin(work):
 def static_newton(kernel, reduction, linear, external, load_factor, z, settings, work, budget):
     """:func:`newton` on the static equation Tᵀ[Q - λ Q_e] = 0 (a = 0), the equation built
     here: a call from Python then does not pay for unboxing its empty mass part (measured
-    1.5-2 µs of a 55 µs solve of a 1222 beam of 4 elements)."""
+    1.5-2 µs of a 55 µs solve of a 1222 beam of 4 elements).
+
+    With ``budget`` = ``FACTORIZE_ONLY`` it only factorises the tangent at z
+    (:func:`factorize_tangent`; ``SINGULAR`` or ``CONVERGED``) and counts its negative pivots
+    into ``work.counts[NEGATIVE]`` (band storage; -1 otherwise): statics' stability count and
+    failure diagnosis through the entry it loads anyway, not a second compiled entry that
+    links the whole tree again.
+    """
+    if budget == FACTORIZE_ONLY:
+        if not factorize_tangent(kernel, reduction, linear, z):
+            return SINGULAR
+        work.counts[NEGATIVE] = (banded_negative_pivots(linear.storage, linear.band_rows)
+                                 if linear.kind == BANDED else -1)
+        return CONVERGED
     index = np.empty(0, np.int64)
     empty = np.empty(0)
     equation = Equation(external, load_factor, ReducedMass(index, index, empty, empty), 0.0,

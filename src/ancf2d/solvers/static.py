@@ -203,13 +203,12 @@ class StaticProblem:
 
     def prepare(self):
         """Build the compiled loops' arrays and load their code (part of the set-up, so that
-        ``stats.wall_time_s`` is the solve alone): the Newton core, the tangent
-        factorisation of the stability count, the load's norm and the inversion check."""
+        ``stats.wall_time_s`` is the solve alone): the Newton core (the stability count's
+        tangent factorisation is one of its modes), the load's norm and the inversion check."""
         z = np.zeros(self.elimination.T.shape[1])
         arrays = self._prepare()
         load_compiled(core.static_newton, *arrays, self.external_force, 1.0, z,
                       self._settings_of(z), self._work, 1)
-        load_compiled(core.factorize_tangent, *arrays, z)
         load_compiled(vector_norm, z)
         self.model.kernel.prepare_min_jacobian()
 
@@ -234,11 +233,19 @@ class StaticProblem:
         is zero to within 1e-8 of the matrix, a state singular to the precision of the count."""
         if iterations <= 1 or (load >= 1.0 - 1e-14 and not self._last_step <= 1e-8 * (
                 float(np.linalg.norm(z)) + self._extent)):
-            if not core.factorize_tangent(*self._prepare(), z):
+            if not self._factorize_at(z):
                 return self._pattern.size  # singular: reported as not stable
-            return self._factors.negative_pivots()
         negative = int(self._work.counts[core.NEGATIVE])  # counted by the core (band LDLᵀ)
         return negative if negative >= 0 else self._factors.negative_pivots()
+
+    def _factorize_at(self, z):
+        """Factorise the reduced tangent at z into ``self._factors`` (its band LDLᵀ's
+        negative pivots into the core's ``NEGATIVE`` count); False where it is singular."""
+        arrays = self._prepare()
+        settings = self._settings[1] if self._settings is not None else self._settings_of(z)
+        z = np.ascontiguousarray(z, dtype=float)
+        return core.static_newton(*arrays, self.external_force, 1.0, z, settings, self._work,
+                                  core.FACTORIZE_ONLY) == CONVERGED
 
     def _record(self, z, load_factor, negative):
         """Append a converged state to ``path`` and note a change of the stability count."""
@@ -339,9 +346,9 @@ class StaticProblem:
         u = self.elimination.expand(z)
         what = "beam stretch |r'|" if self.model.is_beam else "det F"
         text = f"there the smallest {what} is {smallest_jacobian(self.model, u):.3g}"
-        arrays = self._prepare()
-        if core.factorize_tangent(*arrays, z):
-            negative = self._factors.negative_pivots()
+        if self._factorize_at(z):
+            negative = int(self._work.counts[core.NEGATIVE])
+            negative = negative if negative >= 0 else self._factors.negative_pivots()
             text += (f" and the tangent has {negative} negative eigenvalue"
                      f"{'' if negative == 1 else 's'}")
         else:
