@@ -236,6 +236,54 @@ def test_fast_loading_gives_numbas_results_and_falls_back():
         assert fast[analysis] == numba_own[analysis] == untested[analysis] == again[analysis]
 
 
+_LOADED_ENTRIES = """
+import json, sys
+from numba.core.dispatcher import Dispatcher
+from ancf2d import problem_from_scene
+from ancf2d.warmup import scenes
+
+scene = scenes()[int(sys.argv[1])]
+loaded = set()
+original = Dispatcher.compile
+
+
+def compile(self, sig):  # loading from the cache: the entries called or loaded from Python
+    if self.py_func.__module__.startswith("ancf2d"):
+        loaded.add(self.py_func.__name__)
+    return original(self, sig)
+
+
+Dispatcher.compile = compile
+problem_from_scene(scene).solve()
+print(json.dumps(sorted(loaded)))
+"""
+
+
+@pytest.mark.skipif(not _jit.CACHE, reason="needs numba's cache")
+@pytest.mark.parametrize(("index", "entries"), [
+    (0, {"_reduction_triplets", "vector_norm", "static_newton", "min_jacobian_loop"}),
+    (2, {"_reduction_triplets", "assemble", "advance", "min_jacobian_loop"}),
+], ids=["static", "generalized-alpha"])
+def test_a_fresh_process_loads_only_the_solvers_entries(index, entries):
+    """Each compiled entry a process loads costs 1-5 ms of start-up (its own copy of the call
+    tree's object code): statics loads the Newton core (the stability count's factorisation
+    is one of its modes), generalized-α the step loop (which sets the initial acceleration
+    itself), each beside the pattern's triplets, the inversion check and, for the samples'
+    energies, the element loop."""
+    from ancf2d import problem_from_scene
+    from ancf2d.warmup import scenes
+
+    scene = scenes()[index]
+    assert scene.analysis.type == ("static", "relaxation", "dynamic")[index]
+    problem_from_scene(scene).solve()  # compiles here where the cache lacks something
+    run = subprocess.run([sys.executable, "-c", _LOADED_ENTRIES, str(index)],
+                         capture_output=True, text=True, timeout=600)
+    assert run.returncode == 0, run.stderr
+    import json
+
+    assert set(json.loads(run.stdout)) == entries
+
+
 @pytest.mark.skipif(not _jit.CACHE, reason="needs numba's cache")
 def test_compiling_after_fast_loading():
     """New code compiled in a process that loaded the solver fast links against the loaded
