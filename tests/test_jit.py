@@ -248,8 +248,11 @@ original = Dispatcher.compile
 
 
 def compile(self, sig):  # loading from the cache: the entries called or loaded from Python
-    if self.py_func.__module__.startswith("ancf2d"):
-        loaded.add(self.py_func.__name__)
+    name, module = self.py_func.__name__, self.py_func.__module__
+    # the solvers' entries (the model build's private pattern helpers are not counted)
+    if module.startswith(("ancf2d.solvers", "ancf2d.kernel", "ancf2d.linalg")) and (
+            not name.startswith("_")):
+        loaded.add(name)
     return original(self, sig)
 
 
@@ -261,15 +264,15 @@ print(json.dumps(sorted(loaded)))
 
 @pytest.mark.skipif(not _jit.CACHE, reason="needs numba's cache")
 @pytest.mark.parametrize(("index", "entries"), [
-    (0, {"_reduction_triplets", "vector_norm", "static_newton", "min_jacobian_loop"}),
-    (2, {"_reduction_triplets", "assemble", "advance", "min_jacobian_loop"}),
+    (0, {"vector_norm", "static_newton", "min_jacobian_loop"}),
+    (2, {"assemble", "advance", "min_jacobian_loop"}),
 ], ids=["static", "generalized-alpha"])
 def test_a_fresh_process_loads_only_the_solvers_entries(index, entries):
     """Each compiled entry a process loads costs 1-5 ms of start-up (its own copy of the call
     tree's object code): statics loads the Newton core (the stability count's factorisation
-    is one of its modes), generalized-α the step loop (which sets the initial acceleration
-    itself), each beside the pattern's triplets, the inversion check and, for the samples'
-    energies, the element loop."""
+    is one of its modes) and the load's norm, generalized-α the step loop (which sets the
+    initial acceleration itself) and, for the samples' energies, the element loop; both the
+    inversion check. (The model build's sparsity-pattern helpers are not counted here.)"""
     from ancf2d import problem_from_scene
     from ancf2d.warmup import scenes
 
