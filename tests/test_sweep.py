@@ -152,11 +152,11 @@ def test_the_table_is_a_dataframe_with_pandas_and_rows_without(monkeypatch):
     pandas = pytest.importorskip("pandas")
     rows = [{"case": 0, "status": "ok", "tip.uy": -0.004987428022583396},
             {"case": 1, "status": "solver-failure", "tip.uy": None}]
-    frame = sweeps._as_table(rows)
+    frame = sweeps.as_table(rows)
     assert isinstance(frame, pandas.DataFrame) and list(frame["case"]) == [0, 1]
     assert frame.to_dict("records")[0] == rows[0]
     monkeypatch.setitem(sys.modules, "pandas", None)  # as if it were not installed
-    assert sweeps._as_table(rows) is rows
+    assert sweeps.as_table(rows) is rows
 
 
 def test_resume_after_killing_the_client(tmp_path, capsys, monkeypatch, reference_runs):
@@ -185,7 +185,7 @@ def test_resume_after_killing_the_client(tmp_path, capsys, monkeypatch, referenc
     rows = _read_csv(out / "sweep.csv")
     _check_against(rows, files, reference_runs["slow"])
     # a third run takes everything from disk, starts no cluster, writes the same table
-    monkeypatch.setattr(sweeps, "local_cluster", _no_cluster)
+    monkeypatch.setattr(sweeps.engine, "local_cluster", _no_cluster)
     assert main(arguments) == 0
     assert "8 of 8 cases taken" in capsys.readouterr().err
     assert _read_csv(out / "sweep.csv") == rows
@@ -277,7 +277,7 @@ def test_existing_scheduler_and_a_solver_failure_row(tmp_path, capsys, reference
                                       "mesh.rectangle.nx=1,2,4"),
 ])
 def test_bad_cases_exit_2_before_any_work(tmp_path, capsys, monkeypatch, vary, message):
-    monkeypatch.setattr(sweeps, "local_cluster", _no_cluster)
+    monkeypatch.setattr(sweeps.engine, "local_cluster", _no_cluster)
     out = tmp_path / "out"
     assert main(["sweep", str(SMALL), *vary, "--out", str(out)]) == 2
     captured = capsys.readouterr()
@@ -291,7 +291,7 @@ def test_dashboard_needs_bokeh(tmp_path, capsys, monkeypatch):
 
     if importlib.util.find_spec("bokeh") is not None:
         pytest.skip("bokeh is installed")
-    monkeypatch.setattr(sweeps, "local_cluster", _no_cluster)
+    monkeypatch.setattr(sweeps.engine, "local_cluster", _no_cluster)
     assert main(["sweep", str(SMALL), "--dashboard"]) == 2
     assert capsys.readouterr().err == "error: --dashboard needs bokeh (pip install 'bokeh>=3.1')\n"
 

@@ -7,8 +7,8 @@
 ``ancf2d advise SCENE.toml --tol REL [--probe NAME] [--json] [--write OUT.toml] ...``
 
 ``ancf2d warmup``: compile the solver loops ahead of the first run (see :mod:`ancf2d.warmup`).
-``ancf2d sweep SCENE.toml --vary KEY=V1,V2,... [--zip] [--out DIR] [--json] [--workers N]``
-``[--scheduler ADDRESS] [--dashboard]`` (see :mod:`ancf2d.sweeps`)
+``ancf2d sweep FILE [FILE ...] --vary KEY=V1,V2,... [--zip] [--out DIR] [--json]``
+``[--workers N] [--scheduler ADDRESS] [--dashboard]`` (see :mod:`ancf2d.sweeps`)
 
 Exit status: 0 success; 2 bad input (one line ``error: ...`` on stderr naming the key, value or
 file); 3 the solver failed (the message says what was last converged). Heavy modules are
@@ -128,10 +128,10 @@ def _parser(command=None):
         description="Compile (or load from numba's cache) every compiled solver loop by "
                     "solving tiny scenes: the first run after installing then starts at once.")
     sweep = commands.add_parser(
-        "sweep", help="solve many variants of a scene on dask (a local or existing cluster)",
-        description="Run every combination of the varied scene keys as a case on "
-                    "dask.distributed; --out keeps each case's results and the table, and a "
-                    "rerun runs only the missing cases.")
+        "sweep", help="solve many variants of scenes on dask (a local or existing cluster)",
+        description="Run every combination of the varied scene keys of one or several base "
+                    "scenes as a case on dask.distributed; --out keeps each case's results "
+                    "and the table, and a rerun runs only the missing cases.")
     if command in (None, "sweep"):
         from .sweeps import add_arguments as add_sweep_arguments
 

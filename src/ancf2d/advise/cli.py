@@ -86,10 +86,10 @@ def run_advise(args, stdout=None):
         bar.label = f"advise {label}:"
         bar(done[0])
 
-    from ..sweeps import engine
+    from ..sweeps.engine import client_for
 
     try:
-        with engine(getattr(args, "workers", None), getattr(args, "scheduler", None)) as client:
+        with client_for(getattr(args, "workers", None), getattr(args, "scheduler", None)) as client:
             advisor = advise(scene, args.tol, probe=args.probe, elements=args.elements,
                              max_dofs=args.max_dofs, max_time=args.max_time,
                              progress=progress, client=client)

@@ -474,11 +474,11 @@ class Advisor:
 
     def _warm_up(self):
         """Run a tiny model of every family once (imports, compiled kernels), untimed; with a
-        client also on every worker (:class:`ancf2d.sweep_worker.WarmUp`)."""
+        client also on every worker (:class:`ancf2d.sweeps.worker.WarmUp`)."""
         from ..scene import validate_scene
 
         if self.client is not None:
-            from ..sweep_worker import WarmUp
+            from ..sweeps.worker import WarmUp
 
             path = None if self.scene.path is None else str(self.scene.path)
             self.client.register_plugin(WarmUp([(c.base, path) for c in self.candidates]))

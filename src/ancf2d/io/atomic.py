@@ -201,7 +201,7 @@ class Outputs:
         self._created: list[Path] = []
         self._committed = False
 
-    def _prepare(self, target) -> Path:
+    def _prepare(self, target, tidy: bool = True) -> Path:
         target = Path(target)
         parent = Path(os.path.abspath(target)).parent
         missing = []
@@ -211,16 +211,18 @@ class Outputs:
         for folder in reversed(missing):
             folder.mkdir()
             self._created.append(folder)
-        remove_stale(target.parent)
+        if tidy:
+            remove_stale(target.parent)
         return target
 
-    def file(self, target, suffix: str | None = None) -> Path:
+    def file(self, target, suffix: str | None = None, tidy: bool = True) -> Path:
         """Stage the file ``target``; return the (existing, empty) temporary to write.
 
         ``suffix`` ends the temporary's name (default: the target's suffix), for writers that
-        pick a format by it.
+        pick a format by it. ``tidy=False`` skips removing stale temporaries from the folder
+        (:func:`remove_stale`), for writers of many files into one folder that tidy it once.
         """
-        target = self._prepare(target)
+        target = self._prepare(target, tidy)
         suffix = target.suffix if suffix is None else suffix
         temporary = target.parent / _temporary_name(target, suffix)
         fd = os.open(temporary, os.O_CREAT | os.O_EXCL | os.O_WRONLY, 0o666 & ~_umask())
@@ -311,17 +313,18 @@ class Outputs:
 
 
 @contextmanager
-def atomic_file(path, suffix: str | None = None) -> Iterator[Path]:
+def atomic_file(path, suffix: str | None = None, tidy: bool = True) -> Iterator[Path]:
     """Yield a temporary path next to ``path``; on success rename it onto ``path``.
 
     Inside an open :class:`Outputs` set the file is staged there (renamed at its commit).
+    ``tidy``: see :meth:`Outputs.file`.
     """
     current = _CURRENT.get()
     if current is not None:
-        yield current.file(path, suffix)
+        yield current.file(path, suffix, tidy)
         return
     with Outputs() as outputs:
-        yield outputs.file(path, suffix)
+        yield outputs.file(path, suffix, tidy)
 
 
 @contextmanager
@@ -338,23 +341,24 @@ def atomic_folder(path) -> Iterator[Path]:
         yield outputs.folder(path)
 
 
-def write_text_atomic(path, text: str) -> Path:
+def write_text_atomic(path, text: str, tidy: bool = True) -> Path:
     """Write ``text`` (UTF-8) to ``path`` atomically (staged inside an :class:`Outputs`)."""
-    return write_bytes_atomic(path, text.encode("utf-8"))
+    return write_bytes_atomic(path, text.encode("utf-8"), tidy)
 
 
-def write_bytes_atomic(path, data: bytes) -> Path:
+def write_bytes_atomic(path, data: bytes, tidy: bool = True) -> Path:
     """Write ``data`` to ``path`` atomically (staged inside an :class:`Outputs`)."""
-    return write_with(path, lambda temporary: Path(temporary).write_bytes(data))
+    return write_with(path, lambda temporary: Path(temporary).write_bytes(data), tidy=tidy)
 
 
-def write_with(path, write: Callable[[Path], object], suffix: str | None = None) -> Path:
+def write_with(path, write: Callable[[Path], object], suffix: str | None = None,
+               tidy: bool = True) -> Path:
     """Call ``write(temporary)`` and rename the result onto ``path`` (or stage it).
 
     ``suffix`` ends the temporary's name (default: the target's), for writers that choose a
-    format by the file name.
+    format by the file name; ``tidy``: see :meth:`Outputs.file`.
     """
-    with atomic_file(path, suffix) as temporary:
+    with atomic_file(path, suffix, tidy) as temporary:
         write(temporary)
     return Path(path)
 

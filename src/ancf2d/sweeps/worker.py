@@ -1,16 +1,34 @@
-"""What runs on the workers of a sweep (:mod:`ancf2d.sweeps`): the warm-up and one case.
+"""What runs on the workers of a sweep: the warm-up, one case, and the quick exit.
 
-Kept apart from :mod:`ancf2d.sweeps` so that ``ancf2d --help`` does not import distributed.
+Kept apart from the client's modules so that ``ancf2d --help`` does not import distributed.
 """
 
+import atexit
 import hashlib
 import json
+import os
+import sys
 import time
 
 from distributed.diagnostics.plugin import WorkerPlugin
 
-from .errors import InputError, SolverError
-from .sweeps import STATUS_INPUT, STATUS_OK, STATUS_SOLVER
+from ..errors import InputError, SolverError
+from .cases import STATUS_INPUT, STATUS_OK, STATUS_SOLVER
+
+
+def signature(raw: dict) -> tuple:
+    """What selects the compiled code a scene runs: element, analysis type and integrator."""
+    analysis = raw["analysis"]
+    return raw["mesh"]["element"], analysis.get("type", "static"), analysis.get("integrator")
+
+
+def samples(scenes) -> list:
+    """One ``(raw, path)`` per :func:`signature` of the validated ``scenes``, in order."""
+    found = {}
+    for scene in scenes:
+        path = None if scene.path is None else str(scene.path)
+        found.setdefault(signature(scene.raw), (scene.raw, path))
+    return list(found.values())
 
 
 def _tiny(raw: dict) -> dict:
@@ -36,10 +54,13 @@ def _tiny(raw: dict) -> dict:
 def warm_up(scenes) -> int:
     """Solve a tiny copy of each ``(raw scene, path)`` once: imports and compiled kernels.
 
+    A solve, not only a build: building loads the solver's compiled loops from numba's cache,
+    but the first solve still loads the rest (SuperLU's object-mode blocks, the stability
+    count), about as much again; the tiny solve itself takes milliseconds.
     Best effort: a tiny copy that is invalid or fails is skipped. Returns how many ran.
     """
-    from .result import solve
-    from .scene import Scene
+    from ..result import solve
+    from ..scene import Scene
 
     ran = 0
     for raw, path in scenes:
@@ -57,7 +78,8 @@ class WarmUp(WorkerPlugin):
     Parameters
     ----------
     scenes : list of (dict, str or None)
-        One ``(Scene.raw, path)`` per element family and analysis of the sweep.
+        One ``(Scene.raw, path)`` per element family and analysis of the sweep
+        (:func:`samples`).
     """
 
     def __init__(self, scenes):
@@ -67,6 +89,33 @@ class WarmUp(WorkerPlugin):
 
     def setup(self, worker):
         warm_up(self.scenes)
+
+
+def _exit_at_once():
+    for stream in (sys.stdout, sys.stderr):
+        try:
+            stream.flush()
+        except (AttributeError, OSError, ValueError):
+            pass
+    os._exit(0)
+
+
+class QuickExit(WorkerPlugin):
+    """Worker plugin of the sweep's own LocalCluster: a worker told to close skips the
+    interpreter's tear-down when its process ends.
+
+    Closing a worker (at the end of the sweep) runs its plugins' ``teardown``; this one
+    registers an exit handler that flushes stdout/stderr and ends the process at once
+    (``os._exit(0)``), so that the process does not spend 0.2-1 s freeing the modules of numba,
+    scipy and distributed one by one while its nanny (and so the sweep) waits for it. Only a
+    worker that was closed cleanly exits this way; it is never registered on a cluster that
+    the sweep did not start.
+    """
+
+    name = "ancf2d-quick-exit"
+
+    def teardown(self, worker):
+        atexit.register(_exit_at_once)
 
 
 def run_case(raw: dict, path: str | None, version: str, keep_result: bool = False) -> dict:
@@ -79,9 +128,9 @@ def run_case(raw: dict, path: str | None, version: str, keep_result: bool = Fals
     An :class:`InputError` (found while building) or a :class:`SolverError` is a status, not
     an exception; ``version`` must be the worker's ancf2d version (the hash depends on it).
     """
-    from . import __version__
-    from .result import solve
-    from .scene import Scene
+    from .. import __version__
+    from ..result import solve
+    from ..scene import Scene
 
     start = time.perf_counter()
     result, results, status, message = None, None, STATUS_OK, ""

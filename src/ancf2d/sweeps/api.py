@@ -1,0 +1,95 @@
+"""``ancf2d.sweep``: plan the cases, run them on a dask client, write and return the table."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from . import engine
+from .cases import plan
+from .store import check_out_dir, write_table
+from .table import as_table, csv_text, table_rows
+
+
+def sweep(scene, vary=None, client=None, out=None, zip=False, overrides=(), workers=None,
+          progress=None, results="json"):
+    """Run a parameter sweep of one or several scenes on dask.distributed.
+
+    Parameters
+    ----------
+    scene : path-like, Scene, (scene, vary) or list of them
+        The base scene: a scene file, a validated :class:`~ancf2d.scene.Scene` or a sweep file
+        (its base scenes and varied keys); or a list of these, each with its own cases, run
+        on one client as one sweep (a ``(scene, vary)`` pair varies its own keys besides
+        ``vary``). The table then has a ``scene`` column naming each case's base scene.
+    vary : dict, optional
+        Dotted scene key -> list of values, e.g. ``{"mesh.rectangle.nx": [1, 2, 4]}``, for
+        every base scene (it replaces a sweep file's or pair's list of the same key).
+    client : distributed.Client, optional
+        Where the cases run; by default a LocalCluster of ``workers`` processes (default: as
+        many as cores) started for this call and closed after it (none if every case is
+        already in ``out``).
+    out : path-like, optional
+        Folder of the case files and ``sweep.csv``; a rerun with the same folder runs only the
+        cases missing there.
+    zip : bool
+        Zip the value lists instead of their Cartesian product.
+    overrides : iterable
+        ``--set``-style overrides of every base scene.
+    progress : callable, optional
+        Called with ``(done, failed)`` after each case.
+    results : {"json", "objects"}
+        What to return for each case: its results dictionary (as ``ancf2d run --json``;
+        cases already in ``out`` are not run again), or its :class:`~ancf2d.result.Result`
+        (sent back from the worker, with the whole field: ``field(points)``,
+        ``to_pyvista()``; every case runs, since a stored results file holds no field).
+
+    Returns
+    -------
+    table : pandas.DataFrame or list of dict
+        One row per case (see :func:`~ancf2d.sweeps.table.table_rows`); a DataFrame if pandas
+        is installed.
+    results : list of dict or Result
+        Each case's results dictionary or Result (see ``results``), ``None`` for a failed
+        case.
+
+    Raises
+    ------
+    InputError
+        A case is invalid (before anything runs), ``out`` is not a writable folder.
+    """
+    if results not in ("json", "objects"):
+        raise ValueError(f"results = {results!r}: must be 'json' or 'objects'")
+    cases = plan(scene, vary or {}, zip, overrides)
+    if out is not None:
+        out = check_out_dir(out)
+    objects = results == "objects"
+    outcomes, _, rows = run(cases, client, out, workers, progress=progress,
+                            keep_results=objects)
+    return as_table(rows), [o["result" if objects else "results"] for o in outcomes]
+
+
+def run(cases, client, out, workers=None, dashboard=False, progress=None, announce=None,
+        keep_results=False):
+    """Run ``cases`` on ``client``, or on a LocalCluster of its own when some case is not in
+    ``out`` yet; returns (outcomes, how many were taken from ``out``, rows) and writes
+    ``out/sweep.csv``. ``announce(client)`` is called once a cluster of its own is up."""
+    cluster = None
+    done = engine.pending(cases, out, keep_results)
+    if client is None and done[1]:
+        from distributed import Client
+
+        cluster = engine.local_cluster(workers, dashboard)
+        client = Client(cluster)
+        if announce is not None:
+            announce(client)
+    try:
+        outcomes, skipped = engine.execute(cases, client, out, progress, keep_results,
+                                           done)
+    finally:
+        if cluster is not None:
+            client.close()
+            cluster.close()
+    rows = table_rows(cases, outcomes)
+    if out is not None:
+        write_table(Path(out), csv_text(rows))
+    return outcomes, skipped, rows
