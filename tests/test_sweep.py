@@ -2,7 +2,8 @@
 
 The numbers of a sweep must be those of ``ancf2d run --json`` of each case, bit for bit; a
 sweep killed (client or worker) must lose at most the cases in flight and finish identically
-when rerun; bad cases must stop it before any work. Cases are small (0.1 s each) so that the
+when rerun; bad cases must stop it before any case runs. Several base scenes are one sweep
+on one cluster. Cases are small (0.1 s each) so that the
 whole file takes a few tens of seconds on two cores.
 """
 
@@ -58,12 +59,21 @@ def _without_times(results):
 
 
 def _case_files(out):
-    return {p.name: p for p in Path(out).glob("*.json")}
+    """The case files in ``out`` (not the temporaries of a write in flight, ``.NAME...``)."""
+    return {p.name: p for p in Path(out).glob("*.json") if not p.name.startswith(".")}
 
 
 def _read_csv(path):
     with open(path, newline="") as stream:
         return list(csv.DictReader(stream))
+
+
+def _records(table):
+    """The rows of a sweep's table (a DataFrame's missing values, NaN, as None)."""
+    if isinstance(table, list):
+        return table
+    return [{k: None if v != v else v for k, v in row.items()}
+            for row in table.to_dict("records")]
 
 
 def _untimed(rows):
@@ -277,7 +287,10 @@ def test_existing_scheduler_and_a_solver_failure_row(tmp_path, capsys, reference
                                       "mesh.rectangle.nx=1,2,4"),
 ])
 def test_bad_cases_exit_2_before_any_work(tmp_path, capsys, monkeypatch, vary, message):
+    # the local cluster may start while the cases are checked (here it cannot: no cluster
+    # is made); no case may be sent out, nothing written
     monkeypatch.setattr(sweeps.engine, "local_cluster", _no_cluster)
+    monkeypatch.setattr(sweeps.engine, "execute", _no_cluster)
     out = tmp_path / "out"
     assert main(["sweep", str(SMALL), *vary, "--out", str(out)]) == 2
     captured = capsys.readouterr()
@@ -397,3 +410,181 @@ def test_count_bar():
     quiet = io.StringIO()  # not a terminal: silent by default
     CountBar(8, stream=quiet)(3, 0)
     assert quiet.getvalue() == ""
+
+
+# ------------------------------------------------------------------------------------------
+# Several base scenes in one sweep
+# ------------------------------------------------------------------------------------------
+
+BEAM = ROOT / "studies" / "scenes" / "load_deflection_1222.toml"
+PARTS = [("small.toml", {"material.E": [2.0e6, 3.0e6], "mesh.rectangle.nx": [1, 2]}),
+         ("beam.toml", {"material.E": [2.0e6, 3.0e6], "mesh.line.n": [2, 4]})]
+
+
+def _two_scenes(folder):
+    """Copies of the small 2432 cantilever and the 1222 beam in ``folder``, and a sweep file
+    of both as ``[[sweep]]`` parts: each varies its own mesh key, both ``material.E`` (the
+    file's top-level list); returns (sweep file, reference runs of the 8 cases in order)."""
+    (folder / "small.toml").write_text(SMALL.read_text())
+    (folder / "beam.toml").write_text(BEAM.read_text())
+    file = folder / "sweep.toml"
+    file.write_text('[vary]\n"material.E" = [2.0e6, 3.0e6]\n'
+                    '[[sweep]]\nscene = "small.toml"\n[sweep.vary]\n"mesh.rectangle.nx" = [1, 2]\n'
+                    '[[sweep]]\nscene = "beam.toml"\nvary = { "mesh.line.n" = [2, 4] }\n')
+    reference = [_run_json(folder / name, list(values.items()))
+                 for name, vary in PARTS for values in sweeps.expand(vary)]
+    return file, reference
+
+
+def test_several_base_scenes_are_one_sweep_on_one_cluster(tmp_path, capsys, monkeypatch):
+    file, reference = _two_scenes(tmp_path)
+    started, real = [], sweeps.engine.local_cluster
+    monkeypatch.setattr(sweeps.engine, "local_cluster",
+                        lambda *a, **k: started.append(a) or real(*a, **k))
+    out = tmp_path / "out"
+    assert main(["sweep", str(file), "--workers", "1", "--out", str(out), "--json"]) == 0
+    table = json.loads(capsys.readouterr().out)
+    assert len(started) == 1  # one cluster for both base scenes
+    assert [r["case"] for r in table] == list(range(8))
+    assert [r["scene"] for r in table] == [str(tmp_path / "small.toml")] * 4 + \
+        [str(tmp_path / "beam.toml")] * 4
+    assert [(r["material.E"], r["mesh.rectangle.nx"], r["mesh.line.n"]) for r in table] == \
+        [(e, nx, None) for e in (2.0e6, 3.0e6) for nx in (1, 2)] + \
+        [(e, None, n) for e in (2.0e6, 3.0e6) for n in (2, 4)]
+    files = _case_files(out)
+    _check_against(table, files, reference)
+    rows = _read_csv(out / "sweep.csv")
+    _check_against(rows, files, reference)
+    assert rows[0]["mesh.line.n"] == "" and rows[4]["mesh.rectangle.nx"] == ""
+
+
+def test_several_files_and_the_python_list_give_the_same_table(tmp_path, capsys, client):
+    file, reference = _two_scenes(tmp_path)
+    from_file = _records(sweeps.sweep(file, client=client)[0])
+    # the same parts as two sweep files of one part each, on the command line
+    for name, vary in PARTS:
+        lines = [f'scene = "{name}"', "[vary]"] + [f'"{k}" = {json.dumps(v)}'
+                                                   for k, v in vary.items()]
+        (tmp_path / f"part-{name}").write_text("\n".join(lines) + "\n")
+    assert main(["sweep", *(str(tmp_path / f"part-{name}") for name, _ in PARTS),
+                 "--scheduler", client.scheduler.address, "--json"]) == 0
+    from_files = json.loads(capsys.readouterr().out)
+    # and as a list of (scene, vary) pairs from Python
+    from_list = _records(sweeps.sweep([(tmp_path / name, vary) for name, vary in PARTS],
+                                      client=client)[0])
+    for rows in (from_file, from_files, from_list):
+        assert [r["status"] for r in rows] == ["ok"] * 8
+        assert [r["tip.uy"] for r in rows] == \
+            [expected["probes"]["tip"]["displacement"][1] for expected in reference]
+    assert _untimed(from_files) == _untimed(from_file) == _untimed(from_list)
+
+
+def test_sweep_files_of_several_scenes(tmp_path):
+    file = tmp_path / "sweep.toml"
+    file.write_text('scene = ["a.toml", "b.toml"]\nzip = true\n[vary]\n'
+                    '"mesh.rectangle.nx" = [1, 2]\n"material.E" = [1.0, 2.0]\n')
+    specs = sweeps.read_sweep_specs(file)
+    assert specs == [sweeps.SweepSpec(tmp_path / name, {"mesh.rectangle.nx": [1, 2],
+                                                        "material.E": [1.0, 2.0]}, True)
+                     for name in ("a.toml", "b.toml")]
+    with pytest.raises(sweeps.InputError, match="names 2 base scenes"):
+        sweeps.read_sweep_spec(file)
+    # parts: the top-level list of a key is replaced by a part's, which then varies fastest
+    file.write_text('zip = true\n[vary]\n"material.E" = [1.0, 2.0]\n"mesh.rectangle.nx" = [1, 2]\n'
+                    '[[sweep]]\nscene = "a.toml"\n'
+                    '[[sweep]]\nscene = "b.toml"\nzip = false\n'
+                    '[sweep.vary]\n"material.E" = [3.0]\n')
+    a, b = sweeps.read_sweep_specs(file)
+    assert a == sweeps.SweepSpec(tmp_path / "a.toml", {"material.E": [1.0, 2.0],
+                                                       "mesh.rectangle.nx": [1, 2]}, True)
+    assert b == sweeps.SweepSpec(tmp_path / "b.toml", {"mesh.rectangle.nx": [1, 2],
+                                                       "material.E": [3.0]}, False)
+    for text, message in [
+        ('scene = "a.toml"\n[[sweep]]\nscene = "b.toml"\n', "either scene = ... or"),
+        ('[[sweep]]\nvary = { "material.E" = [1.0] }\n', r"sweep\.0\.scene: missing"),
+        ('[[sweep]]\nscene = "a.toml"\n[[sweep]]\nscene = "b.toml"\nzips = 1\n',
+         "unknown key sweep.1.zips"),
+        ('scene = []\n', r"scene = \[\]: expected a file name or a non-empty list"),
+        ('scene = ["a.toml", 2]\n', "expected a file name or a non-empty list"),
+        ('sweep = 3\n', r"sweep: expected \[\[sweep\]\] tables"),
+        ('vary = 3\n[[sweep]]\nscene = "a.toml"\n', "vary: expected a table"),
+    ]:
+        file.write_text(text)
+        with pytest.raises(sweeps.InputError, match=message):
+            sweeps.read_sweep_specs(file)
+
+
+def test_a_bad_case_of_a_second_scene_names_its_scene(tmp_path, capsys, monkeypatch):
+    monkeypatch.setattr(sweeps.engine, "local_cluster", _no_cluster)
+    monkeypatch.setattr(sweeps.engine, "execute", _no_cluster)
+    (tmp_path / "beam.toml").write_text(BEAM.read_text())
+    status = main(["sweep", str(SMALL), str(tmp_path / "beam.toml"),
+                   "--vary", "mesh.rectangle.nx=1,2", "--out", str(tmp_path / "out")])
+    assert status == 2
+    # the beam's line mesh becomes a rectangle without a length
+    assert capsys.readouterr().err.splitlines() == [
+        f"error: case 2 ({tmp_path / 'beam.toml'}: mesh.rectangle.nx=1): "
+        f"mesh.rectangle.length: required key is missing"]
+    assert not (tmp_path / "out").exists()
+
+
+# ------------------------------------------------------------------------------------------
+# The engine
+# ------------------------------------------------------------------------------------------
+
+
+def test_cases_go_out_biggest_first(client, monkeypatch):
+    submitted, submit = [], client.submit
+    monkeypatch.setattr(client, "submit", lambda *a, **k: submitted.append(k) or submit(*a, **k))
+    vary = {"mesh.rectangle.nx": [1, 16, 2, 8], "analysis.load_steps": [1, 3]}
+    table = _records(sweeps.sweep(SMALL, vary, client=client)[0])
+    assert [r["status"] for r in table] == ["ok"] * 8
+    priority = {k["key"]: k["priority"] for k in submitted}
+    by_cost = sorted(table, key=lambda r: -r["mesh.rectangle.nx"] * r["analysis.load_steps"])
+    assert [priority[f"ancf2d-case-{r['hash']}"] for r in by_cost] == list(range(8, 0, -1))
+    assert sweeps.cases.cost(sweeps.plan(ELASTICA, {"mesh.rectangle.nx": [6]})[0].scene) == \
+        6 * 1 * 10  # nx ny load steps
+
+
+def test_own_cluster_workers(client):
+    # the module's cluster is sweeps.local_cluster's: glibc's default trimming (the nanny's
+    # MALLOC_TRIM_THRESHOLD_=65536 left out: an inherited value would stay), the quick exit,
+    # the scheduler's HTTP routes on a free port of 127.0.0.1
+    inherited = os.environ.get("MALLOC_TRIM_THRESHOLD_")
+    assert set(client.run(os.environ.get, "MALLOC_TRIM_THRESHOLD_").values()) == {inherited}
+    assert all(client.run(lambda dask_worker: "ancf2d-quick-exit" in dask_worker.plugins)
+               .values())
+    http = client.cluster.scheduler.http_server
+    assert http.address == "127.0.0.1" and http.port != 8787
+
+
+def test_the_cluster_started_ahead(monkeypatch, tmp_path):
+    def fails(*args, **kwargs):
+        raise RuntimeError("no workers here")
+
+    monkeypatch.setattr(sweeps.engine, "local_cluster", fails)
+    start = sweeps.engine.LocalStart(1)
+    with pytest.raises(RuntimeError, match="no workers here"):  # raised where it is used
+        start.client()
+    start.close()  # nothing to close, no error
+    specs = sweeps.cases.specs_of(SMALL, {"mesh.rectangle.nx": [2, 4]})
+    assert sweeps.api.begin(specs, client=object()) is None  # a client of the caller's
+    for name in ("a.json", "b.json"):  # as many case files as cases: maybe nothing to run
+        (tmp_path / name).write_text("{}")
+    assert sweeps.api.begin(specs, out=tmp_path) is None
+    with pytest.raises(sweeps.InputError, match="zip: the varied keys"):
+        sweeps.api.begin(sweeps.cases.specs_of(SMALL, {"a": [1], "b": [1, 2]}, zip=True))
+
+
+def test_case_files_do_not_scan_the_folder_each(tmp_path):
+    from ancf2d.io.atomic import MARK
+
+    stale = tmp_path / f".x.json.{MARK}-999999999-0123abcd.tmp"  # of a process that is gone
+    stale.write_text("half")
+    assert sweeps.check_out_dir(tmp_path) == tmp_path and not stale.exists()  # tidied once
+    stale.write_text("half")
+    (case,) = sweeps.plan(SMALL, {})
+    outcome = {"status": "ok", "message": "", "wall_time_s": 0.5, "results": {"dofs": 1}}
+    sweeps.store.write_case(tmp_path, case, outcome)
+    assert stale.exists()  # not at every case file
+    assert sweeps.store.load_done(tmp_path, case) == outcome

@@ -5,7 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from . import engine
-from .cases import plan
+from .cases import expand, plan, specs_of
 from .store import check_out_dir, write_table
 from .table import as_table, csv_text, table_rows
 
@@ -26,8 +26,7 @@ def sweep(scene, vary=None, client=None, out=None, zip=False, overrides=(), work
         every base scene (it replaces a sweep file's or pair's list of the same key).
     client : distributed.Client, optional
         Where the cases run; by default a LocalCluster of ``workers`` processes (default: as
-        many as cores) started for this call and closed after it (none if every case is
-        already in ``out``).
+        many as cores) started for this call and closed after it.
     out : path-like, optional
         Folder of the case files and ``sweep.csv``; a rerun with the same folder runs only the
         cases missing there.
@@ -55,40 +54,73 @@ def sweep(scene, vary=None, client=None, out=None, zip=False, overrides=(), work
     Raises
     ------
     InputError
-        A case is invalid (before anything runs), ``out`` is not a writable folder.
+        A case is invalid (before any case runs), ``out`` is not a writable folder.
     """
     if results not in ("json", "objects"):
         raise ValueError(f"results = {results!r}: must be 'json' or 'objects'")
-    cases = plan(scene, vary or {}, zip, overrides)
-    if out is not None:
-        out = check_out_dir(out)
     objects = results == "objects"
+    specs = specs_of(scene, vary, zip)
+    started = begin(specs, client, out, workers, keep_results=objects)
+    try:
+        cases = plan(specs, overrides=overrides)
+        if out is not None:
+            out = check_out_dir(out)
+    except BaseException:
+        if started is not None:
+            started.close()
+        raise
     outcomes, _, rows = run(cases, client, out, workers, progress=progress,
-                            keep_results=objects)
+                            keep_results=objects, started=started)
     return as_table(rows), [o["result" if objects else "results"] for o in outcomes]
 
 
-def run(cases, client, out, workers=None, dashboard=False, progress=None, announce=None,
-        keep_results=False):
-    """Run ``cases`` on ``client``, or on a LocalCluster of its own when some case is not in
-    ``out`` yet; returns (outcomes, how many were taken from ``out``, rows) and writes
-    ``out/sweep.csv``. ``announce(client)`` is called once a cluster of its own is up."""
-    cluster = None
-    done = engine.pending(cases, out, keep_results)
-    if client is None and done[1]:
-        from distributed import Client
-
-        cluster = engine.local_cluster(workers, dashboard)
-        client = Client(cluster)
-        if announce is not None:
-            announce(client)
+def _case_files(out) -> int:
     try:
-        outcomes, skipped = engine.execute(cases, client, out, progress, keep_results,
-                                           done)
+        return sum(1 for entry in Path(out).iterdir()
+                   if entry.suffix == ".json" and not entry.name.startswith("."))
+    except OSError:  # absent, not a folder: checked later
+        return 0
+
+
+def begin(specs, client=None, out=None, workers=None, dashboard=False, keep_results=False):
+    """Start the sweep's own LocalCluster in the background (:class:`~.engine.LocalStart`),
+    before its cases are validated; ``None`` where it may not be needed: a ``client`` is
+    given, or ``out`` already holds at least as many case files as the sweep has cases (a
+    rerun of a finished sweep; :func:`run` then starts one only if a case is missing).
+
+    Raises
+    ------
+    InputError
+        ``zip`` with lists of different lengths (before anything starts).
+    """
+    if client is not None:
+        return None
+    count = sum(len(expand(spec.vary, spec.zip)) for spec in specs)
+    if out is not None and not keep_results and _case_files(out) >= count:
+        return None
+    return engine.LocalStart(workers, dashboard)
+
+
+def run(cases, client, out, workers=None, dashboard=False, progress=None, announce=None,
+        keep_results=False, started=None):
+    """Run ``cases`` on ``client``, or on a LocalCluster of its own (``started`` by
+    :func:`begin`, or started here) when some case is not in ``out`` yet; returns (outcomes,
+    how many were taken from ``out``, rows) and writes ``out/sweep.csv``.
+    ``announce(client)`` is called once a cluster of its own is up; ``started`` is closed in
+    any case."""
+    done = engine.pending(cases, out, keep_results)
+    own = None
+    try:
+        if client is None and done[1]:
+            own, started = started or engine.LocalStart(workers, dashboard), None
+            client = own.client()
+            if announce is not None:
+                announce(client)
+        outcomes, skipped = engine.execute(cases, client, out, progress, keep_results, done)
     finally:
-        if cluster is not None:
-            client.close()
-            cluster.close()
+        for start in (own, started):
+            if start is not None:
+                start.close()
     rows = table_rows(cases, outcomes)
     if out is not None:
         write_table(Path(out), csv_text(rows))

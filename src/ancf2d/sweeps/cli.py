@@ -70,34 +70,43 @@ def run_sweep(args, stdout=None, stderr=None) -> int:
     """``ancf2d sweep``: returns the exit status (0, or 3 if a case failed in the solver, 2 if
     a case failed on its input)."""
     from ..progress import CountBar
-    from .api import run
+    from .api import begin, run
     from .engine import check_dashboard, connect
     from .store import check_out_dir
 
     stdout = stdout or sys.stdout
     stderr = stderr or sys.stderr
-    cases = plan(specs_of_arguments(args), overrides=args.set)
-    for note in notes(cases):
-        print(f"note: {note}", file=stderr)
-    out = check_out_dir(args.out) if args.out else None
+    specs = specs_of_arguments(args)
     if args.dashboard:
         if args.scheduler:
             raise InputError("--dashboard: the dashboard of an existing cluster is its "
                              "scheduler's (dask scheduler serves it on port 8787)")
         check_dashboard()
-    bar = CountBar(len(cases), label="cases", enabled=False if args.json else None,
-                   stream=stderr)
-    client = connect(args.scheduler) if args.scheduler else None
-
-    def announce(local):
-        if args.dashboard:
-            print(f"dashboard: {local.dashboard_link}", file=stderr)
-
+    # the local cluster starts while the cases are checked; a bad case closes it unused
+    started = None if args.scheduler else begin(specs, None, args.out, args.workers,
+                                                args.dashboard)
+    client = bar = None
     try:
-        outcomes, skipped, rows = run(cases, client, out, args.workers, args.dashboard,
-                                      progress=bar, announce=announce)
+        cases = plan(specs, overrides=args.set)
+        for note in notes(cases):
+            print(f"note: {note}", file=stderr)
+        out = check_out_dir(args.out) if args.out else None
+        bar = CountBar(len(cases), label="cases", enabled=False if args.json else None,
+                       stream=stderr)
+        client = connect(args.scheduler) if args.scheduler else None
+
+        def announce(local):
+            if args.dashboard:
+                print(f"dashboard: {local.dashboard_link}", file=stderr)
+
+        _, skipped, rows = run(cases, client, out, args.workers, args.dashboard,
+                               progress=bar, announce=announce, started=started)
+        started = None  # run() closed it
     finally:
-        bar.close()
+        if started is not None:
+            started.close()
+        if bar is not None:
+            bar.close()
         if client is not None:
             client.close()
     if args.json:

@@ -56,6 +56,51 @@ def local_cluster(workers=None, dashboard=False):
                             plugins={QuickExit()}, silence_logs=logging.ERROR)
 
 
+class LocalStart:
+    """A :func:`local_cluster` and its client, started in a background thread.
+
+    The sweep starts its cluster this way before it validates and hashes the cases, so that
+    the workers start (a new Python each, importing distributed) while this process imports
+    the scene and element modules and checks every case. :meth:`client` waits for it;
+    :meth:`close` waits and closes whatever was started (a start that failed raises only
+    from :meth:`client`).
+    """
+
+    def __init__(self, workers=None, dashboard=False):
+        import threading
+
+        self.workers, self.dashboard = workers, dashboard
+        self._cluster = self._client = self._error = None
+        self._thread = threading.Thread(target=self._start, name="ancf2d-sweep-cluster",
+                                        daemon=True)
+        self._thread.start()
+
+    def _start(self):
+        try:
+            from distributed import Client
+
+            self._cluster = local_cluster(self.workers, self.dashboard)
+            self._client = Client(self._cluster)
+        except BaseException as error:  # noqa: BLE001 - raised again by client()
+            self._error = error
+
+    def client(self):
+        """The started client (waits for the start; raises what made it fail)."""
+        self._thread.join()
+        if self._error is not None:
+            raise self._error
+        return self._client
+
+    def close(self):
+        """Close the client and the cluster (after waiting for the start)."""
+        self._thread.join()
+        if self._client is not None:
+            self._client.close()
+        if self._cluster is not None:
+            self._cluster.close()
+        self._cluster = self._client = None
+
+
 def connect(address, timeout=10):
     """A Client of the scheduler at ``address``; an InputError if it cannot be reached."""
     from distributed import Client
