@@ -385,12 +385,15 @@ def test_line_scene_advises_the_beam():
 
 def test_the_package_re_exports_and_starts_light():
     """``ancf2d.advise`` keeps its names; the command line's import does not load the solvers
-    (the registry and scikit-fem come with the first name that needs them)."""
+    (the registry comes with the first name that needs it, scikit-fem with the first element
+    made)."""
     import subprocess
 
     code = ("import sys, ancf2d.advise as a; from ancf2d.cli import main; "
             "assert not {'skfem', 'numpy'} & set(sys.modules), sorted(sys.modules); "
-            "a.Level; assert 'skfem' in sys.modules")
+            "a.Level; assert 'ancf2d.elements.registry' in sys.modules; "
+            "from ancf2d.elements import get_element; get_element('2432').make_scalar(); "
+            "assert 'skfem' in sys.modules")
     subprocess.run([sys.executable, "-c", code], check=True)
     for name in adv.__all__:
         assert getattr(adv, name) is not None, name

@@ -588,3 +588,15 @@ def test_case_files_do_not_scan_the_folder_each(tmp_path):
     sweeps.store.write_case(tmp_path, case, outcome)
     assert stale.exists()  # not at every case file
     assert sweeps.store.load_done(tmp_path, case) == outcome
+
+
+def test_the_client_checks_cases_without_scikit_fem():
+    # the client only validates and hashes: the element registry loads without scikit-fem
+    code = ("import sys; from ancf2d import sweeps; "
+            f"cases = sweeps.plan({str(SMALL)!r}, {{'mesh.element': ['2432', '2332', '2312']}}); "
+            "assert len(cases) == 3; "
+            "print(sorted(m for m in ('skfem', 'scipy', 'numba') if m in sys.modules))")
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                          timeout=TIMEOUT)
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.strip() == "[]"

@@ -20,17 +20,43 @@ code      scalar element      quadrature
 ========  ==================  ========================================================
 
 The nonlinear (Green-Lagrange) terms are of higher degree and are integrated by the same rules.
+
+The registry itself imports no scikit-fem: a family's scalar element class is imported when
+it is first made (:class:`ScalarElement`), so that checking a scene (its element code, cells
+and coordinates per node) costs no scikit-fem and scipy import; ``ancf2d sweep``'s client
+only checks scenes.
 """
 
+import importlib
 from collections.abc import Callable
 from dataclasses import dataclass, replace
 
-from skfem.element import Element, ElementQuad1, ElementTriP1
-
 from ..errors import ArgumentError
-from .acm_quad import ElementQuadACM
-from .hermite_beam import ElementLineHermiteExact
-from .specht_tri import ElementTriSpecht
+
+
+class ScalarElement:
+    """``make_scalar`` of a family: a fresh instance of the scikit-fem element class
+    ``name`` of ``module``, imported on the first call."""
+
+    def __init__(self, module: str, name: str):
+        self.module, self.name = module, name
+
+    def element_class(self) -> type:
+        """The scikit-fem element class (imported here)."""
+        return getattr(importlib.import_module(self.module, __package__), self.name)
+
+    def __call__(self):
+        return self.element_class()()
+
+    def __repr__(self) -> str:
+        return f"{self.name} (from {self.module})"
+
+    def __eq__(self, other) -> bool:
+        return isinstance(other, ScalarElement) and \
+            (self.module, self.name) == (other.module, other.name)
+
+    def __hash__(self) -> int:
+        return hash((self.module, self.name))
 
 
 @dataclass(frozen=True)
@@ -44,7 +70,7 @@ class ElementFamily:
     cell : str
         The mesh cell it lives on: ``"quad"``, ``"tri"`` or ``"line"``.
     make_scalar : callable
-        Returns a fresh scalar scikit-fem element.
+        Returns a fresh scalar scikit-fem element (a :class:`ScalarElement`).
     intorder : int
         Quadrature degree.
     has_slopes : bool
@@ -67,7 +93,7 @@ class ElementFamily:
 
     code: str
     cell: str
-    make_scalar: Callable[[], Element]
+    make_scalar: Callable[[], object]
     intorder: int
     has_slopes: bool
     kind: str
@@ -80,21 +106,27 @@ class ElementFamily:
     @property
     def nodal_coordinates(self) -> int:
         """Position coordinates per node (the product c m of the dncm code)."""
-        return 2 * self.make_scalar().nodal_dofs
+        return int(self.code[2]) * int(self.code[3])
 
+
+_ACM = ScalarElement(".acm_quad", "ElementQuadACM")
+_SPECHT = ScalarElement(".specht_tri", "ElementTriSpecht")
+_Q1 = ScalarElement("skfem.element", "ElementQuad1")
+_P1 = ScalarElement("skfem.element", "ElementTriP1")
+_HERMITE = ScalarElement(".hermite_beam", "ElementLineHermiteExact")
 
 ELEMENTS = {
     family.code: family
     for family in (
-        ElementFamily("2432", "quad", ElementQuadACM, 7, True, "plane",
+        ElementFamily("2432", "quad", _ACM, 7, True, "plane",
                       "4-node quadrilateral, position and slopes (24 DOF)"),
-        ElementFamily("2332", "tri", ElementTriSpecht, 6, True, "plane",
+        ElementFamily("2332", "tri", _SPECHT, 6, True, "plane",
                       "3-node Specht triangle, position and slopes (18 DOF)"),
-        ElementFamily("2412", "quad", ElementQuad1, 3, False, "plane",
+        ElementFamily("2412", "quad", _Q1, 3, False, "plane",
                       "4-node bilinear quadrilateral, positions only (8 DOF)"),
-        ElementFamily("2312", "tri", ElementTriP1, 2, False, "plane",
+        ElementFamily("2312", "tri", _P1, 2, False, "plane",
                       "3-node linear triangle, positions only (6 DOF)"),
-        ElementFamily("1222", "line", ElementLineHermiteExact, 9, True, "beam",
+        ElementFamily("1222", "line", _HERMITE, 9, True, "beam",
                       "2-node planar ANCF thin beam, position and axial slope (8 DOF)"),
     )
 }

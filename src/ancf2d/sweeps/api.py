@@ -5,7 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from . import engine
-from .cases import expand, plan, specs_of
+from .cases import check_first, expand, plan, specs_of
 from .store import check_out_dir, write_table
 from .table import as_table, csv_text, table_rows
 
@@ -60,7 +60,7 @@ def sweep(scene, vary=None, client=None, out=None, zip=False, overrides=(), work
         raise ValueError(f"results = {results!r}: must be 'json' or 'objects'")
     objects = results == "objects"
     specs = specs_of(scene, vary, zip)
-    started = begin(specs, client, out, workers, keep_results=objects)
+    started = begin(specs, client, out, workers, keep_results=objects, overrides=overrides)
     try:
         cases = plan(specs, overrides=overrides)
         if out is not None:
@@ -82,22 +82,32 @@ def _case_files(out) -> int:
         return 0
 
 
-def begin(specs, client=None, out=None, workers=None, dashboard=False, keep_results=False):
-    """Start the sweep's own LocalCluster in the background (:class:`~.engine.LocalStart`),
-    before its cases are validated; ``None`` where it may not be needed: a ``client`` is
-    given, or ``out`` already holds at least as many case files as the sweep has cases (a
-    rerun of a finished sweep; :func:`run` then starts one only if a case is missing).
+def begin(specs, client=None, out=None, workers=None, dashboard=False, keep_results=False,
+          overrides=()):
+    """Start the sweep's own LocalCluster in the background (:class:`~.engine.LocalStart`)
+    once the base scenes and the first case of every part are valid, before the other cases
+    are validated and hashed; ``None`` where it may not be needed: a ``client`` (or a
+    scheduler's address) is given, or
+    ``out`` already holds at least as many case files as the sweep has cases (a rerun of a
+    finished sweep; :func:`run` then starts one only if a case is missing).
+
+    distributed is imported here, in the calling thread: the cluster's thread then spawns
+    the workers at once, instead of sharing the interpreter with the validation first.
 
     Raises
     ------
     InputError
-        ``zip`` with lists of different lengths (before anything starts).
+        A base scene or a part's first case is invalid, ``zip`` with lists of different
+        lengths (before anything starts).
     """
+    check_first(specs, overrides)
     if client is not None:
         return None
     count = sum(len(expand(spec.vary, spec.zip)) for spec in specs)
     if out is not None and not keep_results and _case_files(out) >= count:
         return None
+    import distributed  # noqa: F401
+
     return engine.LocalStart(workers, dashboard)
 
 

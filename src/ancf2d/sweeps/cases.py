@@ -364,22 +364,42 @@ def plan(scene, vary: dict[str, list] | None = None, zip: bool = False,
         A base scene or a case is invalid; the message names the case and its values.
     """
     specs = specs_of(scene, vary, zip)
-    several = len(specs) > 1
-    overrides = list(overrides)
     cases: list[Case] = []
     for number, spec in enumerate(specs):
-        values_list = expand(spec.vary, spec.zip)
-        base = _base(spec.scene, overrides)
-        label = _label(spec, base, number) if several else None
-        for values in values_list:
-            index = len(cases)
-            try:
-                case_scene = base.replace(dict(values)) if values else base
-            except InputError as error:
-                text = ", ".join(f"{k}={value_text(v)}" for k, v in values.items())
-                where = f"{label}: {text}" if several else text
-                raise InputError(f"case {index} ({where}): {error}") from None
-            cases.append(Case(index, values, case_scene, case_hash(case_scene), label))
+        cases += _part_cases(spec, number, len(specs) > 1, list(overrides), len(cases))
+    return cases
+
+
+def check_first(specs: list[SweepSpec], overrides=()) -> None:
+    """Validate the base scene and the first case of every part (what :func:`plan` would
+    raise for them): a quick check before a cluster starts, as a bad key fails there.
+
+    Raises
+    ------
+    InputError
+        As :func:`plan`.
+    """
+    start = 0
+    for number, spec in enumerate(specs):
+        _part_cases(spec, number, len(specs) > 1, list(overrides), start, first_only=True)
+        start += len(expand(spec.vary, spec.zip))
+
+
+def _part_cases(spec: SweepSpec, number: int, several: bool, overrides: list, start: int,
+                first_only: bool = False) -> list[Case]:
+    """The validated cases of one part, indexed from ``start``."""
+    values_list = expand(spec.vary, spec.zip)
+    base = _base(spec.scene, overrides)
+    label = _label(spec, base, number) if several else None
+    cases = []
+    for index, values in enumerate(values_list[:1] if first_only else values_list, start):
+        try:
+            case_scene = base.replace(dict(values)) if values else base
+        except InputError as error:
+            text = ", ".join(f"{k}={value_text(v)}" for k, v in values.items())
+            where = f"{label}: {text}" if several else text
+            raise InputError(f"case {index} ({where}): {error}") from None
+        cases.append(Case(index, values, case_scene, case_hash(case_scene), label))
     return cases
 
 

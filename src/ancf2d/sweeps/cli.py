@@ -82,9 +82,10 @@ def run_sweep(args, stdout=None, stderr=None) -> int:
             raise InputError("--dashboard: the dashboard of an existing cluster is its "
                              "scheduler's (dask scheduler serves it on port 8787)")
         check_dashboard()
-    # the local cluster starts while the cases are checked; a bad case closes it unused
-    started = None if args.scheduler else begin(specs, None, args.out, args.workers,
-                                                args.dashboard)
+    # the local cluster starts while the cases are checked (a bad case closes it unused);
+    # with --scheduler none is started
+    started = begin(specs, client=args.scheduler, out=args.out, workers=args.workers,
+                    dashboard=args.dashboard, overrides=args.set)
     client = bar = None
     try:
         cases = plan(specs, overrides=args.set)
