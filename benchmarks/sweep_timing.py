@@ -12,11 +12,13 @@ Each set runs (1) as a loop of one ``ancf2d run --json --set ...`` process per c
 the other (what a shell loop does), and (2) as one ``ancf2d sweep SWEEP.toml --workers N
 --json``, the sweep file holding one ``[[sweep]]`` part per base scene (the 1222 and 2432
 cases have different base scenes), timing the whole commands, cluster start-up and shut-down
-included. The numbers of both must agree to the last digit (checked). With ``--compare-src
-OLD/src`` each round also runs the sweep of another source tree (PYTHONPATH=OLD/src; a tree
-without several base scenes per sweep runs one ``ancf2d sweep`` per base scene, as before),
-the order of the two sweeps alternating from round to round. The load average (1 min) is
-recorded before and after every command: the machine may be shared.
+included; also the CPU seconds of the commands and their workers (less sensitive to a shared
+machine's load than wall time). The numbers of both must agree to the last digit (checked).
+With ``--compare-src OLD/src`` each round also runs the sweep of another source tree
+(PYTHONPATH=OLD/src; a tree without several base scenes per sweep runs one ``ancf2d sweep``
+per base scene, as before), the order of the two sweeps alternating from round to round.
+The load average (1 min) is recorded before and after every command: the machine may be
+shared.
 
 ``--profile`` instead runs each set's sweep once in a fresh process (per source tree),
 through the same functions as ``ancf2d sweep``, and reports where its wall time goes: the
@@ -102,9 +104,18 @@ def _several_scenes(src):
     return done.stdout.strip() == "True"
 
 
+def _cpu():
+    """CPU seconds (user + system) of this process's finished children and theirs."""
+    import resource
+
+    usage = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return usage.ru_utime + usage.ru_stime
+
+
 def run_loop(parts):
-    """One process per case; returns (seconds, [tip displacement per case])."""
+    """One process per case; returns (seconds, [tip displacement per case], CPU seconds)."""
     tips = []
+    cpu = _cpu()
     start = time.perf_counter()
     for scene, vary in parts:
         for case in _product(vary):
@@ -112,12 +123,13 @@ def run_loop(parts):
             done = subprocess.run([*_ancf2d(), "run", str(scene), "--json", *sets],
                                   capture_output=True, text=True, check=True)
             tips.append(json.loads(done.stdout)["probes"]["tip"]["displacement"])
-    return time.perf_counter() - start, tips
+    return time.perf_counter() - start, tips, _cpu() - cpu
 
 
 def run_sweep(parts, workers, src=None, one=True):
     """The whole set as ``ancf2d sweep`` (one command with a sweep file of every part, or one
-    command per part); returns (seconds, tips, summed case wall times, commands)."""
+    command per part); returns (seconds, tips, summed case wall times, commands, CPU seconds
+    of the commands and their workers)."""
     tips, busy = [], 0.0
     with tempfile.TemporaryDirectory() as folder:
         if one:
@@ -126,6 +138,7 @@ def run_sweep(parts, workers, src=None, one=True):
             commands = [[str(scene), *[a for key, values in vary.items()
                                        for a in ("--vary", f"{key}={','.join(values)}")]]
                         for scene, vary in parts]
+        cpu = _cpu()
         start = time.perf_counter()
         for arguments in commands:
             done = subprocess.run([*_ancf2d(), "sweep", *arguments, "--workers", str(workers),
@@ -136,7 +149,7 @@ def run_sweep(parts, workers, src=None, one=True):
             tips += [[r["tip.ux"], r["tip.uy"]] for r in rows]
             busy += sum(r["wall_time_s"] for r in rows)
         seconds = time.perf_counter() - start
-    return seconds, tips, busy, len(commands)
+    return seconds, tips, busy, len(commands), _cpu() - cpu
 
 
 # ------------------------------------------------------------------------------------------
@@ -284,27 +297,31 @@ def main(argv=None):
                 rounds.append(entry)
                 continue
             load = _load()
-            loop_s, loop_tips = run_loop(parts)
-            entry["loop"] = {"s": loop_s, "load_before": load, "load_after": _load()}
+            loop_s, loop_tips, loop_cpu = run_loop(parts)
+            entry["loop"] = {"s": loop_s, "cpu_s": loop_cpu, "load_before": load,
+                             "load_after": _load()}
             order = list(trees) if number % 2 == 0 else list(reversed(trees))
             for tree in order:
                 load = _load()
-                sweep_s, tips, busy, commands = run_sweep(parts, args.workers, trees[tree],
-                                                          one[tree])
+                sweep_s, tips, busy, commands, cpu = run_sweep(parts, args.workers,
+                                                               trees[tree], one[tree])
                 if tips != loop_tips:
                     raise SystemExit(f"{name} [{tree}]: the sweep's numbers differ from "
                                      f"ancf2d run's")
                 entry[tree] = {"s": sweep_s, "speed_up": loop_s / sweep_s, "commands": commands,
+                               "cpu_s": cpu,
                                "case_wall_time_in_workers_s": busy / len(tips),
                                "load_before": load, "load_after": _load()}
             entry["cases"] = len(loop_tips)
             rounds.append(entry)
             sweeps = "; ".join(
-                f"sweep [{t}] {entry[t]['s']:.1f} s ({entry[t]['commands']} command(s), load "
+                f"sweep [{t}] {entry[t]['s']:.1f} s, {entry[t]['cpu_s']:.1f} s CPU "
+                f"({entry[t]['commands']} command(s), load "
                 f"{entry[t]['load_before']} -> {entry[t]['load_after']}): speed-up "
                 f"{entry[t]['speed_up']:.2f}, mean case in a worker "
                 f"{entry[t]['case_wall_time_in_workers_s']:.3f} s" for t in trees)
-            print(f"{name}: {entry['cases']} cases, loop {loop_s:.1f} s (load "
+            print(f"{name}: {entry['cases']} cases, loop {loop_s:.1f} s, {loop_cpu:.1f} s CPU "
+                  f"(load "
                   f"{entry['loop']['load_before']} -> {entry['loop']['load_after']}); {sweeps}",
                   flush=True)
         report["sets"][name] = rounds
