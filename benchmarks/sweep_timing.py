@@ -184,6 +184,7 @@ def profile_one(which, workers):
 
         specs = specs_of(parts)
         started = begin(specs, workers=workers)
+        phase("check the first cases, import distributed, start the cluster in a thread")
         groups = [sweeps.plan(specs)]
     else:  # one sweep per base scene
         groups = [sweeps.plan(scene, vary) for scene, vary in parts]
