@@ -534,14 +534,14 @@ def test_a_bad_case_of_a_second_scene_names_its_scene(tmp_path, capsys, monkeypa
 
 
 def test_cases_go_out_biggest_first(client, monkeypatch):
-    submitted, submit = [], client.submit
-    monkeypatch.setattr(client, "submit", lambda *a, **k: submitted.append(k) or submit(*a, **k))
+    # dask runs the tasks of one map in their order (its internal priorities)
+    mapped, map_ = [], client.map
+    monkeypatch.setattr(client, "map", lambda *a, **k: mapped.append(k["key"]) or map_(*a, **k))
     vary = {"mesh.rectangle.nx": [1, 16, 2, 8], "analysis.load_steps": [1, 3]}
     table = _records(sweeps.sweep(SMALL, vary, client=client)[0])
     assert [r["status"] for r in table] == ["ok"] * 8
-    priority = {k["key"]: k["priority"] for k in submitted}
     by_cost = sorted(table, key=lambda r: -r["mesh.rectangle.nx"] * r["analysis.load_steps"])
-    assert [priority[f"ancf2d-case-{r['hash']}"] for r in by_cost] == list(range(8, 0, -1))
+    assert mapped == [[f"ancf2d-case-{r['hash']}" for r in by_cost]]
     assert sweeps.cases.cost(sweeps.plan(ELASTICA, {"mesh.rectangle.nx": [6]})[0].scene) == \
         6 * 1 * 10  # nx ny load steps
 

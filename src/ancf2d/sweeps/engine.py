@@ -167,11 +167,12 @@ def execute(cases: list[Case], client, out=None, progress=None, keep_results=Fal
     from ``out``) and each outcome holds its :class:`~ancf2d.result.Result` (``"result"``).
 
     Every worker first runs the warm-up (:class:`~ancf2d.sweeps.worker.WarmUp`). Cases of the
-    same hash run once. They go out biggest first (:func:`~ancf2d.sweeps.cases.cost`, as dask
-    priorities), so that a big case does not start last and keep one worker busy alone at
-    the end. Each outcome is written to ``out`` (atomically) as soon as it arrives;
-    ``progress``, if given, is called with ``(done, failed)`` after each case. ``done``:
-    what :func:`pending` gave for these arguments, if the caller has it already.
+    same hash run once. They go out biggest first (:func:`~ancf2d.sweeps.cases.cost`; dask
+    runs the tasks of one ``map`` in their order), so that a big case does not start last and
+    keep one worker busy alone at the end. Each outcome is written to ``out`` (atomically)
+    as soon as it arrives; ``progress``, if given, is called with ``(done, failed)`` after
+    each case. ``done``: what :func:`pending` gave for these arguments, if the caller has it
+    already.
     """
     from distributed import KilledWorker, as_completed
 
@@ -192,11 +193,11 @@ def execute(cases: list[Case], client, out=None, progress=None, keep_results=Fal
     suffix = "-result" if keep_results else ""
     for case in todo:
         by_key.setdefault(f"ancf2d-case-{case.hash}{suffix}", []).append(case)
-    order = sorted(by_key, key=lambda k: -cost(by_key[k][0].scene))
-    futures = [client.submit(run_case, by_key[key][0].scene.raw, _path(by_key[key][0].scene),
-                             __version__, keep_results, key=key, retries=0,
-                             priority=len(order) - rank)
-               for rank, key in enumerate(order)]
+    order = sorted(by_key, key=lambda k: -cost(by_key[k][0].scene))  # stable: ties by case
+    first = [by_key[key][0] for key in order]
+    futures = client.map(run_case, [c.scene.raw for c in first], [_path(c.scene) for c in first],
+                         [__version__] * len(first), [keep_results] * len(first), key=order,
+                         retries=0)
     finished = skipped
     for future in as_completed(futures):
         try:
