@@ -40,10 +40,13 @@ class ScalarElement:
 
     def __init__(self, module: str, name: str):
         self.module, self.name = module, name
+        self._class = None
 
     def element_class(self) -> type:
-        """The scikit-fem element class (imported here)."""
-        return getattr(importlib.import_module(self.module, __package__), self.name)
+        """The scikit-fem element class (imported on the first call)."""
+        if self._class is None:
+            self._class = getattr(importlib.import_module(self.module, __package__), self.name)
+        return self._class
 
     def __call__(self):
         return self.element_class()()
