@@ -85,7 +85,7 @@ from skfem.element import Element
 from skfem.element.discrete_field import DiscreteField
 from skfem.refdom import RefQuad
 
-from .last_evaluation import LastEvaluation
+from .last_evaluation import LastEvaluation, gbasis_arguments
 
 # reference corners (ξ_c, η_c) in the order of the mesh's cell (counter-clockwise)
 _XI = np.array([-1.0, 1.0, 1.0, -1.0])
@@ -191,11 +191,7 @@ class ElementQuadACM(Element):
                               lambda: acm_basis(mesh.p[:, mesh.t[:, tind]], X))
 
     def gbasis(self, mapping, X, i, tind=None):
-        mesh = mapping.mesh
-        if tind is None:
-            tind = np.arange(mesh.t.shape[1])
-        tind = np.asarray(tind)
-        X = np.asarray(X, float)
+        mesh, X, tind = gbasis_arguments(mapping, X, tind)
         if X.ndim == 2:
             X = np.broadcast_to(X[:, None, :], (2, len(tind), X.shape[1]))
         values, gradients = self._evaluate(mesh, X, tind)

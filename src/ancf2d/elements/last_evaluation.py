@@ -8,6 +8,14 @@ once (ACM, Specht) keep the last evaluation, so that the other functions cost no
 import numpy as np
 
 
+def gbasis_arguments(mapping, X, tind):
+    """(mesh, X, tind) of a ``gbasis(mapping, X, i, tind)`` call as arrays, ``tind`` every
+    element of the mapping's mesh when ``None``."""
+    mesh = mapping.mesh
+    tind = np.arange(mesh.t.shape[1]) if tind is None else np.asarray(tind)
+    return mesh, np.asarray(X, float), tind
+
+
 class LastEvaluation:
     """The result of the last ``evaluate()`` at (mesh, X, tind), returned again for the same
     arguments (the same mesh object, equal points and elements)."""

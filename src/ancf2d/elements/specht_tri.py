@@ -28,7 +28,7 @@ from skfem.element import Element
 from skfem.element.discrete_field import DiscreteField
 from skfem.refdom import RefTri
 
-from .last_evaluation import LastEvaluation
+from .last_evaluation import LastEvaluation, gbasis_arguments
 
 _CYCLIC = ((0, 1, 2), (1, 2, 0), (2, 0, 1))
 
@@ -133,11 +133,7 @@ class ElementTriSpecht(Element):
         return specht_basis(mesh.p[:, mesh.t[:, tind]], x)
 
     def gbasis(self, mapping, X, i, tind=None):
-        mesh = mapping.mesh
-        if tind is None:
-            tind = np.arange(mesh.t.shape[1])
-        tind = np.asarray(tind)
-        X = np.asarray(X, float)
+        mesh, X, tind = gbasis_arguments(mapping, X, tind)
         values, gradients = self._last.get(mesh, X, tind,
                                            lambda: self._evaluate(mapping, X, tind))
         return (DiscreteField(value=values[i], grad=gradients[i]),)
