@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 import scipy.sparse as sp
 import skfem
+from _scenes import QUAD_CANTILEVER
 from conftest import quad_strip, tri_strip
 
 from ancf2d.constraints import Constraints, boundary_rows, eliminate, point_rows
@@ -164,14 +165,7 @@ def test_static_answer_is_the_same_with_each_cholmod_provider(monkeypatch, provi
         return factors
 
     monkeypatch.setattr(CholeskyPlan, "factor", factor)
-    scene = Scene.from_dict({
-        "mesh": {"element": "2432", "rectangle": {"length": 0.5, "height": 0.05, "nx": 16,
-                                                  "ny": 8}},
-        "material": {"E": 2.0e6, "nu": 0.3, "thickness": 0.01},
-        "support": [{"on": "left", "fix": "clamp"}],
-        "load": [{"at": [0.5, 0.0], "force": [0.0, -0.0125]}],
-        "analysis": {"type": "static", "load_steps": 1, "tolerance": 1e-10},
-        "probes": {"tip": [0.5, 0.025]}})
+    scene = Scene.from_dict(QUAD_CANTILEVER)
     tips = {}
     for choice in (provider, "superlu"):
         monkeypatch.setenv("ANCF2D_SPARSE_SOLVER", choice)

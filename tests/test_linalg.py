@@ -4,6 +4,7 @@ compiled code."""
 import numpy as np
 import pytest
 import scipy.sparse as sp
+from _scenes import QUAD_CANTILEVER
 
 from ancf2d.constraints import Constraints, boundary_rows
 from ancf2d.constraints import eliminate as eliminate_constraints
@@ -140,14 +141,7 @@ def test_static_solve_is_the_same_with_either_sparse_backend(monkeypatch):
     pytest.importorskip("sksparse_minimal")
     from ancf2d import Scene, problem_from_scene
 
-    scene = Scene.from_dict({
-        "mesh": {"element": "2432", "rectangle": {"length": 0.5, "height": 0.05, "nx": 16,
-                                                  "ny": 8}},
-        "material": {"E": 2.0e6, "nu": 0.3, "thickness": 0.01},
-        "support": [{"on": "left", "fix": "clamp"}],
-        "load": [{"at": [0.5, 0.0], "force": [0.0, -0.0125]}],
-        "analysis": {"type": "static", "load_steps": 1, "tolerance": 1e-10},
-        "probes": {"tip": [0.5, 0.025]}})
+    scene = Scene.from_dict(QUAD_CANTILEVER)
     tips = {}
     for choice in ("cholmod", "superlu"):
         monkeypatch.setenv("ANCF2D_SPARSE_SOLVER", choice)
