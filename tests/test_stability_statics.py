@@ -8,6 +8,7 @@ import math
 import numpy as np
 import pytest
 import scipy.sparse as sp
+from _studies import load_study
 from scipy import integrate, optimize
 
 from ancf2d.errors import SolverError
@@ -23,25 +24,17 @@ from ancf2d.references import (
 from ancf2d.scene import validate_scene
 from ancf2d.solvers.buckling import linear_buckling
 
+STUDY = load_study("stability_statics")
 L, H, B, E, NU = 0.5, 0.05, 0.01, 2.0e6, 0.3
 EI = E * B * H**3 / 12
 
 
 def cantilever_p100(nx, ny, **analysis):
-    """The issue's p = 100 cantilever (Table 2 beam; two corner forces of 41.67 N)."""
-    force = 100.0 * EI / L**2
-    return validate_scene({
-        "mesh": {"element": "2432", "rectangle": {"length": L, "height": H, "nx": nx, "ny": ny}},
-        "material": {"E": E, "nu": NU, "thickness": B},
-        "support": [{"on": "left", "fix": "clamp"}],
-        "load": [{"at": [L, 0.0], "force": [0.0, -force / 2]},
-                 {"at": [L, H], "force": [0.0, -force / 2]}],
-        # at p = 100 the root's lower fibre is compressed past det F = 0 (bending strain
-        # p h/(2L) = 5 for h/L = 0.1): the answer is accepted explicitly
-        "analysis": {"load_steps": 5, "allow_inverted": True, **analysis}
-        if analysis.get("type") != "relaxation" else {"allow_inverted": True, **analysis},
-        "probes": {"tip": [L, H / 2]},
-    })
+    """The issue's p = 100 cantilever (Table 2 beam; two corner forces of 41.67 N), as the
+    study builds it, with 5 load steps unless the analysis says otherwise."""
+    if analysis.get("type") != "relaxation":
+        analysis = {"load_steps": 5, **analysis}
+    return STUDY.cantilever(nx, ny, analysis)
 
 
 # column: L = 1 m, b = 0.01 m, E = 1e7 Pa, clamped at x = 0, axial tip load at x = L
