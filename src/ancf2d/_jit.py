@@ -239,5 +239,12 @@ def announce_compilation(stream=None):
 def load_compiled(dispatcher, *args):
     """Load ``dispatcher``'s code for the types of ``args`` from the cache (compiling it where
     it is not cached) without calling it: solvers do this while they are set up, so that their
-    solve time does not include it."""
-    dispatcher.compile(tuple(numba.typeof(value) for value in args))
+    solve time does not include it.
+
+    Returns the code's entry point: a callable that converts its arguments by the types of
+    ``args``, without numba's per-call dispatch on their types and without checking them (an
+    array of another type is misread): only for calls whose arguments have those types by
+    construction. Where numba gives no entry point, the dispatcher itself.
+    """
+    entry = dispatcher.compile(tuple(numba.typeof(value) for value in args))
+    return entry if callable(entry) else dispatcher

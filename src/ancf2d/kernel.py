@@ -399,6 +399,23 @@ class ElasticKernel:
                              self._scatter, np.zeros(self.nnz if tangent else 1),
                              np.zeros(self.n if magnitude else 1), np.zeros(1))
 
+    def compiled_entry(self, dispatcher, elimination, *arguments):
+        """``dispatcher``'s compiled code for calls on this kernel's records and the reduction
+        of ``elimination``, typed by ``arguments`` (loaded or compiled on the first call,
+        :func:`ancf2d._jit.load_compiled`) and kept for the next solver on them.
+
+        The entry converts its arguments by those types without checking them, and saves
+        numba's per-call type dispatch (about 6 µs for the records of the Newton core, a
+        tenth of a small static solve): only for calls whose arguments have the types of
+        ``arguments`` by construction (records built by this kernel, its reduction and
+        reduced pattern for ``elimination``; contiguous float64 vectors; settings and work
+        records of fixed field types).
+        """
+        key = ("entry", dispatcher, id(elimination))
+        if key not in self._patterns:
+            self._patterns[key] = (elimination, load_compiled(dispatcher, *arguments))
+        return self._patterns[key][1]
+
     def reduction(self, elimination):
         """The elimination u = T z + g of ``elimination`` with the full vectors' buffers, as
         a :class:`~ancf2d.compiled.abi.Reduction` (built once per elimination)."""

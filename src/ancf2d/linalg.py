@@ -477,7 +477,7 @@ class ReducedPattern:
             _warm_sparse_calls()
         self.band_rows = self.shape[0] if banded else 1
         self.order = np.ascontiguousarray(self.order, dtype=np.int64)
-        size = int(np.prod(self.shape))
+        size = self.storage_size = int(np.prod(self.shape))  # entries of the storage
         self._columns = len(indices)
         self._operator_arrays = _reduction_operator(
             k_indptr, k_indices, t_indptr, t_indices, T.data.astype(float), csr_indptr,

@@ -109,6 +109,13 @@ class Model:
         return CellBasis(self.mesh, self.element, mapping=self.mapping,
                          intorder=self.family.intorder, dofs=self.dofs)
 
+    @cached_property
+    def extent(self):
+        """Largest span of the mesh's nodal coordinates, m (1 for an empty mesh): the length
+        scale of the solvers' round-off tests."""
+        p = self.mesh.p
+        return float(np.ptp(p)) if p.size else 1.0
+
     @property
     def section_area(self):
         """Cross-section area b h of a beam, or the thickness b of a plane body (m² or m)."""

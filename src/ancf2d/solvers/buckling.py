@@ -55,7 +55,7 @@ def load_derivative(model, elimination, external_force):
     k0 = _reduced_tangent(model, elimination, g)
     q = elimination.reduce_vector(external_force)
     u1 = elimination.T @ spla.splu(sp.csc_matrix(k0)).solve(q)
-    size = float(np.ptp(model.mesh.p)) if model.mesh.p.size else 1.0
+    size = model.extent
     largest = float(np.max(np.abs(u1)))
     if largest == 0.0:
         raise SolverError("buckling: the loads do not load the body (Tᵀ Q_e = 0)")

@@ -288,7 +288,7 @@ class DynamicProblem:
 
     def _extent(self):
         """Size of the body, m."""
-        return float(np.ptp(self.model.mesh.p)) if self.model.mesh.p.size else 1.0
+        return self.model.extent
 
     def _energy_scale(self):
         """The run's work scale, J: |Q_e|₁ times the body's size (no absolute floor, so that

@@ -10,7 +10,8 @@ says ``analysis.allow_inverted = true``; ``min_jacobian`` is reported in the sta
 from ..errors import SolverError
 
 
-def check_inversion(model, displacement, stats, allow_inverted, what="static equilibrium"):
+def check_inversion(model, displacement, stats, allow_inverted, what="static equilibrium",
+                    smallest=None):
     """Record ``stats.min_jacobian`` of a converged state and refuse an inverted one.
 
     Parameters
@@ -22,13 +23,18 @@ def check_inversion(model, displacement, stats, allow_inverted, what="static equ
         Gets ``min_jacobian`` (smallest det F, or the beam's stretch |r'|).
     allow_inverted : bool
         Accept det F <= 0 (``analysis.allow_inverted``).
+    what : str
+        The state, for the message.
+    smallest : float, optional
+        Its smallest det F (stretch), where the solver already computed it
+        (:meth:`ancf2d.model.Model.min_jacobian` of ``displacement``).
 
     Raises
     ------
     SolverError
         When det F <= 0 somewhere and ``allow_inverted`` is false; the displacement is kept.
     """
-    stats.min_jacobian = model.min_jacobian(displacement)
+    stats.min_jacobian = model.min_jacobian(displacement) if smallest is None else smallest
     if stats.min_jacobian <= 0.0 and not allow_inverted:
         measure = "stretch |r'|" if model.is_beam else "det F"
         raise SolverError(

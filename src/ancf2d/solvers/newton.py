@@ -45,7 +45,8 @@ import numpy as np
 from .._jit import njit
 from ..compiled.abi import Equation, NewtonWork, ReducedMass
 from ..compiled.sparse import csr_matvec, expand, reduce
-from ..kernel import assemble
+from ..kernel import assemble, min_jacobian_loop
+from ..laws import THIN_BEAM
 from ..linalg import BANDED, banded_negative_pivots, factorize_storage, solve_storage
 from .convergence import is_at_roundoff, vector_norm
 from .status import CONVERGED, NON_FINITE, NOT_CONVERGED, RUNNING, SINGULAR
@@ -53,9 +54,11 @@ from .status import CONVERGED, NON_FINITE, NOT_CONVERGED, RUNNING, SINGULAR
 EPSILON = float(np.finfo(float).eps)
 
 # NewtonWork.values
-NORM, FLOOR, PREVIOUS, STEP = range(4)
+NORM, FLOOR, PREVIOUS, STEP, MIN_JACOBIAN = range(5)
 # NewtonWork.counts
 ITERATIONS, GROWTH, STAGNATION, STARTED, FACTORIZATIONS, FACTORED, NEGATIVE = range(7)
+#: ``counts[NEGATIVE]`` where the tangent is singular (-1: SuperLU's factors, counted from Python)
+SINGULAR_TANGENT = -2
 
 #: A solve with a progress report runs in chunks of iterations that last about this long, s.
 REPORT_INTERVAL = 0.25
@@ -293,7 +296,7 @@ def static_equation(external, load_factor):
 
 def new_work(size):
     """A :class:`~ancf2d.compiled.abi.NewtonWork` for ``size`` unknowns (factors not valid)."""
-    return NewtonWork(np.zeros(size), np.zeros(size), np.zeros(4), np.zeros(7, np.int64))
+    return NewtonWork(np.zeros(size), np.zeros(size), np.zeros(5), np.zeros(7, np.int64))
 
 
 def begin(work):
@@ -302,34 +305,74 @@ def begin(work):
 
 
 @njit(cache=True)
-def static_newton(kernel, reduction, linear, external, load_factor, z, settings, work, budget):
+def _count_negative(linear, work, factorized):
+    """``work.counts[NEGATIVE]`` after a factorisation of the tangent into ``linear``: its
+    band LDLᵀ's negative pivots, -1 for SuperLU's (counted from Python), ``SINGULAR_TANGENT``
+    where it was singular."""
+    if not factorized:
+        work.counts[NEGATIVE] = SINGULAR_TANGENT
+    elif linear.kind == BANDED:
+        work.counts[NEGATIVE] = banded_negative_pivots(linear.storage, linear.band_rows)
+    else:
+        work.counts[NEGATIVE] = -1
+
+
+@njit(cache=True)
+def _converged_state(kernel, reduction, linear, load_factor, z, settings, work):
+    """Statics' stability count and inversion measure of a converged state z.
+
+    The inertia of the tangent at z (``counts[NEGATIVE]``) is that of Newton's last
+    factorisation, at the iterate before the last update, after two or more iterations; the
+    tangent is factorised at z itself after one iteration or none (the last factorisation was
+    then at the previous state, or there is none), and at the answer (λ = 1) unless Newton's
+    last correction was below 1e-8 of the coordinates: the tangent then differs from the one
+    factorised by that much, and so could only change its inertia for an eigenvalue that is
+    zero to within 1e-8 of the matrix, a state singular to the precision of the count. At the
+    answer ``values[MIN_JACOBIAN]`` gets the smallest det F (beam: stretch |r'|) at
+    u = T z + g (:func:`~ancf2d.kernel.min_jacobian_loop`).
+    """
+    at_answer = load_factor >= 1.0 - 1e-14
+    if at_answer:  # u = T z + g is in the displacement buffer, from the last residual
+        work.values[MIN_JACOBIAN] = min_jacobian_loop(kernel.derivatives, kernel.elements,
+                                                      reduction.displacement,
+                                                      kernel.law == THIN_BEAM)
+    if work.counts[ITERATIONS] <= 1 or (at_answer and not work.values[STEP] <= 1e-8 * (
+            vector_norm(z) + settings.extent)):
+        _count_negative(linear, work, factorize_tangent(kernel, reduction, linear, z))
+
+
+@njit(cache=True)
+def static_newton(kernel, reduction, linear, external, load_factor, z, settings, work, budget,
+                  count):
     """:func:`newton` on the static equation Tᵀ[Q - λ Q_e] = 0 (a = 0), the equation built
     here: a call from Python then does not pay for unboxing its empty mass part (measured
     1.5-2 µs of a 55 µs solve of a 1222 beam of 4 elements).
 
-    With ``budget`` = ``FACTORIZE_ONLY`` it only factorises the tangent at z
-    (:func:`factorize_tangent`; ``SINGULAR`` or ``CONVERGED``) and counts its negative pivots
-    into ``work.counts[NEGATIVE]`` (band storage; -1 otherwise): statics' stability count and
-    failure diagnosis through the entry it loads anyway, not a second compiled entry that
-    links the whole tree again.
+    With ``count`` a converged state also gets its stability count and, at λ = 1, its
+    inversion measure (:func:`_converged_state`), in the same call. With ``budget`` =
+    ``FACTORIZE_ONLY`` it only factorises the tangent at z (:func:`factorize_tangent`;
+    ``SINGULAR`` or ``CONVERGED``) and counts its negative pivots into
+    ``work.counts[NEGATIVE]``: the failure diagnosis through the entry statics loads anyway,
+    not a second compiled entry that links the whole tree again.
     """
     if budget == FACTORIZE_ONLY:
-        if not factorize_tangent(kernel, reduction, linear, z):
-            return SINGULAR
-        work.counts[NEGATIVE] = (banded_negative_pivots(linear.storage, linear.band_rows)
-                                 if linear.kind == BANDED else -1)
-        return CONVERGED
+        factorized = factorize_tangent(kernel, reduction, linear, z)
+        _count_negative(linear, work, factorized)
+        return CONVERGED if factorized else SINGULAR
     index = np.empty(0, np.int64)
     empty = np.empty(0)
     equation = Equation(external, load_factor, ReducedMass(index, index, empty, empty), 0.0,
                         empty, empty)
-    return newton(kernel, reduction, linear, equation, z, settings, work, budget)
+    status = newton(kernel, reduction, linear, equation, z, settings, work, budget)
+    if count and status == CONVERGED:
+        _converged_state(kernel, reduction, linear, load_factor, z, settings, work)
+    return status
 
 
-def iterate(core, arguments, work, max_iterations, report=None):
-    """Run a Newton solve, ``core(*arguments, budget)`` (:func:`newton` or
-    :func:`static_newton`, with ``work`` among the ``arguments``; the iterate in them is
-    updated), to its end; returns its status.
+def iterate(core, arguments, work, max_iterations, report=None, after=()):
+    """Run a Newton solve, ``core(*arguments, budget, *after)`` (:func:`newton` or
+    :func:`static_newton`, or their compiled entries, with ``work`` among the ``arguments``;
+    the iterate in them is updated), to its end; returns its status.
 
     Without ``report`` the solve is one compiled call. With ``report`` it runs in chunks of
     iterations that last about ``REPORT_INTERVAL`` (the first chunk one iteration, to measure
@@ -339,12 +382,12 @@ def iterate(core, arguments, work, max_iterations, report=None):
     """
     begin(work)
     if report is None:
-        return core(*arguments, max_iterations + 1)
+        return core(*arguments, max_iterations + 1, *after)
     budget = 1
     begun = time.perf_counter()
     while True:
         start = time.perf_counter()
-        status = core(*arguments, budget)
+        status = core(*arguments, budget, *after)
         if status != RUNNING:
             return status
         now = time.perf_counter()

@@ -212,8 +212,10 @@ class RelaxationProblem:
 
     def prepare(self):
         """Build the compiled step's arrays and load its code: the element loop, the Newton
-        core, the factorisation and the stop test (set-up time, not solve time)."""
+        core, the factorisation, the stop test and the inversion check (set-up time, not
+        solve time)."""
         self.model.kernel.prepare()
+        self.model.kernel.prepare_min_jacobian()
         arrays, mass, work = self._prepare()
         z = np.zeros(work.residual.shape[0])
         load_compiled(newton, *arrays, Equation(self.external_force, 1.0, mass, 1.0, z, z), z,

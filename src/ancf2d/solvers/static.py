@@ -143,22 +143,23 @@ class StaticProblem:
         self.path = []
         self.model = model
         self.elimination = elimination
-        self.external_force = np.asarray(external_force, float)
+        self.external_force = np.ascontiguousarray(external_force, dtype=float)
         self.load_steps = int(load_steps)
         self.tolerance = float(tolerance)
         self.max_iterations = int(max_iterations)
         self.min_step = float(min_step)
         self.allow_inverted = bool(allow_inverted)
-        extent = float(np.ptp(model.mesh.p)) if model.mesh.p.size else 1.0
-        self._extent = extent
-        self.increment_tolerance = (increment_tolerance if increment_tolerance is not None
-                                    else max(np.sqrt(self.tolerance), 1e-12) * extent)
+        extent = self._extent = model.extent
+        self.increment_tolerance = float(increment_tolerance if increment_tolerance is not None
+                                         else max(np.sqrt(self.tolerance), 1e-12) * extent)
         self.stats = StaticStats()
         self.progress = progress  # progress(load factor, note) before and after each step
         self.load_factor = 0.0  # the last converged load factor
-        self._last_step = np.inf  # size of Newton's last correction, m
         self._pattern = model.kernel.reduced_pattern(elimination)
         self._arrays = None
+        self._core = None  # the Newton core's compiled entry for these arrays (_prepare)
+        self._state_min_jacobian = None  # of the state _newton returned, where at λ = 1
+        self._answer_min_jacobian = None  # of the answer of _solve, where the core gave it
         self._settings = None  # (the reduced load they are for, NewtonSettings)
 
     def residual(self, z, load_factor):
@@ -167,14 +168,16 @@ class StaticProblem:
         return self.elimination.reduce_vector(self.model.kernel.force(u) - load_factor
                                               * self.external_force)
 
-    def _newton(self, z, load_factor, reduced_load):
+    def _newton(self, z, load_factor, reduced_load, count=True):
         """Newton iterations at a fixed load factor (the compiled core,
         :func:`~ancf2d.solvers.newton.static_newton`). Returns (z, iterations, relative residual,
         converged).
 
         The residual is evaluated after every update (a force-only pass), so a converged
-        iterate costs no extra tangent. With a live progress line, a long solve reports its
-        iterations (:meth:`_report_iteration`).
+        iterate costs no extra tangent. With ``count``, a converged state also gets its
+        stability count (:meth:`_negative_count`) and, at λ = 1, its smallest det F
+        (``_state_min_jacobian``) in the same call. With a live progress line, a long solve
+        reports its iterations (:meth:`_report_iteration`).
         """
         self._prepare()
         settings = self._settings_of(reduced_load)
@@ -184,58 +187,58 @@ class StaticProblem:
             def report(iteration, norm):
                 self._report_iteration(load_factor, iteration, norm)
         work = self._work
-        status = core.iterate(core.static_newton, (*self._arrays, self.external_force,
-                                                   float(load_factor), z, settings, work),
-                              work, settings.max_iterations, report)
+        status = core.iterate(self._core, (*self._arrays, self.external_force,
+                                           float(load_factor), z, settings, work),
+                              work, settings.max_iterations, report, (bool(count),))
         iterations = int(work.counts[core.ITERATIONS])
-        self._last_step = float(work.values[core.STEP])
         self.stats.newton_iterations += iterations
-        return z, iterations, float(work.values[core.NORM]), status == CONVERGED
+        converged = status == CONVERGED
+        self._state_min_jacobian = (float(work.values[core.MIN_JACOBIAN])
+                                    if count and converged and load_factor >= 1.0 - 1e-14
+                                    else None)
+        return z, iterations, float(work.values[core.NORM]), converged
 
     def _settings_of(self, reduced_load):
         """The Newton core's settings for the reduced load Tᵀ Q_e (built once for it): a fresh
         tangent at every iteration, no stagnation tests."""
         if self._settings is None or self._settings[0] is not reduced_load:
             self._settings = (reduced_load, NewtonSettings(
-                vector_norm(reduced_load), self.tolerance, self.increment_tolerance,
-                self._extent, self.max_iterations, bool(self.line_search), -1.0, -1.0, 0))
+                float(vector_norm(reduced_load)), self.tolerance, self.increment_tolerance,
+                self._extent, self.max_iterations, self.line_search, -1.0, -1.0, 0))
         return self._settings[1]
 
     def prepare(self):
         """Build the compiled loops' arrays and load their code (part of the set-up, so that
         ``stats.wall_time_s`` is the solve alone): the Newton core (the stability count's
         tangent factorisation is one of its modes), the load's norm and the inversion check."""
-        z = np.zeros(self.elimination.T.shape[1])
-        arrays = self._prepare()
-        load_compiled(core.static_newton, *arrays, self.external_force, 1.0, z,
-                      self._settings_of(z), self._work, 1)
-        load_compiled(vector_norm, z)
-        self.model.kernel.prepare_min_jacobian()
+        self._prepare()
+        load_compiled(vector_norm, np.zeros(self.elimination.T.shape[1]))
 
     def _prepare(self):
-        """Build the compiled loops' arrays once."""
+        """Build the compiled loops' arrays once, and find the Newton core's compiled entry
+        for them (:meth:`~ancf2d.kernel.ElasticKernel.compiled_entry`: loaded once per kernel
+        and elimination, and then called without numba's per-call type dispatch; every
+        argument has its type by construction: the kernel's records, float64 vectors, the
+        settings and work records built here)."""
         kernel, pattern = self.model.kernel, self._pattern
         if self._arrays is None:
-            storage = np.empty(int(np.prod(pattern.shape)))
-            self._factors = Factorization(pattern, storage)  # its SuperLU slot, if any
+            self._factors = Factorization(pattern, np.empty(pattern.storage_size))
             self._arrays = (kernel.element_arrays(tangent=True, magnitude=True),
                             kernel.reduction(self.elimination), self._factors.linear_system())
-            self._work = core.new_work(self.elimination.T.shape[1])
+            self._work = core.new_work(pattern.size)
+            z = np.zeros(pattern.size)
+            self._core = kernel.compiled_entry(
+                core.static_newton, self.elimination, *self._arrays, self.external_force, 1.0,
+                z, self._settings_of(z), self._work, 1, True)
         return self._arrays
 
-    def _inertia(self, z, iterations, load):
-        """Negative eigenvalues of the tangent after a converged load step, from Newton's last
-        factorisation (at the iterate before the last update) after two or more iterations;
-        factorised at the converged state itself after one iteration (the last factorisation
-        was then at the previous state), and at the answer (λ = 1) unless Newton's last
-        correction was below 1e-8 of the coordinates: the tangent then differs from the one
-        factorised by that much, and so could only change its inertia for an eigenvalue that
-        is zero to within 1e-8 of the matrix, a state singular to the precision of the count."""
-        if iterations <= 1 or (load >= 1.0 - 1e-14 and not self._last_step <= 1e-8 * (
-                float(np.linalg.norm(z)) + self._extent)):
-            if not self._factorize_at(z):
-                return self._pattern.size  # singular: reported as not stable
-        negative = int(self._work.counts[core.NEGATIVE])  # counted by the core (band LDLᵀ)
+    def _negative_count(self):
+        """Negative eigenvalues of the tangent at the state the last :meth:`_newton` converged
+        to, as the core counted them (:func:`~ancf2d.solvers.newton._converged_state`); a
+        singular tangent counts as all of them (reported as not stable)."""
+        negative = int(self._work.counts[core.NEGATIVE])
+        if negative == core.SINGULAR_TANGENT:
+            return self._pattern.size
         return negative if negative >= 0 else self._factors.negative_pivots()
 
     def _factorize_at(self, z):
@@ -244,8 +247,8 @@ class StaticProblem:
         arrays = self._prepare()
         settings = self._settings[1] if self._settings is not None else self._settings_of(z)
         z = np.ascontiguousarray(z, dtype=float)
-        return core.static_newton(*arrays, self.external_force, 1.0, z, settings, self._work,
-                                  core.FACTORIZE_ONLY) == CONVERGED
+        return self._core(*arrays, self.external_force, 1.0, z, settings, self._work,
+                          core.FACTORIZE_ONLY, False) == CONVERGED
 
     def _record(self, z, load_factor, negative):
         """Append a converged state to ``path`` and note a change of the stability count."""
@@ -262,7 +265,8 @@ class StaticProblem:
         (:func:`~ancf2d.solvers.inversion.check_inversion`; ``stats.min_jacobian``) unless
         ``allow_inverted``. Returns the displacement u of all coordinates at λ = 1."""
         displacement = self._solve(initial)
-        check_inversion(self.model, displacement, self.stats, self.allow_inverted)
+        check_inversion(self.model, displacement, self.stats, self.allow_inverted,
+                        smallest=self._answer_min_jacobian)
         return displacement
 
     def _solve(self, initial=None):
@@ -284,7 +288,8 @@ class StaticProblem:
         z = elim.restrict(np.zeros(self.model.n) if initial is None else initial)
         reduced_load = elim.reduce_vector(self.external_force)
         self.path = []
-        if not np.any(reduced_load):
+        self._answer_min_jacobian = None
+        if not reduced_load.any():
             self.stats.wall_time_s = time.perf_counter() - start
             return elim.expand(z)
         tiny = tiny_load_answer(self.model, elim, self.external_force) if initial is None \
@@ -310,7 +315,8 @@ class StaticProblem:
                 self.load_factor = load
                 self.stats.load_steps += 1
                 self.stats.history.append((load, iterations, float(norm)))
-                self._record(z, load, self._inertia(z, iterations, load))
+                self._record(z, load, self._negative_count())
+                self._answer_min_jacobian = self._state_min_jacobian
                 steps.accept(iterations)
                 continue
             self.stats.cutbacks += 1
