@@ -24,6 +24,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from ._jit import load_compiled, njit
+from .compiled.abi import ElementArrays, Reduction
 from .compiled.sparse import csr_row, expand, reduce
 from .kinematics import beam_axis_point, deformation_jacobian_point
 from .laws import THIN_BEAM, evaluate_point
@@ -393,8 +394,6 @@ class ElasticKernel:
         """The element loop's arrays as an :class:`~ancf2d.compiled.abi.ElementArrays`, with
         a tangent buffer of ``nnz`` entries and a magnitude buffer of ``n`` where asked (a
         one-entry placeholder otherwise)."""
-        from .compiled.abi import ElementArrays
-
         return ElementArrays(self._d, self._w, self._elem, self._law_id, self._parameters,
                              self._scatter, np.zeros(self.nnz if tangent else 1),
                              np.zeros(self.n if magnitude else 1), np.zeros(1))
@@ -419,8 +418,6 @@ class ElasticKernel:
     def reduction(self, elimination):
         """The elimination u = T z + g of ``elimination`` with the full vectors' buffers, as
         a :class:`~ancf2d.compiled.abi.Reduction` (built once per elimination)."""
-        from .compiled.abi import Reduction
-
         (t_indptr, t_indices, t_data, offset), displacement, force = \
             self.reduction_arrays(elimination)
         return Reduction(t_indptr, t_indices, t_data, offset, displacement, force)

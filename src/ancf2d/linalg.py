@@ -28,6 +28,7 @@ import scipy.sparse as sp
 from numba import objmode
 
 from ._jit import njit
+from .compiled.abi import LinearSystem
 
 BANDED, SPARSE = 0, 1
 
@@ -284,8 +285,6 @@ class Factorization:
     def linear_system(self):
         """Pattern, operator, slot and storage as an
         :class:`~ancf2d.compiled.abi.LinearSystem`, for the compiled loops."""
-        from .compiled.abi import LinearSystem
-
         p = self.pattern
         return LinearSystem(p.kind_code, self.key, p.band_rows, p.order, *p.operator_arrays(),
                             self.storage)

@@ -42,7 +42,7 @@ def tiny_load_answer(model, elimination, external_force):
     # a cheap screen first: a gradient of ε needs a load far below the stiffness scale E b L
     # (plane; E b h for a beam), whatever the slenderness (which only raises the gradient)
     extent = 1.0 if model.is_beam else model.extent
-    if np.max(np.abs(load), initial=0.0) > SCREEN * material.young * model.section_area * extent:
+    if load.size and abs(load).max() > SCREEN * material.young * model.section_area * extent:
         return None
     kernel = model.kernel
     offset = elimination.g
