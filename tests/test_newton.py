@@ -198,9 +198,9 @@ def test_no_iteration_reports_without_a_drawn_line(chunked, monkeypatch):
     reports = []
     original = core.iterate
 
-    def spy(*args):
-        reports.append(args[-1])
-        return original(*args)
+    def spy(solve, arguments, work, max_iterations, report=None, after=()):
+        reports.append(report)
+        return original(solve, arguments, work, max_iterations, report, after)
 
     monkeypatch.setattr(core, "iterate", spy)
     model, elimination, force = parts(beam(8, 10.0))

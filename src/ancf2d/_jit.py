@@ -236,6 +236,14 @@ def announce_compilation(stream=None):
     _notice.enabled, _notice.stream = True, stream
 
 
+class EntryCache(dict):
+    """Entry points (:func:`load_compiled`) by key, pickled empty: an entry point is code of
+    this process, found again where it is next needed."""
+
+    def __reduce__(self):
+        return type(self), ()
+
+
 def load_compiled(dispatcher, *args):
     """Load ``dispatcher``'s code for the types of ``args`` from the cache (compiling it where
     it is not cached) without calling it: solvers do this while they are set up, so that their

@@ -23,7 +23,7 @@ do no temporary work.
 import numpy as np
 import scipy.sparse as sp
 
-from ._jit import load_compiled, njit
+from ._jit import EntryCache, load_compiled, njit
 from .compiled.abi import ElementArrays, Reduction
 from .compiled.sparse import csr_row, expand, reduce
 from .kinematics import beam_axis_point, deformation_jacobian_point
@@ -306,6 +306,7 @@ class ElasticKernel:
         self._indptr, self._indices, self._scatter = _vector_pattern(self._elem, n_scalar)
         self._nnz = len(self._indices)
         self._patterns = {}
+        self._entries = EntryCache()  # compiled_entry
 
     def _run(self, displacement, with_tangent=False, with_magnitude=False):
         """(energy, force, tangent CSR data, force magnitudes) through :func:`assemble`, the
@@ -410,10 +411,10 @@ class ElasticKernel:
         reduced pattern for ``elimination``; contiguous float64 vectors; settings and work
         records of fixed field types).
         """
-        key = ("entry", dispatcher, id(elimination))
-        if key not in self._patterns:
-            self._patterns[key] = (elimination, load_compiled(dispatcher, *arguments))
-        return self._patterns[key][1]
+        key = (dispatcher, id(elimination))
+        if key not in self._entries:
+            self._entries[key] = (elimination, load_compiled(dispatcher, *arguments))
+        return self._entries[key][1]
 
     def reduction(self, elimination):
         """The elimination u = T z + g of ``elimination`` with the full vectors' buffers, as

@@ -188,7 +188,7 @@ class RelaxationProblem:
             raise ValueError("period must be > 0")
         self.model = model
         self.elimination = elimination
-        self.external_force = np.asarray(external_force, float)
+        self.external_force = np.ascontiguousarray(external_force, dtype=float)
         self.tolerance = float(tolerance)
         self.period = None if period is None else float(period)
         self.period_method = period_method
@@ -216,11 +216,8 @@ class RelaxationProblem:
         solve time)."""
         self.model.kernel.prepare()
         self.model.kernel.prepare_min_jacobian()
-        arrays, mass, work = self._prepare()
+        _, _, work = self._prepare()
         z = np.zeros(work.residual.shape[0])
-        load_compiled(newton, *arrays, Equation(self.external_force, 1.0, mass, 1.0, z, z), z,
-                      self._settings(1.0, 1.0), work, 1)
-        load_compiled(factorize_at, *arrays, mass.storage, 1.0, z)
         load_compiled(is_at_roundoff, 1.0, 1.0, z, 1.0, 1.0)  # the stop at rest
         load_compiled(vector_norm, z)
 
@@ -358,10 +355,19 @@ class RelaxationProblem:
                                        mass.indices.astype(np.int64),
                                        np.ascontiguousarray(mass.data, dtype=float),
                                        pattern.reduce(kernel.pattern_data(self.mass_matrix)))
-            self._factors = Factorization(pattern, np.empty(int(np.prod(pattern.shape))))
+            self._factors = Factorization(pattern, np.empty(pattern.storage_size))
             arrays = (kernel.element_arrays(tangent=True, magnitude=True),
                       kernel.reduction(elim), self._factors.linear_system())
-            self._compiled = (arrays, reduced_mass, new_work(pattern.size))
+            work = new_work(pattern.size)
+            self._compiled = (arrays, reduced_mass, work)
+            # the compiled entries of the step (ElasticKernel.compiled_entry: no per-call type
+            # dispatch); every argument has its type by construction
+            z = np.zeros(pattern.size)
+            self._newton = kernel.compiled_entry(
+                newton, elim, *arrays, Equation(self.external_force, 1.0, reduced_mass, 1.0, z,
+                                                z), z, self._settings(1.0, 1.0), work, 1)
+            self._factorize_at = kernel.compiled_entry(factorize_at, elim, *arrays,
+                                                       reduced_mass.storage, 1.0, z)
         return self._compiled
 
     def _settings(self, scale, relative):
@@ -383,7 +389,7 @@ class RelaxationProblem:
         if not work.counts[FACTORED] or self._factored_shift != shift:
             work.counts[FACTORED] = 0
             stats.factorizations += 1
-            if not factorize_at(*arrays, mass.storage, shift, z0):  # at the step's start
+            if not self._factorize_at(*arrays, mass.storage, shift, z0):  # at the step's start
                 return None
             work.counts[FACTORED], self._factored_shift = 1, shift
         z = z0 + h * v0
@@ -395,7 +401,7 @@ class RelaxationProblem:
                 self.progress(self._progress_shown, f"{stats.pseudo_time_steps} steps; step "
                               f"{stats.pseudo_time_steps + 1}: Newton iteration {iteration}, "
                               f"residual {norm:.2e}", force=False)
-        status = iterate(newton, (*arrays, equation, z, settings, work), work,
+        status = iterate(self._newton, (*arrays, equation, z, settings, work), work,
                          settings.max_iterations, report)
         stats.newton_iterations += int(work.counts[ITERATIONS])
         stats.factorizations += int(work.counts[FACTORIZATIONS])
