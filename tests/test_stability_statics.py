@@ -131,6 +131,24 @@ def test_p100_16x2_auto_switches_at_the_failure_and_agrees_with_relaxation(relax
     assert result.stats["load_steps"] > 0 and result.stats["arc_length_steps"] > 0
 
 
+@pytest.mark.parametrize("p", [0.1, 10.0])
+def test_arc_length_whose_first_load_step_is_the_whole_load_stops_there(p):
+    """With load_steps = 1 the first step (which sets the first arc length) is Newton at
+    λ = 1: where it converges to a stable state, that is the answer. The continuation used to
+    go on past λ = 1 and failed at λ ~ 1e32."""
+    scene = validate_scene({
+        "mesh": {"element": "2432", "rectangle": {"length": L, "height": H, "nx": 8, "ny": 1}},
+        "material": {"E": E, "nu": NU, "thickness": B},
+        "support": [{"on": "left", "fix": "clamp"}],
+        "load": [{"at": [L, H / 2], "force": [0.0, -p * EI / L**2]}],
+        "analysis": {"type": "static", "load_steps": 1}, "probes": {"tip": [L, H / 2]}})
+    expected = problem_from_scene(scene).solve()
+    arc = problem_from_scene(scene.replace("analysis.control", "arc-length")).solve()
+    assert arc.stats["control"] == "arc-length" and arc.stats["stable"]
+    assert np.array_equal(arc.displacement, expected.displacement)
+    assert list(arc.path["load_factor"]) == [0.0, 1.0]
+
+
 def test_auto_is_load_control_where_load_control_works():
     plain = problem_from_scene(cantilever_p100(8, 1)).solve()
     auto = problem_from_scene(cantilever_p100(8, 1, control="auto")).solve()

@@ -28,7 +28,8 @@ The first arc length is the length of the last converged increment: of the last 
 where "auto" switches from load control, or of a first load step of Δλ₀ = 1/``load_steps``,
 halved until Newton converges to a stable state (a large first step can land on a far-away,
 unstable equilibrium: at p = 100 one load step of 0.2 gives an inverted clamp corner and a
-negative eigenvalue). A step is converged by
+negative eigenvalue); where that first step is the whole load (``load_steps`` = 1) and
+converges to a stable state, it is the answer. A step is converged by
 the static solver's tests (the residual relative to ‖q‖ below the tolerance, or at its
 round-off floor, with a small increment; or an increment at the coordinates' round-off). The
 continuation stops at λ = 1: when a step crosses it, Newton at λ = 1 from the linear
@@ -174,6 +175,8 @@ def arc_length(problem, z, load, reduced_load, increment):
                                   f"factor {load:.6g}")
             problem._record(z, load, problem._factors.negative_pivots())
         z, load, previous = _first_step(problem, tangent, z, load, increment)
+        if load >= 1.0 - 1e-14:  # one load step of 1 (load_steps = 1) reached the answer
+            return z
     arc = first = float(np.linalg.norm(previous))
     if not tangent.factorize(z):
         raise SolverError(f"arc-length: the tangent is singular at load factor {load:.6g}")
