@@ -231,22 +231,35 @@ def test_toml_syntax_error(tmp_path):
 
 def test_unknown_key_top_level(tmp_path):
     message = error_of(tmp_path, "colour = 'red'\n" + VALID)
-    assert message == "unknown key 'colour'"
+    assert message == ("unknown key 'colour'; a scene takes title, mesh, material, support, "
+                       "load, analysis, probes")
 
 
 def test_unknown_key_nested(tmp_path):
     text = replace(VALID, "nx = 4, ny = 1", "nx = 4, ny = 1, nz = 2")
-    assert error_of(tmp_path, text) == "unknown key 'mesh.rectangle.nz'"
+    assert error_of(tmp_path, text) == ("unknown key 'mesh.rectangle.nz'; mesh.rectangle takes "
+                                        "length, height, nx, ny")
 
 
 def test_unknown_key_in_support_entry(tmp_path):
     text = replace(VALID, 'fix = "y"', 'fix = "y"\nstrength = 3')
-    assert error_of(tmp_path, text) == "unknown key 'support.1.strength'"
+    assert error_of(tmp_path, text) == ("unknown key 'support.1.strength'; support.1 takes on, "
+                                        "at, fix")
 
 
 def test_unknown_key_in_analysis(tmp_path):
     text = replace(VALID, "load_steps = 5", "load_steps = 5\ntime_step = 0.1")
-    assert error_of(tmp_path, text) == "unknown key 'analysis.time_step'"
+    assert error_of(tmp_path, text).startswith("unknown key 'analysis.time_step'; analysis "
+                                               "takes type, load_steps, tolerance, ")
+
+
+def test_unknown_key_suggests_the_closest_known_one(tmp_path):
+    text = replace(VALID, "load_steps = 5", "load_step = 5")
+    assert error_of(tmp_path, text) == ("unknown key 'analysis.load_step'; did you mean "
+                                        "'analysis.load_steps'?")
+    text = replace(VALID, "nx = 4, ny = 1", "nx = 4, nyy = 1")
+    assert error_of(tmp_path, text) == ("unknown key 'mesh.rectangle.nyy'; did you mean "
+                                        "'mesh.rectangle.ny'?")
 
 
 @pytest.mark.parametrize("section", ["mesh", "material", "analysis"])
@@ -475,9 +488,9 @@ def test_override_element_code_integer(tmp_path):
 
 def test_override_creates_unknown_key(tmp_path):
     message = error_of(tmp_path, VALID, ["mesh.rectangle.nz=3"])
-    assert message == "unknown key 'mesh.rectangle.nz'"
+    assert message == "unknown key 'mesh.rectangle.nz'; mesh.rectangle takes length, height, nx, ny"
     message = error_of(tmp_path, VALID, ["solver.method=newton"])
-    assert message == "unknown key 'solver'"
+    assert message.startswith("unknown key 'solver'; a scene takes title, mesh, ")
 
 
 def test_override_creates_section(tmp_path):

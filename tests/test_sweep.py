@@ -276,7 +276,8 @@ def test_existing_scheduler_and_a_solver_failure_row(tmp_path, capsys, reference
 
 @pytest.mark.parametrize("vary, message", [
     (["--vary", "mesh.rectangle.nz=1,2"],
-     "error: case 0 (mesh.rectangle.nz=1): unknown key 'mesh.rectangle.nz'"),
+     "error: case 0 (mesh.rectangle.nz=1): unknown key 'mesh.rectangle.nz'; mesh.rectangle "
+     "takes length, height, nx, ny"),
     (["--vary", "mesh.rectangle.nx=4,0"], "error: case 1 (mesh.rectangle.nx=0): "
                                           "mesh.rectangle.nx = 0: must be >= 1"),
     (["--zip", "--vary", "mesh.rectangle.nx=1,2", "--vary", "mesh.element=2432"],

@@ -17,7 +17,18 @@ from typing import Any
 
 from ancf2d.errors import InputError
 
-from .validate import STR, Range, Type, _Context, _exactly_one, _fmt, _Invalid, _join, _last
+from .validate import (
+    STR,
+    Range,
+    Type,
+    _Context,
+    _exactly_one,
+    _fmt,
+    _Invalid,
+    _join,
+    _last,
+    _unknown_key,
+)
 
 _OMIT = object()  # marks a value left out of Scene.raw (an absent optional key)
 
@@ -160,7 +171,7 @@ class Table:
             raise InputError(f"{key} = {_fmt(value)}: must be a table")
         for name in value:
             if name not in self.keys:
-                raise InputError(f"unknown key '{_join(key, name)}'")
+                raise _unknown_key(key, name, tuple(self.keys))
         for group in self.one_of:
             present = [name for name in group if name in value]
             if len(present) != 1:
@@ -337,8 +348,11 @@ class Tagged:
         spec = self.variants[tag]
         rest = {name: v for name, v in value.items() if name != self.tag}
         for name in rest:
-            if name not in spec.keys and any(name in t.keys for t in self.variants.values()):
+            if name in spec.keys:
+                continue
+            if any(name in t.keys for t in self.variants.values()):
                 raise InputError(f"{_join(key, name)}: not allowed for {tag_key} = {_fmt(tag)}")
+            raise _unknown_key(key, name, (self.tag, *spec.keys))
         norm, plain = spec.validate(rest, key, ctx)
         return Section({self.tag: tag, **norm}), {self.tag: tag, **plain}
 

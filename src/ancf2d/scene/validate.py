@@ -209,6 +209,19 @@ def _last(key: str) -> str:
     return key.rsplit(".", 1)[-1]
 
 
+def _unknown_key(key: str, name: Any, known: Sequence[str]) -> InputError:
+    """``unknown key 'KEY.NAME'`` with the closest known key, or else the keys the table
+    takes (``key`` "" is the scene's top level)."""
+    import difflib
+
+    close = difflib.get_close_matches(str(name), list(known), n=1, cutoff=0.6)
+    if close:
+        hint = f"did you mean '{_join(key, close[0])}'?"
+    else:
+        hint = f"{key or 'a scene'} takes {', '.join(known)}"
+    return InputError(f"unknown key '{_join(key, name)}'; {hint}")
+
+
 def _exactly_one(key: str, names: Sequence[str], present: Sequence[str]) -> InputError:
     found = "none given" if not present else "got " + " and ".join(present)
     return InputError(f"{key}: exactly one of {', '.join(names)} is required; {found}")
