@@ -48,7 +48,7 @@ def measure(code, nx, ny, repeat):
     problem = StaticProblem(model, elimination, load, load_steps=1, max_iterations=1)
 
     def one_iteration():
-        problem._newton(np.zeros(elimination.T.shape[1]), 1.0, elimination.T.T @ load)
+        problem._newton(np.zeros(elimination.T.shape[1]), 1.0)
 
     newton = best_of(one_iteration, max(1, repeat // 2))
     return nel, model.n, force, tangent, newton

@@ -264,13 +264,14 @@ print(json.dumps(sorted(loaded)))
 
 @pytest.mark.skipif(not _jit.CACHE, reason="needs numba's cache")
 @pytest.mark.parametrize(("index", "entries"), [
-    (0, {"vector_norm", "static_newton"}),
+    (0, {"static_newton"}),
     (2, {"assemble", "advance", "min_jacobian_loop"}),
 ], ids=["static", "generalized-alpha"])
 def test_a_fresh_process_loads_only_the_solvers_entries(index, entries):
     """Each compiled entry a process loads costs 1-5 ms of start-up (its own copy of the call
-    tree's object code): statics loads the Newton core (which also counts the answer's
-    inertia and smallest det F) and the load's norm, generalized-α the step loop (which sets
+    tree's object code): statics loads the Newton core (which also scales the residual by
+    the load's norm and counts the answer's inertia and smallest det F), generalized-α the
+    step loop (which sets
     the initial acceleration itself), for the samples' energies the element loop, and the
     inversion check. (The model build's sparsity-pattern helpers are not counted here.)"""
     from ancf2d import problem_from_scene

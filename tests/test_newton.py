@@ -243,7 +243,7 @@ def test_statics_and_relaxation_run_one_compiled_core():
     arrays, mass, work = relaxation._prepare()
     step = Equation(force, 1.0, mass, 2.0, z.copy(), z.copy())
     types = [tuple(numba.typeof(value) for value in args) for args in (
-        (*static._prepare(), core.static_equation(force, 0.5), z, static._settings_of(z),
+        (*static._prepare(), core.static_equation(force, 0.5), z, static._core_settings(),
          static._work, 1),
         (*arrays, step, z, relaxation._settings(1.0, 1.0), work, 1))]
     assert types[0] == types[1]

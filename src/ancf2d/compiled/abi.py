@@ -65,7 +65,8 @@ class NewtonSettings(NamedTuple):
     """Settings of the Newton core (:func:`ancf2d.solvers.newton.newton`): the static Newton
     iterations and the pseudo-time steps of dynamic relaxation."""
 
-    load_norm: float  #: ‖Tᵀ Q_e‖ at load factor 1, N: the residual's scale
+    load_norm: float  #: ‖Tᵀ Q_e‖ at load factor 1, N: the residual's scale (statics: NaN,
+    #: computed by :func:`~ancf2d.solvers.newton.static_newton`)
     tolerance: float  #: on the relative residual
     increment_tolerance: float  #: on the last increment, m (inf: no test)
     extent: float  #: length added to ‖z‖ in the coordinates' round-off test, m

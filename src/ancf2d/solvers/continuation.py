@@ -123,7 +123,7 @@ def _first_step(problem, tangent, z, load, increment):
     far-away equilibrium). Returns (z, λ, Δz)."""
     count = problem.stats.cutbacks
     while increment >= 1e-4 * (1.0 / problem.load_steps):
-        trial, _, _, ok = problem._newton(z, load + increment, tangent.load, count=False)
+        trial, _, _, ok = problem._newton(z, load + increment, count=False)
         if ok and tangent.factorize(trial) and problem._factors.negative_pivots() == 0:
             problem.stats.load_steps += 1
             problem._record(trial, load + increment, 0)
@@ -189,7 +189,7 @@ def arc_length(problem, z, load, reduced_load, increment):
         if result is not None and result[1] >= 1.0 > load:
             zs, ls = result[:2]
             guess = z + (1.0 - load) / (ls - load) * (zs - z)
-            trial, _, final_norm, ok = problem._newton(guess, 1.0, reduced_load, count=False)
+            trial, _, final_norm, ok = problem._newton(guess, 1.0, count=False)
             final = trial if ok else None
             if final is None:
                 result = None

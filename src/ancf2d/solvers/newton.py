@@ -43,7 +43,7 @@ import time
 import numpy as np
 
 from .._jit import njit
-from ..compiled.abi import Equation, NewtonWork, ReducedMass
+from ..compiled.abi import Equation, NewtonSettings, NewtonWork, ReducedMass
 from ..compiled.sparse import csr_matvec, expand, reduce
 from ..kernel import assemble, min_jacobian_loop
 from ..laws import THIN_BEAM
@@ -348,8 +348,10 @@ def static_newton(kernel, reduction, linear, external, load_factor, z, settings,
     here: a call from Python then does not pay for unboxing its empty mass part (measured
     1.5-2 µs of a 55 µs solve of a 1222 beam of 4 elements).
 
-    With ``count`` a converged state also gets its stability count and, at λ = 1, its
-    inversion measure (:func:`_converged_state`), in the same call. With ``budget`` =
+    ``settings.load_norm`` NaN: the residual's scale is ‖Tᵀ Q_e‖, computed here (so that
+    statics loads no compiled entry for it). With ``count`` a converged state also gets its
+    stability count and, at λ = 1, its inversion measure (:func:`_converged_state`), in the
+    same call. With ``budget`` =
     ``FACTORIZE_ONLY`` it only factorises the tangent at z (:func:`factorize_tangent`;
     ``SINGULAR`` or ``CONVERGED``) and counts its negative pivots into
     ``work.counts[NEGATIVE]``: the failure diagnosis through the entry statics loads anyway,
@@ -363,9 +365,16 @@ def static_newton(kernel, reduction, linear, external, load_factor, z, settings,
     empty = np.empty(0)
     equation = Equation(external, load_factor, ReducedMass(index, index, empty, empty), 0.0,
                         empty, empty)
-    status = newton(kernel, reduction, linear, equation, z, settings, work, budget)
+    s = settings
+    if not s.load_norm == s.load_norm:  # NaN: the scale is ‖Tᵀ Q_e‖, computed here
+        reduced = np.empty(z.shape[0])
+        reduce(reduction.t_indptr, reduction.t_indices, reduction.t_data, external, reduced)
+        s = NewtonSettings(vector_norm(reduced), s.tolerance, s.increment_tolerance, s.extent,
+                           s.max_iterations, s.line_search, s.loose, s.contraction,
+                           s.max_stagnation)
+    status = newton(kernel, reduction, linear, equation, z, s, work, budget)
     if count and status == CONVERGED:
-        _converged_state(kernel, reduction, linear, load_factor, z, settings, work)
+        _converged_state(kernel, reduction, linear, load_factor, z, s, work)
     return status
 
 

@@ -33,12 +33,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .._jit import load_compiled
 from ..compiled.abi import NewtonSettings
 from ..errors import SolverError
 from ..linalg import Factorization
 from . import newton as core
-from .convergence import vector_norm
 from .inversion import check_inversion
 from .linear import tiny_load_answer
 from .status import CONVERGED
@@ -160,7 +158,7 @@ class StaticProblem:
         self._core = None  # the Newton core's compiled entry for these arrays (_prepare)
         self._state_min_jacobian = None  # of the state _newton returned, where at λ = 1
         self._answer_min_jacobian = None  # of the answer of _solve, where the core gave it
-        self._settings = None  # (the reduced load they are for, NewtonSettings)
+        self._settings = None  # the Newton core's NewtonSettings (_core_settings)
 
     def residual(self, z, load_factor):
         """Reduced residual Tᵀ(Q(u) - λ Q_e)."""
@@ -168,7 +166,7 @@ class StaticProblem:
         return self.elimination.reduce_vector(self.model.kernel.force(u) - load_factor
                                               * self.external_force)
 
-    def _newton(self, z, load_factor, reduced_load, count=True):
+    def _newton(self, z, load_factor, count=True):
         """Newton iterations at a fixed load factor (the compiled core,
         :func:`~ancf2d.solvers.newton.static_newton`). Returns (z, iterations, relative residual,
         converged).
@@ -180,7 +178,7 @@ class StaticProblem:
         reports its iterations (:meth:`_report_iteration`).
         """
         self._prepare()
-        settings = self._settings_of(reduced_load)
+        settings = self._core_settings()
         z = np.array(z, dtype=float)
         report = None
         if self._live_progress():
@@ -198,21 +196,20 @@ class StaticProblem:
                                     else None)
         return z, iterations, float(work.values[core.NORM]), converged
 
-    def _settings_of(self, reduced_load):
-        """The Newton core's settings for the reduced load Tᵀ Q_e (built once for it): a fresh
-        tangent at every iteration, no stagnation tests."""
-        if self._settings is None or self._settings[0] is not reduced_load:
-            self._settings = (reduced_load, NewtonSettings(
-                float(vector_norm(reduced_load)), self.tolerance, self.increment_tolerance,
-                self._extent, self.max_iterations, self.line_search, -1.0, -1.0, 0))
-        return self._settings[1]
+    def _core_settings(self):
+        """The Newton core's settings (built once): a fresh tangent at every iteration, no
+        stagnation tests; the residual's scale ‖Tᵀ Q_e‖ left to the core (NaN)."""
+        if self._settings is None:
+            self._settings = NewtonSettings(np.nan, self.tolerance, self.increment_tolerance,
+                                            self._extent, self.max_iterations,
+                                            self.line_search, -1.0, -1.0, 0)
+        return self._settings
 
     def prepare(self):
         """Build the compiled loops' arrays and load their code (part of the set-up, so that
-        ``stats.wall_time_s`` is the solve alone): the Newton core (the stability count's
-        tangent factorisation is one of its modes), the load's norm and the inversion check."""
+        ``stats.wall_time_s`` is the solve alone): the one entry of the Newton core, which
+        also counts the stability, measures det F at the answer and scales the residual."""
         self._prepare()
-        load_compiled(vector_norm, np.zeros(self.elimination.T.shape[1]))
 
     def _prepare(self):
         """Build the compiled loops' arrays once, and find the Newton core's compiled entry
@@ -229,7 +226,7 @@ class StaticProblem:
             z = np.zeros(pattern.size)
             self._core = kernel.compiled_entry(
                 core.static_newton, self.elimination, *self._arrays, self.external_force, 1.0,
-                z, self._settings_of(z), self._work, 1, True)
+                z, self._core_settings(), self._work, 1, True)
         return self._arrays
 
     def _negative_count(self):
@@ -245,9 +242,8 @@ class StaticProblem:
         """Factorise the reduced tangent at z into ``self._factors`` (its band LDLᵀ's
         negative pivots into the core's ``NEGATIVE`` count); False where it is singular."""
         arrays = self._prepare()
-        settings = self._settings[1] if self._settings is not None else self._settings_of(z)
         z = np.ascontiguousarray(z, dtype=float)
-        return self._core(*arrays, self.external_force, 1.0, z, settings, self._work,
+        return self._core(*arrays, self.external_force, 1.0, z, self._core_settings(), self._work,
                           core.FACTORIZE_ONLY, False) == CONVERGED
 
     def _record(self, z, load_factor, negative):
@@ -309,7 +305,7 @@ class StaticProblem:
         while load < 1.0 - 1e-14:
             step = steps.propose(1.0 - load)
             self._report(load, f"Newton at load factor {load + step:.4g}")
-            trial, iterations, norm, ok = self._newton(z, load + step, reduced_load)
+            trial, iterations, norm, ok = self._newton(z, load + step)
             if ok:
                 z, load = trial, load + step
                 self.load_factor = load
