@@ -249,9 +249,7 @@ original = Dispatcher.compile
 
 def compile(self, sig):  # loading from the cache: the entries called or loaded from Python
     name, module = self.py_func.__name__, self.py_func.__module__
-    # the solvers' entries (the model build's private pattern helpers are not counted)
-    if module.startswith(("ancf2d.solvers", "ancf2d.kernel", "ancf2d.linalg")) and (
-            not name.startswith("_")):
+    if module.startswith(("ancf2d.solvers", "ancf2d.kernel", "ancf2d.linalg")):
         loaded.add(name)
     return original(self, sig)
 
@@ -260,6 +258,10 @@ Dispatcher.compile = compile
 problem_from_scene(scene).solve()
 print(json.dumps(sorted(loaded)))
 """
+
+# the model's patterns: the kernel's (one entry), the reduced one and its storage (two: the
+# reverse Cuthill-McKee ordering between them is scipy's)
+_PATTERN_ENTRIES = {"_vector_pattern_loop", "_reduced_csr", "_reduced_storage"}
 
 
 @pytest.mark.skipif(not _jit.CACHE, reason="needs numba's cache")
@@ -271,9 +273,9 @@ def test_a_fresh_process_loads_only_the_solvers_entries(index, entries):
     """Each compiled entry a process loads costs 1-5 ms of start-up (its own copy of the call
     tree's object code): statics loads the Newton core (which also scales the residual by
     the load's norm and counts the answer's inertia and smallest det F), generalized-α the
-    step loop (which sets
-    the initial acceleration itself), for the samples' energies the element loop, and the
-    inversion check. (The model build's sparsity-pattern helpers are not counted here.)"""
+    step loop (which sets the initial acceleration itself), for the samples' energies the
+    element loop, and the inversion check; both the three entries of the model's sparsity
+    patterns."""
     from ancf2d import problem_from_scene
     from ancf2d.warmup import scenes
 
@@ -285,7 +287,7 @@ def test_a_fresh_process_loads_only_the_solvers_entries(index, entries):
     assert run.returncode == 0, run.stderr
     import json
 
-    assert set(json.loads(run.stdout)) == entries
+    assert set(json.loads(run.stdout)) == entries | _PATTERN_ENTRIES
 
 
 @pytest.mark.skipif(not _jit.CACHE, reason="needs numba's cache")

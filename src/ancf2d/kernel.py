@@ -180,7 +180,7 @@ def affine_residual_loop(kernel, reduction, mass, z0, increment, alpha, mass_fac
     return np.sqrt(norm)
 
 
-@njit(cache=True)
+@njit
 def _scalar_pattern(elements, n_scalar):
     """CSR pattern (indptr, indices in increasing order in each row) of the coupling of the
     scalar DOF by the elements: row a holds every b that shares an element with a."""
@@ -222,7 +222,7 @@ def _scalar_pattern(elements, n_scalar):
     return indptr, indices
 
 
-@njit(cache=True)
+@njit
 def _spread_to_vector(elements, scalar_indptr, scalar_indices, indptr, indices, scatter):
     """The vector pattern's ``indices`` and the ``scatter`` map from the scalar pattern: row
     2 a + c holds the columns 2 b + d of scalar row a in order, so entry (2 a + c, 2 b + d) is
@@ -253,24 +253,36 @@ def _spread_to_vector(elements, scalar_indptr, scalar_indices, indptr, indices, 
                         scatter[e, ((2 * a + c) * nb + b) * 2 + d] = start + d
 
 
+@njit(cache=True)
+def _vector_pattern_loop(elements, n_scalar, index):
+    """:func:`_vector_pattern` in one compiled call (one entry to load in a fresh process):
+    ``index`` is an empty array of the dtype of the indices and the scatter map."""
+    nel, nb = elements.shape
+    scalar_indptr, scalar_indices = _scalar_pattern(elements, n_scalar)
+    indptr = np.zeros(2 * n_scalar + 1, np.int64)
+    for a in range(n_scalar):  # rows 2 a and 2 a + 1 hold twice scalar row a's entries
+        width = 2 * (scalar_indptr[a + 1] - scalar_indptr[a])
+        indptr[2 * a + 1] = indptr[2 * a] + width
+        indptr[2 * a + 2] = indptr[2 * a + 1] + width
+    indices = np.empty(indptr[2 * n_scalar], index.dtype)
+    scatter = np.empty((nel, 4 * nb * nb), index.dtype)
+    _spread_to_vector(elements, scalar_indptr, scalar_indices, indptr, indices, scatter)
+    return indptr, indices, scatter
+
+
 def _vector_pattern(elements, n_scalar):
     """CSR pattern (indptr, indices) of the element coupling of the 2 n_scalar coordinates and
     the map ``scatter[e, k]`` of entry k of element e's matrix (row-major over (a, c), (b, d))
     into its data.
 
     The pattern is found among the scalar DOF (:func:`_scalar_pattern`) and spread to the
-    2 x 2 blocks (:func:`_spread_to_vector`). The indices and the scatter map are int32 where
-    the pattern has fewer than 2³¹ entries (always within ``limits.MAX_CELLS``).
+    2 x 2 blocks (:func:`_spread_to_vector`), in one compiled call. The indices and the
+    scatter map are int32 where the element matrices have fewer than 2³¹ entries in all
+    (then so has the pattern; always within ``limits.MAX_CELLS``).
     """
     nel, nb = elements.shape
-    scalar_indptr, scalar_indices = _scalar_pattern(elements, n_scalar)
-    indptr = np.zeros(2 * n_scalar + 1, np.int64)
-    indptr[1:] = np.cumsum(np.repeat(2 * np.diff(scalar_indptr), 2))
-    index = np.int32 if indptr[-1] < 2**31 else np.int64
-    indices = np.empty(indptr[-1], index)
-    scatter = np.empty((nel, 4 * nb * nb), index)
-    _spread_to_vector(elements, scalar_indptr, scalar_indices, indptr, indices, scatter)
-    return indptr, indices, scatter
+    index = np.int32 if nel * 4 * nb * nb < 2**31 else np.int64
+    return _vector_pattern_loop(elements, n_scalar, np.empty(0, index))
 
 
 class ElasticKernel:

@@ -350,7 +350,7 @@ def _reduced_csr(k_indptr, k_indices, t_indptr, t_indices, tt_indptr, tt_indices
     return indptr, indices
 
 
-@njit(cache=True)
+@njit
 def _bandwidth(indptr, indices, position):
     """Largest |position[i] - position[j]| over the entries (i, j) of a CSR pattern."""
     band = 0
@@ -360,7 +360,7 @@ def _bandwidth(indptr, indices, position):
     return band
 
 
-@njit(cache=True)
+@njit
 def _operator_terms(k_indptr, k_indices, t_indptr, t_indices, t_data, indptr, indices,
                     position, banded, counts, fill, op_indices, op_data):
     """The terms T[a, i] T[b, j] K.data[p] of Tᵀ K T, over the stored entries p = (a, b) of K
@@ -396,27 +396,45 @@ def _operator_terms(k_indptr, k_indices, t_indptr, t_indices, t_data, indptr, in
                         counts[s + 1] += 1
 
 
-def _reduction_operator(k_indptr, k_indices, t_indptr, t_indices, t_data, indptr, indices,
-                        position, banded, size, columns):
-    """The operator (CSR: indptr, indices, data) from the CSR data of K (``columns``
-    entries) to the storage (``size`` entries) of Tᵀ K T: storage[s] is the sum of its terms
-    T[a, i] T[b, j] K.data[p] in increasing p (:func:`_operator_terms`). Its indices are
-    int32 where they fit (always within ``limits.MAX_CELLS``): half the memory, and scipy's
-    view of the operator (:meth:`ReducedPattern.reduce`) then shares the arrays."""
+@njit(cache=True)
+def _reduced_storage(k_indptr, k_indices, t_indptr, t_indices, t_data, indptr, indices,
+                     position, band_flops, index):
+    """The storage of Tᵀ K T and the operator to it, in one compiled call (one entry to load
+    in a fresh process): the bandwidth b of the CSR pattern (``indptr``, ``indices``) of Tᵀ K T
+    in the numbering ``position``; band storage where m b² <= ``band_flops``, else CSR; and
+    the operator (CSR: indptr, indices, data; indices of the dtype of the empty array
+    ``index``) from the CSR data of K to that storage: storage[s] is the sum of its terms
+    T[a, i] T[b, j] K.data[p] in increasing p (:func:`_operator_terms`). Returns (b, whether
+    banded, the operator's indptr, indices, data)."""
+    m = len(position)
+    band = _bandwidth(indptr, indices, position)
+    banded = float(m) * float(band) * float(band) <= band_flops
+    size = (band + 1) * m if banded else len(indices)
     counts = np.zeros(size + 1, np.int64)
-    empty = np.empty(0, np.int32)
+    empty = np.empty(0, index.dtype)
     _operator_terms(k_indptr, k_indices, t_indptr, t_indices, t_data, indptr, indices,
                     position, banded, counts, empty, empty, np.empty(0))
-    np.cumsum(counts, out=counts)
-    index = np.int32 if max(int(counts[-1]), columns) < 2**31 else np.int64
-    op_indptr = counts.astype(index)
-    del counts
-    op_indices = np.empty(op_indptr[-1], index)
-    op_data = np.empty(op_indptr[-1])
+    for s in range(size):
+        counts[s + 1] += counts[s]
+    op_indptr = np.empty(size + 1, index.dtype)
+    for s in range(size + 1):
+        op_indptr[s] = counts[s]
+    fill = counts[:-1]
+    op_indices = np.empty(counts[size], index.dtype)
+    op_data = np.empty(counts[size])
     _operator_terms(k_indptr, k_indices, t_indptr, t_indices, t_data, indptr, indices,
-                    position, banded, np.empty(0, np.int64), op_indptr[:-1].copy(), op_indices,
-                    op_data)
-    return op_indptr, op_indices, op_data
+                    position, banded, np.empty(0, np.int64), fill, op_indices, op_data)
+    return band, banded, op_indptr, op_indices, op_data
+
+
+def _operator_index(k_indptr, k_indices, t_indptr):
+    """The dtype of the reduction operator's indices: int32 where its terms (at most the
+    entries of K times the square of the most entries in a row of T) and K's entries are
+    fewer than 2³¹ (always within ``limits.MAX_CELLS``): half the memory, and scipy's view of
+    the operator (:meth:`ReducedPattern.reduce`) then shares the arrays."""
+    widest = int(np.diff(t_indptr).max()) if len(t_indptr) > 1 else 0
+    terms = len(k_indices) * widest * widest
+    return np.int32 if max(terms, len(k_indices)) < 2**31 else np.int64
 
 
 class ReducedPattern:
@@ -461,9 +479,16 @@ class ReducedPattern:
             order = np.zeros(0, np.int32)
         position = np.empty(m, np.int64)
         position[order] = np.arange(m)
-        band = int(_bandwidth(csr_indptr, csr_indices, position))
-        self.kind = "banded" if m * band * band <= band_flops else "csr"
-        banded = self.kind == "banded"
+        index = _operator_index(k_indptr, k_indices, t_indptr)
+        band, banded, *operator = _reduced_storage(
+            k_indptr, k_indices, t_indptr, t_indices, T.data.astype(float), csr_indptr,
+            csr_indices, position, float(band_flops), np.empty(0, index))
+        if index is np.int64 and max(len(operator[1]), len(k_indices)) < 2**31:
+            operator = [operator[0].astype(np.int32), operator[1].astype(np.int32),
+                        operator[2]]
+        self._operator_arrays = tuple(operator)
+        band = int(band)
+        self.kind = "banded" if banded else "csr"
         if banded:
             self.order, self.band = order, band
             self.shape = (band + 1, m)  # lower band: [i - j, j] for i >= j
@@ -476,11 +501,8 @@ class ReducedPattern:
             _warm_sparse_calls()
         self.band_rows = self.shape[0] if banded else 1
         self.order = np.ascontiguousarray(self.order, dtype=np.int64)
-        size = self.storage_size = int(np.prod(self.shape))  # entries of the storage
+        self.storage_size = int(np.prod(self.shape))  # entries of the storage
         self._columns = len(indices)
-        self._operator_arrays = _reduction_operator(
-            k_indptr, k_indices, t_indptr, t_indices, T.data.astype(float), csr_indptr,
-            csr_indices, position, banded, size, self._columns)
 
     def reduce(self, data):
         """Storage of Tᵀ A T from the CSR data of A (in the kernel's pattern)."""
