@@ -343,3 +343,34 @@ def test_stored_runtime_file_round_trip_and_damage(tmp_path):
     assert _fastload._read_nrt(path) is None
     assert _fastload._read_nrt(str(tmp_path / "missing.bin")) is None
     _fastload._write_nrt(str(tmp_path / "no" / "folder.bin"), b"x", b"y")  # silently skipped
+
+
+def test_kept_magic_tuple_is_numbas_for_the_configured_cpu(monkeypatch):
+    """The codegen's magic tuple (part of every cache key) kept per codegen: numba's own
+    value, computed again when the configured CPU name changes."""
+    import numba
+    from numba.core import codegen
+
+    from ancf2d import _fastload
+
+    calls = []
+
+    def original(self):
+        calls.append(numba.config.CPU_NAME)
+        return ("triple", numba.config.CPU_NAME or "host", "features")
+
+    kept = _fastload._kept_magic_tuple(original)
+    instance = codegen.JITCPUCodegen.__new__(codegen.JITCPUCodegen)
+    monkeypatch.setattr(numba.config, "CPU_NAME", None)
+    assert kept(instance) == kept(instance) == ("triple", "host", "features")
+    monkeypatch.setattr(numba.config, "CPU_NAME", "generic")
+    assert kept(instance) == ("triple", "generic", "features")
+    assert calls == [None, "generic"]
+    if _fastload.enabled():
+        from numba.core.registry import cpu_target
+
+        _fastload.install()
+        target = cpu_target.target_context.codegen()
+        monkeypatch.setattr(numba.config, "CPU_NAME", None)
+        assert target.magic_tuple() == (target._llvm_module.triple,
+                                        target._get_host_cpu_name(), target._tm_features)

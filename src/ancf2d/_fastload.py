@@ -1,8 +1,9 @@
 """Loading numba's cached code in a fresh process without the work numba repeats each time.
 
 A process that only loads ancf2d's cached functions (every run after the first) spends most of
-its set-up in numba's loader. Two of its steps are repeated identically in every process and are
-not needed by a process that does not compile; here they are done once and reused:
+its set-up in numba's loader. Some of its steps are repeated identically in every process, or
+at every load, and are not needed by a process that does not compile; here they are done once
+and reused:
 
 * **the runtime's helper module.** numba compiles its reference-counting helpers (NRT:
   ``NRT_incref``, ``NRT_decref``, ``NRT_MemInfo_data_fast``, ...) with LLVM in every process
@@ -20,12 +21,16 @@ not needed by a process that does not compile; here they are done once and reuse
   numba's string and character-sequence code, ~25 ms). Compiled nopython code reads only an
   environment's constants, never its globals (those serve object mode), so for a numba module
   that is not imported yet the environment gets its constants now and the module's globals
-  once anything is compiled in the process.
+  once anything is compiled in the process;
+* **the codegen's magic tuple.** Every cache lookup keys its entry by the target's triple, host
+  CPU name and features (``CPUCodegen.magic_tuple``), and asks LLVM for the host CPU's name
+  each time (~0.1 ms a load); the tuple is kept per codegen for the CPU name and features
+  configured (for every lookup of the process: nothing else in it changes).
 
-Both touch numba internals. They are switched on only for the numba versions listed in
+All touch numba internals. They are switched on only for the numba versions listed in
 :data:`TESTED` (and where every internal they use is found), only while ancf2d's own functions
 are loaded, and never with ``ANCF2D_NUMBA_FULL_LOAD=1``; anything unexpected falls back to
-numba's own path for that function. ``tests/test_jit.py`` checks both against numba's results.
+numba's own path for that function. ``tests/test_jit.py`` checks them against numba's results.
 """
 
 import hashlib
@@ -64,6 +69,7 @@ def _internals():
                             (library, "_set_compiled_object"),
                             (library, "_finalize_final_module"),
                             (library, "serialize_using_object_code"),
+                            (codegen.CPUCodegen, "magic_tuple"),
                             (nrtdynmod, "create_nrt_module"), (_nrt_python, "c_helpers"),
                             (rtsys, "_init"), (ll, "add_symbol"), (ll, "parse_bitcode"),
                             (environment, "_rebuild_env"), (environment, "lookup_environment"),
@@ -191,6 +197,21 @@ class _BeforeCompiling:
         pass
 
 
+# -- the codegen's magic tuple --------------------------------------------------------------
+def _kept_magic_tuple(original):
+    """CPUCodegen.magic_tuple computed once per codegen (and configured CPU name)."""
+
+    def magic_tuple(self):
+        key = (numba.config.CPU_NAME, numba.config.CPU_FEATURES)
+        kept = self.__dict__.get("_ancf2d_magic")
+        if kept is None or kept[0] != key:
+            kept = (key, original(self))
+            self._ancf2d_magic = kept
+        return kept[1]
+
+    return magic_tuple
+
+
 # -- the runtime's helper module -------------------------------------------------------------
 def _nrt_path(cache_dir, codegen_instance):
     import llvmlite
@@ -297,6 +318,7 @@ def install():
 
     library._unserialize = _lazy_unserialize(unserialize.__func__)
     library._get_module_for_linking = _parse_on_demand(library._get_module_for_linking, ll)
+    codegen.CPUCodegen.magic_tuple = _kept_magic_tuple(codegen.CPUCodegen.magic_tuple)
     environment._rebuild_env = _deferred_environments(environment._rebuild_env, environment)
     listener = type("Listener", (_BeforeCompiling, event.Listener), {})()
     event.register("numba:compile", listener)
