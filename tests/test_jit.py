@@ -267,15 +267,14 @@ _PATTERN_ENTRIES = {"_vector_pattern_loop", "_reduced_csr", "_reduced_storage"}
 @pytest.mark.skipif(not _jit.CACHE, reason="needs numba's cache")
 @pytest.mark.parametrize(("index", "entries"), [
     (0, {"static_newton"}),
-    (2, {"assemble", "advance", "min_jacobian_loop"}),
+    (2, {"advance"}),
 ], ids=["static", "generalized-alpha"])
 def test_a_fresh_process_loads_only_the_solvers_entries(index, entries):
     """Each compiled entry a process loads costs 1-5 ms of start-up (its own copy of the call
     tree's object code): statics loads the Newton core (which also scales the residual by
     the load's norm and counts the answer's inertia and smallest det F), generalized-α the
-    step loop (which sets the initial acceleration itself), for the samples' energies the
-    element loop, and the inversion check; both the three entries of the model's sparsity
-    patterns."""
+    step loop alone (it sets the initial acceleration itself, and measures the samples'
+    strain energy and det F); both the three entries of the model's sparsity patterns."""
     from ancf2d import problem_from_scene
     from ancf2d.warmup import scenes
 

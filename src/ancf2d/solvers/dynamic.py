@@ -66,9 +66,14 @@ from ..errors import ArgumentError, SolverError
 from ..linalg import Factorization
 from .central_difference import advance as advance_central_difference
 from .generalized_alpha import (
+    CLOCK_SIZE,
     DISSIPATED,
+    ENERGY,
+    FACTORED_STEP,
     FORCE_EVALUATIONS,
     JACOBIAN_EVALUATIONS,
+    MEASURE,
+    MIN_JACOBIAN,
     NEWTON_ITERATIONS,
     PREVIOUS_DISSIPATED,
     PREVIOUS_TIME,
@@ -181,6 +186,7 @@ class DynamicProblem:
 
             self._rk45_class = RK45
         self._dissipated = 0.0
+        self._alpha = None  # generalized-α's compiled arrays, once built (_alpha_run)
 
     # -- pieces ------------------------------------------------------------------------------
     @property
@@ -205,8 +211,27 @@ class DynamicProblem:
 
     def energies(self, z, v):
         u = self.expand(z)
-        return (0.5 * float(v @ (self.mass @ v)), self.model.kernel.energy(u),
-                -float(self.gravity_force @ u), -float(self.other_force @ u))
+        return self._energies(u, v, self.model.kernel.energy(u))
+
+    def _energies(self, u, v, strain):
+        """(kinetic, strain, gravity potential, potential of the other dead loads), J."""
+        return (0.5 * float(v @ (self.mass @ v)), strain, -float(self.gravity_force @ u),
+                -float(self.other_force @ u))
+
+    def _measures(self, u):
+        """Strain energy (J) and smallest det F (or beam stretch) at the displacement u: in
+        generalized-α's compiled step loop where it runs (the one entry a process loads for
+        the whole integration), else by the kernel's own calls (the same compiled functions:
+        the same bits)."""
+        if self._alpha is None:
+            return self.model.kernel.energy(u), self.model.min_jacobian(u)
+        arrays, measure = self._alpha
+        reduction = arrays[1]
+        reduction.displacement[:] = u  # the step loop's scratch buffer between calls
+        clock = measure[1]
+        clock[MEASURE] = 1.0
+        advance_alpha(*arrays, *measure, 0.0)
+        return float(clock[ENERGY]), float(clock[MIN_JACOBIAN])
 
     def critical_step(self):
         """Estimated stable step of the explicit central difference, 2/ω_max (s)."""
@@ -223,10 +248,12 @@ class DynamicProblem:
         return 2.0 / math.sqrt(max(omega2, 1e-300))
 
     def _record(self, t, z, v, dissipated=None):
-        kinetic, strain, gravity, external = self.energies(z, v)
+        u = self.expand(z)
+        strain, smallest = self._measures(u)
+        kinetic, strain, gravity, external = self._energies(u, v, strain)
         traj = self.trajectory
         traj.t.append(t)
-        traj.displacement.append(self.expand(z))
+        traj.displacement.append(u)
         traj.velocity.append(self.elimination.T @ v)  # the supports hold still: g is constant
         traj.kinetic.append(kinetic)
         traj.strain.append(strain)
@@ -234,8 +261,7 @@ class DynamicProblem:
         traj.external.append(external)
         traj.dissipated.append(self._dissipated if dissipated is None else dissipated)
         self._check_balance(t)
-        self.stats.min_jacobian = min(self.stats.min_jacobian,
-                                      self.model.min_jacobian(traj.displacement[-1]))
+        self.stats.min_jacobian = min(self.stats.min_jacobian, smallest)
 
     def _dissipated_over(self, dense, t0, t1):
         """∫ α vᵀ M_r v dt over [t0, t1] of a dense output y(t) = (z, v), by Simpson's rule."""
@@ -301,6 +327,8 @@ class DynamicProblem:
         start = time.perf_counter()
         m = self.mass.shape[0]
         z, v = np.zeros(m), np.zeros(m)
+        if self.integrator == "generalized-alpha":  # its step loop measures the samples
+            self._alpha_run(z, v)
         self._record(0.0, z, v)
         step = {"generalized-alpha": self._run_generalized_alpha, "rk45": self._run_rk45,
                 "central-difference": self._run_central_difference}[self.integrator]
@@ -340,7 +368,9 @@ class DynamicProblem:
         z, v)`` runs after each chunk; ``start`` goes to ``clock[START]``.
         """
         before = (np.empty_like(z), np.empty_like(v))
-        clock = np.array([0.0, self._dissipated, -1.0, 0.0, self._dissipated, start])
+        clock = np.zeros(CLOCK_SIZE)
+        clock[[DISSIPATED, FACTORED_STEP, PREVIOUS_DISSIPATED, START]] = (
+            self._dissipated, -1.0, self._dissipated, start)
         counters = np.zeros(4, np.int64)
         samples = self._sample_times()
         chunk = min(self.t_end / 200 if self.progress else np.inf, longest)
@@ -369,17 +399,20 @@ class DynamicProblem:
 
     def prepare(self):
         """Load the compiled code of the integrator (from the cache; compiled on a first run)
-        while the problem is set up, so that ``stats.wall_time_s`` is the integration alone."""
-        self.model.kernel.prepare()
-        self.model.kernel.prepare_min_jacobian()  # the samples' det F
+        while the problem is set up, so that ``stats.wall_time_s`` is the integration alone:
+        generalized-α's step loop (which also measures the samples), or the element loop and
+        det F pass of the samples and the other integrators' force."""
         m = self.mass.shape[0]
         z, v = np.zeros(m), np.zeros(m)
         before = (np.empty(m), np.empty(m))
-        clock, counters = np.zeros(START + 1), np.zeros(4, np.int64)
+        clock, counters = np.zeros(CLOCK_SIZE), np.zeros(4, np.int64)
         if self.integrator == "generalized-alpha":
             load_compiled(advance_alpha, *self._alpha_arrays(z, v), before, clock, counters,
                           0.0)
-        elif self.integrator == "central-difference":
+            return
+        self.model.kernel.prepare()
+        self.model.kernel.prepare_min_jacobian()  # the samples' det F
+        if self.integrator == "central-difference":
             load_compiled(advance_central_difference, *self._central_arrays(z, v), before,
                           clock, counters, 0.0)
         else:
@@ -404,10 +437,18 @@ class DynamicProblem:
             self.load, (z, v, a))
         return arrays
 
+    def _alpha_run(self, z, v):
+        """Build generalized-α's compiled arrays for the state (z, v) (kept: the samples are
+        measured with them), with the buffers of a measuring call."""
+        m = z.shape[0]
+        measure = ((np.empty(m), np.empty(m)), np.zeros(CLOCK_SIZE), np.zeros(4, np.int64))
+        self._alpha = (self._alpha_arrays(z, v), measure)
+        return self._alpha[0]
+
     def _run_generalized_alpha(self, z, v):
         """Generalized-α (:mod:`ancf2d.solvers.generalized_alpha`): compiled runs of steps
         between output samples (and progress updates), sampled here."""
-        arrays = self._alpha_arrays(z, v)
+        arrays = self._alpha[0] if self._alpha is not None else self._alpha_run(z, v)
 
         def failure(status, t):
             if self.stats.steps == 0 and status != NOT_CONVERGED and self._mass_singular():

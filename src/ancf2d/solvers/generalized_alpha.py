@@ -31,7 +31,8 @@ import numpy as np
 
 from .._jit import njit
 from ..compiled.sparse import csr_row, expand, reduce
-from ..kernel import affine_residual_loop, assemble
+from ..kernel import affine_residual_loop, assemble, min_jacobian_loop
+from ..laws import THIN_BEAM
 from ..linalg import factorize_storage, solve_storage
 from .convergence import is_at_roundoff, vector_norm
 from .status import CONVERGED, NOT_CONVERGED, SINGULAR
@@ -39,9 +40,14 @@ from .status import CONVERGED, NOT_CONVERGED, SINGULAR
 # stats counters, in this order
 STEPS, NEWTON_ITERATIONS, JACOBIAN_EVALUATIONS, FORCE_EVALUATIONS = range(4)
 # clock: t, dissipated work, step length of the current factors (<= 0: none), t and the
-# dissipated work before the last step, and (generalized-α; nonzero) that the acceleration is
-# still to be set from the equation of motion (``advance`` does it first and clears it)
-TIME, DISSIPATED, FACTORED_STEP, PREVIOUS_TIME, PREVIOUS_DISSIPATED, START = range(6)
+# dissipated work before the last step, (generalized-α; nonzero) that the acceleration is still
+# to be set from the equation of motion (``advance`` does it first and clears it), and
+# (generalized-α; nonzero) that ``advance`` is to measure a sample instead of stepping: the
+# strain energy and the smallest det F (or stretch of a beam) of the displacement in the
+# reduction's buffer, returned in ENERGY and MIN_JACOBIAN
+(TIME, DISSIPATED, FACTORED_STEP, PREVIOUS_TIME, PREVIOUS_DISSIPATED, START, MEASURE, ENERGY,
+ MIN_JACOBIAN) = range(9)
+CLOCK_SIZE = 9
 
 
 def coefficients(rho_inf):
@@ -161,9 +167,21 @@ def advance(kernel, reduction, mass, linear, settings, load, state, before, cloc
     Notes
     -----
     With ``clock[START]`` nonzero, a is first set from the equation of motion at (z, v),
-    (:func:`initial_acceleration`, one force evaluation), so that a process loads this one
-    compiled entry for the whole integration.
+    (:func:`initial_acceleration`, one force evaluation); with ``clock[MEASURE]`` nonzero no
+    step is taken: the strain energy (J) and the smallest det F (plane) or stretch |r'| (beam)
+    of the displacement u in ``reduction.displacement`` go to ``clock[ENERGY]`` and
+    ``clock[MIN_JACOBIAN]`` (the element loop and :func:`~ancf2d.kernel.min_jacobian_loop`,
+    as the Python path calls them: the same bits), and the flag is cleared. So a process loads
+    this one compiled entry for the whole integration, its samples included.
     """
+    if clock[MEASURE] != 0.0:
+        u = reduction.displacement
+        clock[ENERGY] = assemble(kernel, u, reduction.force, bool(False),  # noqa: UP018
+                                 bool(False))  # noqa: UP018
+        clock[MIN_JACOBIAN] = min_jacobian_loop(kernel.derivatives, kernel.elements, u,
+                                                kernel.law == THIN_BEAM)
+        clock[MEASURE] = 0.0
+        return CONVERGED
     m_indptr, m_indices, m_data = mass.indptr, mass.indices, mass.data
     storage = linear.storage
     z, v, a = state
