@@ -373,3 +373,39 @@ def test_kept_magic_tuple_is_numbas_for_the_configured_cpu(monkeypatch):
         monkeypatch.setattr(numba.config, "CPU_NAME", None)
         assert target.magic_tuple() == (target._llvm_module.triple,
                                         target._get_host_cpu_name(), target._tm_features)
+
+
+_YAML_PROBE = """
+import json, os, sys
+import ancf2d._jit  # what every compiled module of ancf2d imports first
+import numba
+config = numba.core.config
+out = {"yaml_at_import": "yaml" in sys.modules, "at_import": config.DEVELOPER_MODE}
+if len(sys.argv) > 1:  # a config file written after the import, read at the next reload
+    with open(".numba_config.yaml", "w") as f:
+        f.write("developer_mode: 1\\n")
+    config.reload_config()
+out.update(later=config.DEVELOPER_MODE, have_yaml=config._HAVE_YAML)
+print(json.dumps(out))
+"""
+
+
+@pytest.mark.parametrize("when", ["none", "before", "after"])
+def test_numba_imported_without_yaml_reads_its_config_file_as_numba_does(tmp_path, when):
+    """PyYAML stays out of the import where the folder has no .numba_config.yaml; a config
+    file there at import, or written later (read before numba's next compilation), is read
+    as numba reads it."""
+    pytest.importorskip("yaml")
+    if when == "before":
+        (tmp_path / ".numba_config.yaml").write_text("developer_mode: 1\n")
+    env = {k: v for k, v in os.environ.items() if k != "NUMBA_DEVELOPER_MODE"}
+    run = subprocess.run([sys.executable, "-c", _YAML_PROBE] + (["x"] if when == "after" else []),
+                         capture_output=True, text=True, timeout=300, cwd=tmp_path, env=env)
+    assert run.returncode == 0, run.stderr
+    import json
+
+    out = json.loads(run.stdout)
+    assert out["yaml_at_import"] == (when == "before")
+    assert out["have_yaml"]
+    assert out["at_import"] == (when == "before")
+    assert out["later"] == (when != "none")

@@ -33,8 +33,9 @@ import os
 import sys
 import tempfile
 
-import numba
-from numba.core import event
+from ._numba_import import numba  # before anything of numba: without PyYAML until needed
+
+event = numba.core.event
 
 _NOTICE = ("ancf2d: compiling the solver, first run only (some 20 s; "
            "'ancf2d warmup' does it ahead) ...")
