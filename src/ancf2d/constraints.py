@@ -341,16 +341,24 @@ def rigid_pieces(model):
     element (2312, 2412): a hinge, which :func:`check_restrained` tests as such.
     """
     t = model.mesh.t
-    ncells = t.shape[1]
-    incidence = sp.csr_matrix((np.ones(t.size), (np.repeat(np.arange(ncells), t.shape[0]),
-                                                 t.T.ravel())),
-                              shape=(ncells, model.mesh.p.shape[1]))
-    shared = (incidence @ incidence.T).tocoo()
-    needed = 1 if "u_x" in model.element.dofnames else 2
-    joined = (shared.data >= needed) & (shared.row != shared.col)
-    graph = sp.csr_matrix((np.ones(int(joined.sum())), (shared.row[joined], shared.col[joined])),
-                          shape=(ncells, ncells))
-    count, label = connected_components(graph, directed=False)
+    ncells, nvertices = t.shape[1], model.mesh.p.shape[1]
+    cell_of = np.repeat(np.arange(ncells), t.shape[0])
+    if "u_x" in model.element.dofnames:
+        # one shared vertex joins: the components of the cell-vertex graph (cells first, so
+        # that their labels are those of the cell graph)
+        graph = sp.csr_matrix((np.ones(t.size), (cell_of, ncells + t.T.ravel())),
+                              shape=(ncells + nvertices, ncells + nvertices))
+        _, label = connected_components(graph, directed=False)
+        label = label[:ncells]
+        count = int(label.max()) + 1 if ncells else 0
+    else:
+        incidence = sp.csr_matrix((np.ones(t.size), (cell_of, t.T.ravel())),
+                                  shape=(ncells, nvertices))
+        shared = (incidence @ incidence.T).tocoo()
+        joined = (shared.data >= 2) & (shared.row != shared.col)
+        graph = sp.csr_matrix((np.ones(int(joined.sum())),
+                               (shared.row[joined], shared.col[joined])), shape=(ncells, ncells))
+        count, label = connected_components(graph, directed=False)
     order = np.argsort(label, kind="stable")
     return np.split(order, np.cumsum(np.bincount(label, minlength=count))[:-1])
 
@@ -421,31 +429,14 @@ def check_restrained(model, C):
     scaling = np.ones(model.n)
     scaling[2 * model.dofs.nodal_dofs[0]] = extent
     scaling[2 * model.dofs.nodal_dofs[0] + 1] = extent
-    scaled = C @ sp.diags(scaling)
-    if scaled.shape[0]:
-        row_scale = abs(scaled).max(axis=1).toarray().ravel()
-        row_scale[row_scale == 0] = 1.0
-        scaled = sp.diags(1.0 / row_scale) @ scaled
+    scaled = _equilibrated(C, scaling)
     pairs = len(agreement) // 2  # one agreement row per two entries
     agree = sp.csr_matrix(
         (np.concatenate([values for _, values in agreement]) if agreement else np.zeros(0),
          (np.repeat(np.arange(pairs), 6),
           np.concatenate([columns for columns, _ in agreement]) if agreement
           else np.zeros(0, int))), shape=(pairs, k))
-    product = sp.vstack([scaled @ motions, agree], format="csc")
-    # pieces that no row couples are tested apart: one thin SVD per group of coupled pieces
-    pattern = abs(product)
-    count, group = connected_components((pattern.T @ pattern).tocsr(), directed=False)
-    spectra = []
-    for g in range(count):
-        columns = np.flatnonzero(group == g)
-        block = product[:, columns].tocsr()
-        block = block[np.flatnonzero(np.diff(block.indptr))].toarray()
-        if not len(block):
-            block = np.zeros((1, len(columns)))
-        # all of Vᵀ when there are fewer rows than motions
-        _, s, vt = np.linalg.svd(block, full_matrices=len(block) < len(columns))
-        spectra.append((columns, np.concatenate([s, np.zeros(len(columns) - len(s))]), vt))
+    spectra = _spectra(scaled @ motions, agree)
     scale = max(s.max(initial=0.0) for _, s, _ in spectra)
     for columns, s, vt in spectra:
         free = np.flatnonzero(s <= 1e-10 * scale) if scale > 0.0 else np.arange(len(s))
@@ -454,6 +445,69 @@ def check_restrained(model, C):
             motion[columns] = vt[free[0]]
             raise ArgumentError("C", None,
                                 _not_held_message(model, pieces, frames, extent, motion))
+
+
+def _equilibrated(C, scaling):
+    """D C diag(scaling), CSR, with D scaling each row to a largest magnitude of 1 (rows of
+    zeros kept as they are): the entries (1/d_r) (C_rj s_j) in C's order, exact zeros dropped,
+    as the products of scipy's ``diags(1/d) @ (C @ diags(s))`` give them."""
+    C = sp.csr_matrix(C, dtype=float)
+    if not C.has_canonical_format:  # duplicates or unsorted rows: scipy's products themselves
+        scaled = C @ sp.diags(scaling)
+        if scaled.shape[0]:
+            row_scale = abs(scaled).max(axis=1).toarray().ravel()
+            row_scale[row_scale == 0] = 1.0
+            scaled = sp.diags(1.0 / row_scale) @ scaled
+        return scaled
+    data = C.data * scaling[C.indices]
+    rows = np.repeat(np.arange(C.shape[0]), np.diff(C.indptr))
+    row_scale = np.zeros(C.shape[0])
+    np.maximum.at(row_scale, rows, np.abs(data))
+    row_scale[row_scale == 0] = 1.0
+    data = (1.0 / row_scale)[rows] * data
+    scaled = sp.csr_matrix((data, C.indices.copy(), C.indptr.copy()), shape=C.shape)
+    scaled.eliminate_zeros()
+    return scaled
+
+
+#: At most this many rigid motions (3 per piece) are tested with dense arrays.
+_DENSE_MOTIONS = 60
+
+
+def _spectra(product, agree):
+    """The singular values and right singular vectors of the constraints on the motions,
+    (columns, s, Vᵀ) per group of motions that some row couples (pieces that no row couples are
+    tested apart: one thin SVD per group; the rows are the constraints' ``product`` and the
+    hinges' agreement rows ``agree``). Small problems (no hinges, few motions) in dense
+    arrays: the same blocks, the same SVDs."""
+    k = product.shape[1]
+    if agree.shape[0] == 0 and k <= _DENSE_MOTIONS:
+        dense = product.toarray()  # a product of scipy's: no stored zeros
+        nonzero = dense != 0.0
+        coupled = sp.csr_matrix((nonzero.T.astype(float) @ nonzero.astype(float)) != 0.0)
+        count, group = connected_components(coupled, directed=False)
+        blocks = []
+        for g in range(count):
+            columns = np.flatnonzero(group == g)
+            block = dense[:, columns]
+            blocks.append((columns, block[np.any(nonzero[:, columns], axis=1)]))
+    else:
+        product = sp.vstack([product, agree], format="csc")
+        pattern = abs(product)
+        count, group = connected_components((pattern.T @ pattern).tocsr(), directed=False)
+        blocks = []
+        for g in range(count):
+            columns = np.flatnonzero(group == g)
+            block = product[:, columns].tocsr()
+            blocks.append((columns, block[np.flatnonzero(np.diff(block.indptr))].toarray()))
+    spectra = []
+    for columns, block in blocks:
+        if not len(block):
+            block = np.zeros((1, len(columns)))
+        # all of Vᵀ when there are fewer rows than motions
+        _, s, vt = np.linalg.svd(block, full_matrices=len(block) < len(columns))
+        spectra.append((columns, np.concatenate([s, np.zeros(len(columns) - len(s))]), vt))
+    return spectra
 
 
 def _motion_name(frame, extent, coefficients):
