@@ -249,19 +249,32 @@ def eliminate(C, d, n):
         eye = sp.identity(n, format="csr")
         return Elimination(eye, np.zeros(n), np.arange(n), np.array([], int), 0)
     # equilibrate the rows so that the rank decision does not depend on their scale
-    row_scale = abs(C).max(axis=1).toarray().ravel()
-    row_scale[row_scale == 0] = 1.0
-    C = sp.csr_matrix(sp.diags(1.0 / row_scale) @ C)
+    if C.has_canonical_format:  # each entry times its row's factor, as diags(f) @ C gives it
+        row_of = np.repeat(np.arange(m), np.diff(C.indptr))
+        row_scale = np.zeros(m)
+        np.maximum.at(row_scale, row_of, np.abs(C.data))
+        row_scale[row_scale == 0] = 1.0
+        C.data = (1.0 / row_scale)[row_of] * C.data
+        C.eliminate_zeros()  # an underflow, as the product drops it
+    else:
+        row_scale = abs(C).max(axis=1).toarray().ravel()
+        row_scale[row_scale == 0] = 1.0
+        C = sp.csr_matrix(sp.diags(1.0 / row_scale) @ C)
     d = d / row_scale
     row_of = np.repeat(np.arange(m), np.diff(C.indptr))
-    # components of the bipartite graph rows (0 … m-1) - coordinates (m … m+n-1)
-    graph = sp.csr_matrix((np.ones(C.nnz), (row_of, m + C.indices)), shape=(m + n, m + n))
-    _, label = connected_components(graph, directed=False)
-    row_label = label[:m]
-    counts = np.bincount(row_label, minlength=label.max() + 1)
-    width = np.bincount(label[m + C.indices], minlength=label.max() + 1)
-    # selections: a component of one row holding one coordinate
-    single = (np.diff(C.indptr) == 1) & (counts[row_label] == 1) & (width[row_label] == 1)
+    if np.all(np.diff(C.indptr) == 1) and len(np.unique(C.indices)) == m:
+        # every row holds a coordinate of its own (supports of single coordinates)
+        single = np.ones(m, bool)
+        row_label, counts = np.zeros(m, int), np.zeros(1, int)
+    else:
+        # components of the bipartite graph rows (0 … m-1) - coordinates (m … m+n-1)
+        graph = sp.csr_matrix((np.ones(C.nnz), (row_of, m + C.indices)), shape=(m + n, m + n))
+        _, label = connected_components(graph, directed=False)
+        row_label = label[:m]
+        counts = np.bincount(row_label, minlength=label.max() + 1)
+        width = np.bincount(label[m + C.indices], minlength=label.max() + 1)
+        # selections: a component of one row holding one coordinate
+        single = (np.diff(C.indptr) == 1) & (counts[row_label] == 1) & (width[row_label] == 1)
     rows = np.flatnonzero(single)
     first = C.indptr[rows]
     dependent = [C.indices[first]]
