@@ -259,9 +259,9 @@ problem_from_scene(scene).solve()
 print(json.dumps(sorted(loaded)))
 """
 
-# the model's patterns: the kernel's (one entry), the reduced one and its storage (two: the
+# the model's patterns: the kernel's with the reduced one, and the reduced storage (two: the
 # reverse Cuthill-McKee ordering between them is scipy's)
-_PATTERN_ENTRIES = {"_vector_pattern_loop", "_reduced_csr", "_reduced_storage"}
+_PATTERN_ENTRIES = {"_patterns", "_reduced_storage"}
 
 
 @pytest.mark.skipif(not _jit.CACHE, reason="needs numba's cache")
@@ -274,7 +274,7 @@ def test_a_fresh_process_loads_only_the_solvers_entries(index, entries):
     tree's object code): statics loads the Newton core (which also scales the residual by
     the load's norm and counts the answer's inertia and smallest det F), generalized-α the
     step loop alone (it sets the initial acceleration itself, and measures the samples'
-    strain energy and det F); both the three entries of the model's sparsity patterns."""
+    strain energy and det F); both the two entries of the model's sparsity patterns."""
     from ancf2d import problem_from_scene
     from ancf2d.warmup import scenes
 

@@ -104,6 +104,27 @@ def test_reduced_pattern_holds_the_reduced_matrix(code, band_flops):
         assert np.shares_memory(view.indices, op_indices)
 
 
+@pytest.mark.parametrize("code", ["2432", "2312"])
+def test_patterns_found_in_one_call_are_those_found_apart(code):
+    """A kernel whose first use is the reduced pattern finds its own pattern and that of
+    Tᵀ K T in one compiled call: the same arrays as the kernel's pattern alone and a
+    ReducedPattern built from it."""
+    for elimination, again in zip(_eliminations(_model(code, seed=4)),
+                                  _eliminations(_model(code, seed=4)), strict=True):
+        fused_model = _model(code, seed=4)
+        assert fused_model.kernel._pattern is None  # built by the reduced pattern's call
+        fused = fused_model.kernel.reduced_pattern(elimination)
+        kernel = _model(code, seed=4).kernel
+        apart = ReducedPattern(kernel._indptr, kernel._indices, again.T)
+        for name in ("_indptr", "_indices", "_scatter"):
+            ours, theirs = getattr(fused_model.kernel, name), getattr(kernel, name)
+            assert ours.dtype == theirs.dtype and np.array_equal(ours, theirs)
+        assert (fused.kind, fused.shape, fused.band) == (apart.kind, apart.shape, apart.band)
+        assert np.array_equal(fused.order, apart.order)
+        for ours, theirs in zip(fused.operator_arrays(), apart.operator_arrays(), strict=True):
+            assert ours.dtype == theirs.dtype and np.array_equal(ours, theirs)
+
+
 @pytest.mark.parametrize("seed", [0, 1, 2])
 def test_lower_by_columns_is_the_lower_triangle(seed):
     """Any pattern (not symmetric, empty rows and columns): the lower triangle by columns."""

@@ -28,7 +28,7 @@ from .compiled.abi import ElementArrays, Reduction
 from .compiled.sparse import csr_row, expand, reduce
 from .kinematics import beam_axis_point, deformation_jacobian_point
 from .laws import THIN_BEAM, evaluate_point
-from .linalg import ReducedPattern
+from .linalg import ReducedPattern, _reduced_csr, elimination_arrays
 
 
 @njit(cache=True)
@@ -253,10 +253,10 @@ def _spread_to_vector(elements, scalar_indptr, scalar_indices, indptr, indices, 
                         scatter[e, ((2 * a + c) * nb + b) * 2 + d] = start + d
 
 
-@njit(cache=True)
+@njit
 def _vector_pattern_loop(elements, n_scalar, index):
-    """:func:`_vector_pattern` in one compiled call (one entry to load in a fresh process):
-    ``index`` is an empty array of the dtype of the indices and the scatter map."""
+    """:func:`_vector_pattern` compiled: ``index`` is an empty array of the dtype of the
+    indices and the scatter map."""
     nel, nb = elements.shape
     scalar_indptr, scalar_indices = _scalar_pattern(elements, n_scalar)
     indptr = np.zeros(2 * n_scalar + 1, np.int64)
@@ -270,19 +270,38 @@ def _vector_pattern_loop(elements, n_scalar, index):
     return indptr, indices, scatter
 
 
-def _vector_pattern(elements, n_scalar):
+@njit(cache=True)
+def _patterns(elements, n_scalar, index, t_indptr, t_indices, tt_indptr, tt_indices):
+    """The kernel's pattern and scatter map (:func:`_vector_pattern`) and the pattern of
+    Tᵀ K T (:func:`~ancf2d.linalg._reduced_csr`) of an elimination T (CSR by rows ``t_`` and
+    by columns ``tt_``; none: ``tt_indptr`` = [0]), in one compiled call: one entry to load in
+    a fresh process for a model's patterns. Returns (indptr, indices, scatter, reduced
+    indptr, reduced indices)."""
+    indptr, indices, scatter = _vector_pattern_loop(elements, n_scalar, index)
+    reduced_indptr, reduced_indices = _reduced_csr(indptr, indices, t_indptr, t_indices,
+                                                   tt_indptr, tt_indices)
+    return indptr, indices, scatter, reduced_indptr, reduced_indices
+
+
+_NO_ELIMINATION = (np.zeros(1, np.int64), np.zeros(0, np.int64), np.zeros(1, np.int64),
+                   np.zeros(0, np.int64))
+
+
+def _vector_pattern(elements, n_scalar, elimination=_NO_ELIMINATION):
     """CSR pattern (indptr, indices) of the element coupling of the 2 n_scalar coordinates and
     the map ``scatter[e, k]`` of entry k of element e's matrix (row-major over (a, c), (b, d))
-    into its data.
+    into its data; with ``elimination`` (:func:`~ancf2d.linalg.elimination_arrays`) the
+    pattern (indptr, indices) of Tᵀ K T as well.
 
     The pattern is found among the scalar DOF (:func:`_scalar_pattern`) and spread to the
-    2 x 2 blocks (:func:`_spread_to_vector`), in one compiled call. The indices and the
-    scatter map are int32 where the element matrices have fewer than 2³¹ entries in all
-    (then so has the pattern; always within ``limits.MAX_CELLS``).
+    2 x 2 blocks (:func:`_spread_to_vector`), in one compiled call (:func:`_patterns`). The
+    indices and the scatter map are int32 where the element matrices have fewer than 2³¹
+    entries in all (then so has the pattern; always within ``limits.MAX_CELLS``).
     """
     nel, nb = elements.shape
     index = np.int32 if nel * 4 * nb * nb < 2**31 else np.int64
-    return _vector_pattern_loop(elements, n_scalar, np.empty(0, index))
+    out = _patterns(elements, n_scalar, np.empty(0, index), *elimination)
+    return out if elimination is not _NO_ELIMINATION else out[:3]
 
 
 class ElasticKernel:
@@ -315,10 +334,35 @@ class ElasticKernel:
         self._d = np.ascontiguousarray(derivatives, dtype=float)
         self._w = np.ascontiguousarray(weights, dtype=float)
         self._law_id, self._parameters = law.law_id, law.parameters
-        self._indptr, self._indices, self._scatter = _vector_pattern(self._elem, n_scalar)
-        self._nnz = len(self._indices)
+        self._n_scalar = n_scalar
+        self._pattern = None  # (indptr, indices, scatter), built where first needed
         self._patterns = {}
         self._entries = EntryCache()  # compiled_entry
+
+    def _kernel_pattern(self, elimination=None):
+        """The tangent's pattern and scatter map (built once); with the arrays of an
+        elimination, where the pattern is still to be built, the pattern of Tᵀ K T from the
+        same compiled call (else None)."""
+        if self._pattern is not None:
+            return self._pattern, None
+        if elimination is None:
+            self._pattern = _vector_pattern(self._elem, self._n_scalar)
+            return self._pattern, None
+        *self._pattern, reduced_indptr, reduced_indices = _vector_pattern(
+            self._elem, self._n_scalar, elimination)
+        return self._pattern, (reduced_indptr, reduced_indices)
+
+    @property
+    def _indptr(self):
+        return self._kernel_pattern()[0][0]
+
+    @property
+    def _indices(self):
+        return self._kernel_pattern()[0][1]
+
+    @property
+    def _scatter(self):
+        return self._kernel_pattern()[0][2]
 
     def _run(self, displacement, with_tangent=False, with_magnitude=False):
         """(energy, force, tangent CSR data, force magnitudes) through :func:`assemble`, the
@@ -394,14 +438,16 @@ class ElasticKernel:
         """The :class:`ReducedPattern` of Tᵀ K T for an elimination (built once, cached)."""
         key = id(elimination)
         if key not in self._patterns:
-            self._patterns[key] = (elimination, ReducedPattern(self._indptr, self._indices,
-                                                               elimination.T))
+            arrays = elimination_arrays(elimination.T)
+            (indptr, indices, _), reduced = self._kernel_pattern(arrays)
+            self._patterns[key] = (elimination, ReducedPattern(indptr, indices, elimination.T,
+                                                               arrays=arrays, reduced=reduced))
         return self._patterns[key][1]
 
     @property
     def nnz(self):
         """Number of stored entries of the tangent's CSR pattern."""
-        return self._nnz
+        return len(self._indices)
 
     def element_arrays(self, tangent=True, magnitude=False):
         """The element loop's arrays as an :class:`~ancf2d.compiled.abi.ElementArrays`, with

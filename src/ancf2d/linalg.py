@@ -330,6 +330,15 @@ def _reduced_row(i, stamp, k_indptr, k_indices, t_indptr, t_indices, tt_indptr, 
     return count
 
 
+def elimination_arrays(T):
+    """The CSR arrays of an elimination's T (n x m) by rows and by columns (Tᵀ by rows), int64
+    (indptr, indices each), as the compiled pattern functions take them."""
+    T = sp.csr_matrix(T)
+    Tt = sp.csr_matrix(T.T)
+    return (T.indptr.astype(np.int64), T.indices.astype(np.int64),
+            Tt.indptr.astype(np.int64), Tt.indices.astype(np.int64))
+
+
 @njit(cache=True)
 def _reduced_csr(k_indptr, k_indices, t_indptr, t_indices, tt_indptr, tt_indices):
     """CSR pattern (indptr, indices in increasing order in each row) of Tᵀ K T, for the CSR
@@ -454,21 +463,28 @@ class ReducedPattern:
         The elimination's map from independent to all coordinates.
     band_flops : float
         Largest cost n b² of a band factorisation for which the band storage is chosen.
+    arrays : tuple, optional
+        :func:`elimination_arrays` of T, where the caller has them.
+    reduced : tuple, optional
+        The CSR pattern (indptr, indices) of Tᵀ A T (:func:`_reduced_csr`), where the caller
+        found it already (:meth:`ancf2d.kernel.ElasticKernel.reduced_pattern` finds it in the
+        call that builds A's pattern).
     """
 
-    def __init__(self, indptr, indices, T, band_flops=4e6):
+    def __init__(self, indptr, indices, T, band_flops=4e6, arrays=None, reduced=None):
         from scipy.sparse.csgraph import reverse_cuthill_mckee
 
         T = sp.csr_matrix(T)
         m = T.shape[1]
         self.size = m
-        t_indptr, t_indices = T.indptr.astype(np.int64), T.indices.astype(np.int64)
-        Tt = sp.csr_matrix(T.T)
+        t_indptr, t_indices, tt_indptr, tt_indices = (elimination_arrays(T) if arrays is None
+                                                      else arrays)
         k_indptr = np.ascontiguousarray(indptr, np.int64)
         k_indices = np.ascontiguousarray(indices)  # the kernel's int32
-        csr_indptr, csr_indices = _reduced_csr(k_indptr, k_indices, t_indptr, t_indices,
-                                               Tt.indptr.astype(np.int64),
-                                               Tt.indices.astype(np.int64))
+        if reduced is None:
+            reduced = _reduced_csr(k_indptr, k_indices, t_indptr, t_indices, tt_indptr,
+                                   tt_indices)
+        csr_indptr, csr_indices = reduced
         # nothing free (every coordinate held): an empty matrix, banded and trivially factorised
         if m:
             graph = sp.csr_matrix((np.ones(len(csr_indices), np.int8), csr_indices, csr_indptr),
