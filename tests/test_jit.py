@@ -409,3 +409,36 @@ def test_numba_imported_without_yaml_reads_its_config_file_as_numba_does(tmp_pat
     assert out["have_yaml"]
     assert out["at_import"] == (when == "before")
     assert out["later"] == (when != "none")
+
+
+def test_record_classes_typed_by_numbas_tuple_handler():
+    """The records registered in numba's typeof with the handler its dispatch finds for them
+    (the tuple handler), so that the same types come out; a class with another base is left
+    alone."""
+    from typing import NamedTuple
+
+    import numba
+    from numba.core.typing.typeof import typeof_impl
+
+    from ancf2d import _fastload
+    from ancf2d.compiled.abi import ElementArrays, NewtonSettings
+
+    class Plain(NamedTuple):
+        x: float
+
+    class Derived(Plain):
+        pass
+
+    expected = typeof_impl.dispatch(Plain)  # numba's own choice, found by the class's MRO
+    assert expected is typeof_impl.registry[tuple]
+    assert _fastload.register_records([Plain, Derived]) == [Plain]
+    assert typeof_impl.registry[Plain] is expected
+    assert _fastload.register_records([Plain]) == []  # once
+    classes = _fastload._record_classes()
+    assert ElementArrays in classes and NewtonSettings in classes
+    _fastload.register_records(classes)
+    a = np.zeros(3)
+    record = ElementArrays(a, a, a, 1, a, a, a, a, a)
+    typed = numba.typeof(record)
+    assert isinstance(typed, numba.types.NamedTuple) and typed.instance_class is ElementArrays
+    assert typed == typeof_impl.registry[tuple](record, None)

@@ -25,7 +25,13 @@ and reused:
 * **the codegen's magic tuple.** Every cache lookup keys its entry by the target's triple, host
   CPU name and features (``CPUCodegen.magic_tuple``), and asks LLVM for the host CPU's name
   each time (~0.1 ms a load); the tuple is kept per codegen for the CPU name and features
-  configured (for every lookup of the process: nothing else in it changes).
+  configured (for every lookup of the process: nothing else in it changes);
+* **the type of each record class.** numba types a call's arguments in Python where they are
+  not arrays or numbers: a NamedTuple record (:mod:`ancf2d.compiled.abi`) by its class, found
+  in numba's ``typeof_impl`` (a ``functools.singledispatch``) by composing the class's MRO
+  with every registered type, ~0.4 ms at the first call with each class. The record classes
+  are registered there with the handler numba finds for them (its tuple handler: they
+  derive from ``tuple`` alone), so that they are found at once.
 
 All touch numba internals. They are switched on only for the numba versions listed in
 :data:`TESTED` (and where every internal they use is found), only while ancf2d's own functions
@@ -212,6 +218,33 @@ def _kept_magic_tuple(original):
     return magic_tuple
 
 
+# -- the record classes in numba's typeof ----------------------------------------------------
+def register_records(classes):
+    """Register NamedTuple classes (deriving from ``tuple`` alone) in numba's ``typeof_impl``
+    with numba's tuple handler, the one its dispatch would find for them; returns those
+    registered."""
+    try:
+        from numba.core.typing.typeof import typeof_impl
+
+        handler = typeof_impl.registry[tuple]
+    except (ImportError, AttributeError, KeyError):
+        return []
+    done = []
+    for cls in classes:
+        if cls.__mro__ == (cls, tuple, object) and cls not in typeof_impl.registry:
+            typeof_impl.register(cls)(handler)
+            done.append(cls)
+    return done
+
+
+def _record_classes():
+    from .compiled import abi
+
+    return [value for value in vars(abi).values()
+            if isinstance(value, type) and issubclass(value, tuple) and value is not tuple
+            and hasattr(value, "_fields")]
+
+
 # -- the runtime's helper module -------------------------------------------------------------
 def _nrt_path(cache_dir, codegen_instance):
     import llvmlite
@@ -322,6 +355,7 @@ def install():
     environment._rebuild_env = _deferred_environments(environment._rebuild_env, environment)
     listener = type("Listener", (_BeforeCompiling, event.Listener), {})()
     event.register("numba:compile", listener)
+    register_records(_record_classes())
     _installed = True
     return True
 
