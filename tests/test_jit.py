@@ -442,3 +442,36 @@ def test_record_classes_typed_by_numbas_tuple_handler():
     typed = numba.typeof(record)
     assert isinstance(typed, numba.types.NamedTuple) and typed.instance_class is ElementArrays
     assert typed == typeof_impl.registry[tuple](record, None)
+
+
+def test_lock_events_muted_only_while_loading_and_only_for_numbas_timers():
+    """numba's LLVM-lock events stop while ancf2d's code loads, unless something other than
+    numba's own timers listens to them; the callbacks are restored afterwards."""
+    from llvmlite.binding import ffi
+    from numba.core import event
+
+    from ancf2d import _fastload
+
+    if not _fastload.install():
+        pytest.skip("fast loading does not apply to this numba")
+    lock = ffi.lib._lock
+    before = list(lock._cblist)
+    assert any(pair[0].__module__ == "numba.core.base" for pair in before)
+    with event.install_timer("numba:llvm_lock", lambda duration: None):
+        with _fastload.loading():
+            assert not any(pair[0].__module__ == "numba.core.base" for pair in lock._cblist)
+            with _fastload.loading():  # nested: unchanged
+                assert len(lock._cblist) == len(before) - 1
+        assert lock._cblist == before
+
+    class Watcher(event.Listener):
+        def on_start(self, event):
+            pass
+
+        def on_end(self, event):
+            pass
+
+    with event.install_listener("numba:llvm_lock", Watcher()):
+        with _fastload.loading():
+            assert lock._cblist == before
+    assert lock._cblist == before

@@ -31,7 +31,12 @@ and reused:
   in numba's ``typeof_impl`` (a ``functools.singledispatch``) by composing the class's MRO
   with every registered type, ~0.4 ms at the first call with each class. The record classes
   are registered there with the handler numba finds for them (its tuple handler: they
-  derive from ``tuple`` alone), so that they are found at once.
+  derive from ``tuple`` alone), so that they are found at once;
+* **the LLVM lock's events.** numba broadcasts an event at every entry to and exit from
+  llvmlite (~3 µs a call, some 400 calls to load a solver) for the timers of its compilations'
+  metadata; a load from the cache has no such metadata, and the dispatcher's timer that
+  listens then records nothing. While ancf2d's code loads and nothing else listens to them
+  (only numba's own timers), those events are not sent.
 
 All touch numba internals. They are switched on only for the numba versions listed in
 :data:`TESTED` (and where every internal they use is found), only while ancf2d's own functions
@@ -360,13 +365,49 @@ def install():
     return True
 
 
+def _mute_lock_events():
+    """Stop numba's LLVM-lock events where only numba's own timers listen to them; returns
+    the list of llvmlite's lock callbacks to restore (None: nothing changed)."""
+    try:
+        from llvmlite.binding import ffi
+        from numba.core import event
+
+        lock = ffi.lib._lock
+        listeners = event._registered.get("numba:llvm_lock", ())
+        if any(not isinstance(listener, event.TimingListener) for listener in listeners):
+            return None
+        with lock._lock:
+            callbacks = list(lock._cblist)
+            kept = [pair for pair in callbacks
+                    if getattr(pair[0], "__module__", None) != "numba.core.base"]
+            if len(kept) == len(callbacks):
+                return None
+            lock._cblist[:] = kept
+        return callbacks
+    except (ImportError, AttributeError, TypeError):
+        return None
+
+
+def _restore_lock_events(callbacks):
+    from llvmlite.binding import ffi
+
+    lock = ffi.lib._lock
+    with lock._lock:
+        added = [pair for pair in lock._cblist if pair not in callbacks]  # meanwhile
+        lock._cblist[:] = callbacks + added
+
+
 class loading:
     """Context manager: ancf2d's code is being loaded in this thread (the lazy bitcode applies
-    to it, and to nothing else in the process)."""
+    to it, and to nothing else in the process; numba's LLVM-lock events are not sent meanwhile
+    where only its own timers listen)."""
 
     def __enter__(self):
         self.previous = getattr(_state, "active", False)
         _state.active = True
+        self.muted = None if self.previous or not _installed else _mute_lock_events()
 
     def __exit__(self, *exc):
+        if self.muted is not None:
+            _restore_lock_events(self.muted)
         _state.active = self.previous
