@@ -348,8 +348,9 @@ class ElasticKernel:
         if elimination is None:
             self._pattern = _vector_pattern(self._elem, self._n_scalar)
             return self._pattern, None
-        *self._pattern, reduced_indptr, reduced_indices = _vector_pattern(
-            self._elem, self._n_scalar, elimination)
+        *pattern, reduced_indptr, reduced_indices = _vector_pattern(self._elem, self._n_scalar,
+                                                                     elimination)
+        self._pattern = tuple(pattern)
         return self._pattern, (reduced_indptr, reduced_indices)
 
     @property
