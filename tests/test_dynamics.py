@@ -44,6 +44,20 @@ def test_undamped_energy_is_conserved_by_generalized_alpha():
     assert np.abs(total - total[0]).max() < 1e-4 * scale
 
 
+@pytest.mark.parametrize("code", ["2432", "2312"])
+def test_generalized_alpha_measures_its_samples_as_the_kernel_does(code):
+    """The step loop measures the samples (strain energy, smallest det F) itself: the same
+    bits as the kernel's own calls at every sample; off-step samples (output_dt no multiple of
+    dt) and damping included."""
+    problem, trajectory, _, _ = pendulum(code, integrator="generalized-alpha", dt=1e-3,
+                                         t_end=0.05, output_dt=0.0037, damping=0.5)
+    model = problem.model
+    strain = [model.kernel.energy(u) for u in trajectory.displacement]
+    assert trajectory.strain == strain and max(strain) > 0.0
+    smallest = min(model.min_jacobian(u) for u in trajectory.displacement)
+    assert problem.stats.min_jacobian == min(1.0, smallest)
+
+
 def test_damped_energy_decreases_and_balance_holds():
     problem, trajectory, _, _ = pendulum(integrator="generalized-alpha", rho_inf=1.0, dt=1e-3,
                                          t_end=0.6, output_dt=0.01, damping=0.5)
