@@ -5,8 +5,11 @@ only to read a ``.numba_config.yaml`` in the current folder, which it looks for 
 again before each compilation. Where no such file is in the current folder when numba is first
 imported (here), yaml is kept out of that import, and numba's configuration gets a stand-in
 that imports yaml at its first use: a config file that appears later (before a compilation)
-is read as numba reads it. Where the file exists, yaml is missing, numba or yaml is already
-imported, or numba's configuration no longer looks like this, numba is imported as it is.
+is read as numba reads it. Where the file exists, yaml is missing, or numba or yaml is already
+imported, numba is imported as it is. Should a later numba's configuration no longer look like
+this (``_HAVE_YAML``, ``_config_fname``), it is left as it imported itself without yaml: a
+config file written later is then not read (numba warns that it lacks yaml). While numba is
+imported here, an import of yaml in another thread would fail.
 """
 
 import importlib.util
