@@ -288,6 +288,45 @@ def test_a_fresh_process_loads_only_the_solvers_entries(index, entries):
     assert set(json.loads(run.stdout)) == entries
 
 
+_CSR_SCENE = """
+import json, sys
+from ancf2d import Scene, problem_from_scene, sparse_backends
+from numba.core import entrypoints, registry
+from numba.core.imputils import builtin_registry
+
+problem = problem_from_scene(Scene.from_dict(json.loads(sys.argv[1])))
+problem.solve()
+print(json.dumps({"storage": problem.solver._pattern.kind, "backend": sparse_backends.backend(),
+                  "extensions": entrypoints._already_initialized,
+                  "lowering": builtin_registry in registry.cpu_target.target_context._registries}))
+"""
+
+
+@pytest.mark.skipif(not _jit.CACHE, reason="needs numba's cache")
+@pytest.mark.parametrize("solver", ["superlu", "cholmod"])
+def test_a_csr_scene_from_the_cache_does_not_start_numbas_compiler(solver):
+    """The compiled code factorises and solves csr storage through a C callback
+    (:func:`ancf2d.linalg._call_sparse`), not object-mode blocks, which numba compiles at their
+    first call in every process: a fresh process that solves a csr scene from the cache neither
+    loads numba's extensions nor fills its lowering registries (~0.3 s and ~50 MB)."""
+    import json
+
+    from _scenes import QUAD_CANTILEVER
+
+    from ancf2d import Scene, problem_from_scene, sparse_backends
+
+    problem_from_scene(Scene.from_dict(QUAD_CANTILEVER)).solve()  # fills the cache
+    run = subprocess.run([sys.executable, "-c", _CSR_SCENE, json.dumps(QUAD_CANTILEVER)],
+                         capture_output=True, text=True, timeout=600,
+                         env={**os.environ, "ANCF2D_SPARSE_SOLVER": solver})
+    assert run.returncode == 0, run.stderr
+    out = json.loads(run.stdout)
+    installed = any(sparse_backends._installed(name) for name in sparse_backends.PROVIDERS)
+    assert out["backend"] == ("cholmod" if solver == "cholmod" and installed else "superlu")
+    assert out["storage"] == "csr"
+    assert not out["extensions"] and not out["lowering"]
+
+
 @pytest.mark.skipif(not _jit.CACHE, reason="needs numba's cache")
 def test_compiling_after_fast_loading():
     """New code compiled in a process that loaded the solver fast links against the loaded

@@ -6,6 +6,7 @@ import pytest
 import scipy.sparse as sp
 from _scenes import QUAD_CANTILEVER
 
+from ancf2d._jit import njit
 from ancf2d.constraints import Constraints, boundary_rows
 from ancf2d.constraints import eliminate as eliminate_constraints
 from ancf2d.elements import get_element
@@ -150,3 +151,51 @@ def test_static_solve_is_the_same_with_either_sparse_backend(monkeypatch):
         result = problem.solve()
         tips[choice] = np.asarray(result.probes["tip"].displacement)
     assert np.allclose(tips["cholmod"], tips["superlu"], rtol=1e-9, atol=0)
+
+
+@njit
+def _factorize_then_solve(kind, key, storage, band_rows, order, rhs):
+    """A compiled caller of the compiled entry points (as the Newton core is)."""
+    if not factorize_storage(kind, key, storage, band_rows):
+        return np.empty(0)
+    return solve_storage(kind, key, storage, band_rows, order, rhs)
+
+
+class _Broken(Exception):
+    pass
+
+
+@pytest.mark.parametrize("error", [_Broken, KeyboardInterrupt])
+@pytest.mark.parametrize("operation", ["_sparse_factorize", "_sparse_solve"])
+def test_what_the_sparse_call_raises_reaches_the_python_caller(clamped_plate, monkeypatch,
+                                                               operation, error):
+    """csr storage is factorised and solved from compiled code through a C callback: what the
+    SuperLU (or CHOLMOD) call raises there is raised to the Python caller as it is, type and
+    traceback, through compiled callers too (not printed and lost by ctypes); a singular matrix
+    is a False, and the next call works."""
+    from ancf2d import linalg
+
+    model, elimination, data, dense = clamped_plate
+    pattern = ReducedPattern(model.kernel._indptr, model.kernel._indices, elimination.T,
+                             band_flops=0.0)
+    factorization = pattern.factorize(pattern.reduce(data))
+    rhs = np.random.default_rng(2).standard_normal(pattern.size)
+    arguments = (SPARSE, factorization.key, pattern.reduce(data), 1, pattern.order, rhs)
+
+    def broken(*args):
+        raise error("raised in the callback")
+
+    with monkeypatch.context() as patch:
+        patch.setattr(linalg, operation, broken)
+        with pytest.raises(error, match="raised in the callback") as raised:
+            _factorize_then_solve(*arguments)
+        assert raised.traceback[-1].name == "broken"
+        with pytest.raises(error, match="raised in the callback"):
+            factorization.factorize() if operation == "_sparse_factorize" else \
+                factorization.solve(rhs)
+    x = _factorize_then_solve(*arguments)
+    assert np.linalg.norm(dense @ x - rhs) < 1e-8 * np.linalg.norm(rhs)
+    singular = (SPARSE, factorization.key, np.zeros_like(arguments[2]), 1, pattern.order, rhs)
+    assert _factorize_then_solve(*singular).shape == (0,)
+    with pytest.raises(KeyError):  # a slot that does not exist
+        factorize_storage(SPARSE, -1, arguments[2], 1)

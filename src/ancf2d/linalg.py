@@ -20,12 +20,18 @@ negligible beside a sparse factorisation. The SuperLU factors live in a slot of
 ``_SPARSE_SLOTS`` owned by a :class:`Factorization` and released with it.
 """
 
+import ctypes
 import itertools
+import threading
+import traceback
 import weakref
 
 import numpy as np
 import scipy.sparse as sp
-from numba import objmode
+from llvmlite import binding as ll
+from llvmlite import ir
+from numba.core import cgutils, types
+from numba.extending import intrinsic
 
 from ._jit import njit
 from .compiled.abi import LinearSystem
@@ -157,8 +163,9 @@ def lower_by_columns(indptr, indices):
 
 
 def _sparse_factorize(key, data):
-    """Object-mode callback: SuperLU of the csr storage ``data`` into slot ``key`` (CHOLMOD
-    first where it is installed and the matrix positive definite, :mod:`.sparse_backends`)."""
+    """SuperLU of the csr storage ``data`` into slot ``key`` (CHOLMOD first where it is
+    installed and the matrix positive definite, :mod:`.sparse_backends`); False where the
+    matrix is singular (a zero pivot)."""
     import scipy.sparse.linalg as spla
 
     from . import sparse_backends
@@ -182,8 +189,84 @@ def _sparse_factorize(key, data):
 
 
 def _sparse_solve(key, rhs):
-    """Object-mode callback: solve with the SuperLU factors of slot ``key``."""
+    """The solution of a system with the factors of slot ``key``."""
     return _SPARSE_SLOTS[key].lu.solve(rhs)
+
+
+FACTORIZE, SOLVE = 0, 1
+_SYMBOL = "ancf2d_sparse_call"  # the name under which compiled code calls the callback
+_CALL_TYPE = ctypes.CFUNCTYPE(ctypes.c_int64, ctypes.c_int64, ctypes.c_int64, ctypes.c_int64,
+                              ctypes.c_int64, ctypes.c_int64)
+_pending = threading.local()  # the exception a callback raised, until compiled code raises it
+
+
+def _array_at(address, size):
+    """The ``size`` float64 at ``address`` (an array of compiled code) as a NumPy array."""
+    if size == 0:
+        return np.empty(0)
+    return np.frombuffer((ctypes.c_double * size).from_address(address), np.float64)
+
+
+def _sparse_operation(operation, key, source, size, target):
+    data = _array_at(source, size)
+    if operation == FACTORIZE:
+        return 1 if _sparse_factorize(key, data) else 0
+    _array_at(target, size)[:] = _sparse_solve(key, data)
+    return 1
+
+
+def _sparse_call(operation, key, source, size, target):
+    """The callback that compiled code calls for ``csr`` storage (through :func:`_call_sparse`):
+    factorise the ``size`` values at address ``source`` into slot ``key`` (``FACTORIZE``), or
+    solve for the right-hand side at ``source`` into ``target`` (``SOLVE``). Returns 1, 0 where
+    the matrix is singular, or, where the call raised, the address of the exception, kept
+    here until the compiled caller raises it."""
+    try:
+        return _sparse_operation(operation, key, source, size, target)
+    except BaseException as error:  # noqa: BLE001 - a KeyboardInterrupt too: raised by the caller
+        # the frames of the traceback hold views of compiled code's arrays, freed later
+        traceback.clear_frames(error.__traceback__)
+        _pending.error = error
+        return id(error)
+
+
+# one callback per process, kept for the process's lifetime (a reload of this module keeps it)
+_CALLBACK = globals().get("_CALLBACK") or _CALL_TYPE(_sparse_call)
+ll.add_symbol(_SYMBOL, ctypes.cast(_CALLBACK, ctypes.c_void_p).value)
+
+
+@intrinsic
+def _call_sparse(typingctx, operation, key, source, target):
+    """``_sparse_call(operation, key, source.data, source.size, target.data)`` from compiled
+    code, through the symbol :data:`_SYMBOL`: True where it succeeded, False where the matrix
+    is singular; an exception the callback raised is raised in the compiled caller, as an
+    object-mode block would (numba's status "Python exception set")."""
+    if not (isinstance(source, types.Array) and isinstance(target, types.Array)):
+        return None
+    signature = types.boolean(types.int64, types.int64, source, target)
+
+    def codegen(context, builder, signature, args):
+        word = ir.IntType(64)
+        function = cgutils.get_or_insert_function(builder.module,
+                                                  ir.FunctionType(word, [word] * 5), _SYMBOL)
+        arrays = [context.make_array(kind)(context, builder, value)
+                  for kind, value in zip(signature.args[2:], args[2:], strict=True)]
+        status = builder.call(function, [args[0], args[1],
+                                          builder.ptrtoint(arrays[0].data, word),
+                                          arrays[0].nitems,
+                                          builder.ptrtoint(arrays[1].data, word)])
+        with builder.if_then(builder.icmp_unsigned(">", status, word(1)), likely=False):
+            pyapi = context.get_python_api(builder)
+            gil = pyapi.gil_ensure()
+            error = builder.inttoptr(status, pyapi.pyobj)
+            kind = pyapi.object_type(error)
+            pyapi.err_set_object(kind, error)
+            pyapi.decref(kind)
+            pyapi.gil_release(gil)
+            context.call_conv.return_exc(builder)
+        return builder.icmp_unsigned("==", status, word(1))
+
+    return signature, codegen
 
 
 @njit(cache=True)
@@ -194,9 +277,7 @@ def factorize_storage(kind, key, storage, band_rows):
     """
     if kind == BANDED:
         return _banded_ldlt_factor(storage.reshape((band_rows, storage.shape[0] // band_rows)))
-    with objmode(ok="boolean"):
-        ok = _sparse_factorize(key, storage)
-    return ok
+    return _call_sparse(FACTORIZE, key, storage, storage)
 
 
 @njit(cache=True)
@@ -205,34 +286,10 @@ def solve_storage(kind, key, storage, band_rows, order, rhs):
     if kind == BANDED:
         factors = storage.reshape((band_rows, storage.shape[0] // band_rows))
         return _banded_solve_permuted(factors, order, rhs)
-    with objmode(x="float64[:]"):
-        x = _sparse_solve(key, rhs)
+    source = np.ascontiguousarray(rhs)
+    x = np.empty(source.shape[0])
+    _call_sparse(SOLVE, key, source, x)
     return x
-
-
-_sparse_calls_ready = False
-
-
-def _warm_sparse_calls():
-    """Run the object-mode SuperLU calls once on a 1 x 1 matrix.
-
-    numba compiles object-mode blocks at their first call in every process, cache or not; the
-    first one also starts numba's compiler (~0.5-1 s here). Done while a ``csr`` pattern is
-    built, that is set-up time; each compiled loop's own blocks still compile at their first
-    call (~0.1 s).
-    """
-    global _sparse_calls_ready
-    if _sparse_calls_ready:
-        return
-    key = next(_slot_keys)
-    _SPARSE_SLOTS[key] = _SparseSlot(np.array([0, 1]), np.array([0], np.int32), 1)
-    try:
-        storage = np.ones(1)
-        factorize_storage(SPARSE, key, storage, 1)
-        solve_storage(SPARSE, key, storage, 1, np.zeros(0, np.int64), np.ones(1))
-    finally:
-        _SPARSE_SLOTS.pop(key, None)
-    _sparse_calls_ready = True
 
 
 @njit(cache=True)
@@ -472,8 +529,6 @@ class ReducedPattern:
             self.shape = (len(csr_indices),)
             self.order, self.band = np.zeros(0, np.int64), 0
         self.kind_code = BANDED if banded else SPARSE
-        if self.kind_code == SPARSE:
-            _warm_sparse_calls()
         self.band_rows = self.shape[0] if banded else 1
         self.order = np.ascontiguousarray(self.order, dtype=np.int64)
         size = self.storage_size = int(np.prod(self.shape))  # entries of the storage
