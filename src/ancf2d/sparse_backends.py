@@ -151,12 +151,11 @@ class CholeskyPlan:
     def factor(self, data):
         """CHOLMOD's factors of the matrix whose CSR data is ``data`` (positive definite),
         with ``solve(rhs)``; None where it is not positive definite."""
-        values = data[self.source]
         if self.provider == "cvxopt":
-            return self._cvxopt_factor(values)
+            return self._cvxopt_factor(data)
         import scipy.sparse as sp
 
-        matrix = sp.csc_matrix((values, self.lower_indices, self.lower_indptr),
+        matrix = sp.csc_matrix((data[self.source], self.lower_indices, self.lower_indptr),
                                shape=(self.size, self.size))
         try:
             with _quiet_stdout():
@@ -164,20 +163,24 @@ class CholeskyPlan:
         except ValueError:  # "Matrix is not positive definite!"
             return None
 
-    def _cvxopt_factor(self, values):
+    def _cvxopt_factor(self, data):
+        """The values are gathered into cvxopt's matrix in one expression, and the triangle's
+        rows dropped once it holds them: no copy outlives its use into the numeric
+        factorisation, which sets the peak memory of a large solve."""
         import numpy as np
         from cvxopt import matrix, spmatrix
 
         cholmod = _installed("cvxopt")
         with _cvxopt_options():
             if self._matrix is None:  # rows sorted in each column: the values stay in order
-                columns = np.repeat(np.arange(self.size), np.diff(self.lower_indptr))
-                self._matrix = spmatrix(matrix(values), matrix(self.lower_indices.astype(int)),
-                                        matrix(columns), (self.size, self.size))
-                del columns
+                self._matrix = spmatrix(
+                    matrix(data[self.source]), matrix(self.lower_indices.astype(int)),
+                    matrix(np.repeat(np.arange(self.size), np.diff(self.lower_indptr))),
+                    (self.size, self.size))
+                self.lower_indices = None  # in the matrix now
                 self._symbolic = cholmod.symbolic(self._matrix, uplo="L")
             else:
-                self._matrix.V = matrix(values)
+                self._matrix.V = matrix(data[self.source])
             try:
                 with _quiet_stdout():
                     cholmod.numeric(self._matrix, self._symbolic)
