@@ -199,3 +199,43 @@ def test_what_the_sparse_call_raises_reaches_the_python_caller(clamped_plate, mo
     assert _factorize_then_solve(*singular).shape == (0,)
     with pytest.raises(KeyError):  # a slot that does not exist
         factorize_storage(SPARSE, -1, arguments[2], 1)
+
+
+@pytest.mark.parametrize("band_flops", [1e12, 0.0], ids=["banded", "csr"])
+def test_a_selection_is_assembled_straight_into_the_storage(clamped_plate, monkeypatch,
+                                                            band_flops):
+    """Where T is a selection (a clamp) the element loop adds its entries straight into the
+    reduced storage, through its scatter map composed with their places there: the same bits
+    as the tangent's CSR data reduced by the operator, and so does ``reduce``; a T that
+    couples coordinates (a pin inside a cell) keeps the operator."""
+    from ancf2d import linalg
+    from ancf2d.constraints import point_rows
+    from ancf2d.kernel import assemble
+    from ancf2d.linalg import Factorization
+
+    model, elimination, data, _ = clamped_plate
+    kernel = model.kernel
+    direct = ReducedPattern(kernel._indptr, kernel._indices, elimination.T, band_flops)
+    with monkeypatch.context() as patch:
+        patch.setattr(linalg, "_selected_columns", lambda T: None)
+        reference = ReducedPattern(kernel._indptr, kernel._indices, elimination.T, band_flops)
+    assert direct.scatters_directly and not reference.scatters_directly
+    assert len(direct.operator_arrays()[0]) == 0 and len(reference.operator_arrays()[0]) > 0
+    u = 1e-2 * np.random.default_rng(5).standard_normal(model.n)
+    _, data = kernel.tangent_data(u)
+    expected = reference.reduce(data)
+    assert expected.tobytes() == direct.reduce(data).tobytes()
+    factorization = Factorization(direct, np.full(expected.shape, np.nan))
+    arrays = kernel.element_arrays(into=factorization)
+    assert arrays.tangent is factorization.storage
+    assemble(arrays, u, np.zeros(model.n), True, False)
+    assert factorization.storage.tobytes() == expected.tobytes()
+    assert kernel.element_arrays(into=Factorization(reference, expected.copy())).tangent.shape \
+        == (kernel.nnz,)
+
+    constraints = Constraints(model.n)
+    constraints.add(boundary_rows(model, "left", "clamp"), "clamp")
+    constraints.add(point_rows(model, (0.6, 0.15), "pin"), "pin")
+    pinned = eliminate_constraints(constraints.matrix, np.zeros(len(constraints)), model.n)
+    assert not ReducedPattern(kernel._indptr, kernel._indices, pinned.T,
+                              band_flops).scatters_directly

@@ -391,12 +391,25 @@ class ElasticKernel:
         """Number of stored entries of the tangent's CSR pattern."""
         return self._nnz
 
-    def element_arrays(self, tangent=True, magnitude=False):
+    def element_arrays(self, tangent=True, magnitude=False, into=None):
         """The element loop's arrays as an :class:`~ancf2d.compiled.abi.ElementArrays`, with
         a tangent buffer of ``nnz`` entries and a magnitude buffer of ``n`` where asked (a
-        one-entry placeholder otherwise)."""
+        one-entry placeholder otherwise).
+
+        ``into``: a :class:`~ancf2d.linalg.Factorization` of a reduced pattern of this kernel
+        that the tangent is for. Where its T is a selection
+        (:attr:`~ancf2d.linalg.ReducedPattern.scatters_directly`) the element loop then adds
+        the entries straight into its storage (the tangent buffer *is* the storage) and the
+        compiled loops skip the reduction operator (:func:`ancf2d.compiled.sparse.
+        reduce_tangent`); otherwise this is a tangent buffer as above.
+        """
+        scatter, buffer = self._scatter, None
+        if into is not None and into.pattern.scatters_directly:
+            scatter, buffer = into.pattern.element_scatter(self._scatter), into.storage
+        elif tangent or into is not None:
+            buffer = np.zeros(self.nnz)
         return ElementArrays(self._d, self._w, self._elem, self._law_id, self._parameters,
-                             self._scatter, np.zeros(self.nnz if tangent else 1),
+                             scatter, np.zeros(1) if buffer is None else buffer,
                              np.zeros(self.n if magnitude else 1), np.zeros(1))
 
     def compiled_entry(self, dispatcher, elimination, *arguments):

@@ -476,6 +476,54 @@ def _reduction_operator(k_indptr, k_indices, t_indptr, t_indices, t_data, indptr
     return op_indptr, op_indices, op_data
 
 
+@njit(cache=True)
+def _selected_entries(k_indptr, k_indices, column, indptr, indices, position, banded, out):
+    """For T a selection (coordinate a is the free coordinate ``column[a]``, or held: -1): the
+    storage entry of each stored entry p = (a, b) of K into ``out[p]``, in the band storage
+    (lower part, permuted, as in :func:`_operator_terms`) or in the CSR storage; -1 where a or b
+    is held or the entry lies above the band's diagonal."""
+    m = len(position)
+    where = np.empty(0 if banded else m, np.int64)
+    for a in range(len(k_indptr) - 1):
+        i = column[a]
+        if i >= 0 and not banded:
+            for s in range(indptr[i], indptr[i + 1]):
+                where[indices[s]] = s
+        for p in range(k_indptr[a], k_indptr[a + 1]):
+            j = column[k_indices[p]] if i >= 0 else -1
+            if j < 0:
+                out[p] = -1
+            elif banded:
+                out[p] = (position[i] - position[j]) * m + position[j] \
+                    if position[i] >= position[j] else -1
+            else:
+                out[p] = where[j]
+
+
+@njit(cache=True)
+def _compose_scatter(scatter, entries, out):
+    """``out[e, k] = entries[scatter[e, k]]`` (-1 stays -1): an element scatter map into K's
+    data made one into the reduced storage."""
+    for e in range(scatter.shape[0]):
+        for k in range(scatter.shape[1]):
+            q = scatter[e, k]
+            out[e, k] = entries[q] if q >= 0 else -1
+
+
+def _selected_columns(T):
+    """The free coordinate of each coordinate (-1: held) where T (CSR, n x m) is a selection,
+    its columns unit vectors of distinct coordinates; else None."""
+    n, m = T.shape
+    if T.nnz != m or not np.all(T.data == 1.0) or np.any(np.diff(T.indptr) > 1):
+        return None
+    column = np.full(n, -1, np.int64)
+    rows = np.flatnonzero(np.diff(T.indptr))
+    column[rows] = T.indices[T.indptr[rows]]
+    if np.any(np.bincount(column[rows], minlength=m) != 1):
+        return None
+    return column
+
+
 class ReducedPattern:
     """The reduced matrix Tᵀ A T of an elimination, with its storage chosen once.
 
@@ -533,19 +581,58 @@ class ReducedPattern:
         self.order = np.ascontiguousarray(self.order, dtype=np.int64)
         size = self.storage_size = int(np.prod(self.shape))  # entries of the storage
         self._columns = len(indices)
-        self._operator_arrays = _reduction_operator(
-            k_indptr, k_indices, t_indptr, t_indices, T.data.astype(float), csr_indptr,
-            csr_indices, position, banded, size, self._columns)
+        self._column = _selected_columns(T)
+        self.scatters_directly = self._column is not None
+        if self.scatters_directly:  # no operator: the entries of A are placed, not summed
+            kept = (csr_indptr, csr_indices) if not banded else (np.zeros(0, np.int64),
+                                                                  np.zeros(0, np.int32))
+            self._selection = (k_indptr, k_indices, *kept, position, banded)
+            index = np.int32 if max(size, self._columns) < 2**31 else np.int64
+            self._entries_index = index
+            self._operator_arrays = (np.zeros(0, index), np.zeros(0, index), np.zeros(0))
+            self._element_scatter = None
+        else:
+            self._operator_arrays = _reduction_operator(
+                k_indptr, k_indices, t_indptr, t_indices, T.data.astype(float), csr_indptr,
+                csr_indices, position, banded, size, self._columns)
+
+    def _entries(self):
+        """For a selection T: the storage entry of each entry of A's CSR data, or -1 (made on
+        each call: the element loop needs it only composed with its scatter map)."""
+        k_indptr, k_indices, indptr, indices, position, banded = self._selection
+        entries = np.empty(self._columns, self._entries_index)
+        _selected_entries(k_indptr, k_indices, self._column, indptr, indices, position, banded,
+                          entries)
+        return entries
+
+    def element_scatter(self, scatter):
+        """Where T is a selection (:attr:`scatters_directly`): the element loop's scatter map
+        (``scatter[e, k]``: the place of element e's entry k in A's CSR data, or -1) composed
+        with the place of each of those in the storage, so that the element loop assembles
+        the reduced matrix straight into its storage, with no buffer of A's data and no
+        operator (the same sums in the same order: the same bits). Built once per map."""
+        if self._element_scatter is None or self._element_scatter[0] is not scatter:
+            composed = np.empty(scatter.shape, self._entries_index)
+            _compose_scatter(scatter, self._entries(), composed)
+            self._element_scatter = (scatter, composed)
+        return self._element_scatter[1]
 
     def reduce(self, data):
         """Storage of Tᵀ A T from the CSR data of A (in the kernel's pattern)."""
+        if self.scatters_directly:
+            entries = self._entries()
+            kept = entries >= 0
+            out = np.zeros(int(np.prod(self.shape)))
+            out[entries[kept]] = np.asarray(data, dtype=float)[kept]
+            return out
         op_indptr, op_indices, op_data = self._operator_arrays
         operator = sp.csr_matrix((op_data, op_indices, op_indptr),
                                  shape=(len(op_indptr) - 1, self._columns))
         return operator @ data
 
     def operator_arrays(self):
-        """CSR arrays (indptr, indices, data) of the operator from A's data to the storage."""
+        """CSR arrays (indptr, indices, data) of the operator from A's data to the storage;
+        empty where T is a selection (:meth:`element_scatter` takes its place)."""
         return self._operator_arrays
 
     def factorize(self, data):

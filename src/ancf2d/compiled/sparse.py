@@ -29,6 +29,25 @@ def csr_matvec(indptr, indices, data, x, out):
 
 
 @njit(cache=True, inline="always")
+def reduce_tangent(linear, tangent, storage):
+    """The reduced tangent's ``storage`` from the element loop's ``tangent`` (``linear``: a
+    :class:`~ancf2d.compiled.abi.LinearSystem`): the reduction operator's product, or nothing
+    where the operator is empty, T a selection, the element loop having added its entries
+    straight into the storage (``tangent`` is ``storage``: ``Kernel.element_arrays(into=...)``).
+    """
+    if linear.op_indptr.shape[0] != 0:
+        csr_matvec(linear.op_indptr, linear.op_indices, linear.op_data, tangent, storage)
+
+
+@njit(cache=True, inline="always")
+def reduced_entry(linear, tangent, s):
+    """Entry ``s`` of the reduced tangent's storage (:func:`reduce_tangent`) on its own."""
+    if linear.op_indptr.shape[0] != 0:
+        return csr_row(linear.op_indptr, linear.op_indices, linear.op_data, tangent, s)
+    return tangent[s]
+
+
+@njit(cache=True, inline="always")
 def expand(t_indptr, t_indices, t_data, offset, z, out):
     """``out = T z + g``: the coordinates' displacement u from the free coordinates z."""
     for i in range(out.shape[0]):

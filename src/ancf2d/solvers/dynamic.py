@@ -396,7 +396,7 @@ class DynamicProblem:
         # the effective tangent, kept across calls (its SuperLU slot lives as long as it)
         self._factors = factors = Factorization(pattern, storage)
         arrays = (
-            kernel.element_arrays(tangent=True), self._compiled_reduction(),
+            kernel.element_arrays(into=factors), self._compiled_reduction(),
             ReducedMass(*self._mass_csr, self._mass_data), factors.linear_system(),
             AlphaSettings(am, af, gamma, beta, self.damping, self.dt, self.t_end,
                           self.newton_tolerance, math.sqrt(self.newton_tolerance),

@@ -30,7 +30,7 @@ sample): residual, tangent assembly, its reduction, factorisation and solve are 
 import numpy as np
 
 from .._jit import njit
-from ..compiled.sparse import csr_row, expand, reduce
+from ..compiled.sparse import csr_row, expand, reduce, reduced_entry
 from ..kernel import affine_residual_loop, assemble
 from ..linalg import factorize_storage, solve_storage
 from .convergence import is_at_roundoff, vector_norm
@@ -225,8 +225,7 @@ def advance(kernel, reduction, mass, linear, settings, load, state, before, cloc
                          bool(False))  # noqa: UP018
                 for i in range(storage.shape[0]):
                     storage[i] = (mass_factor * mass.storage[i]
-                                  + alpha * csr_row(linear.op_indptr, linear.op_indices,
-                                                    linear.op_data, kernel.tangent, i))
+                                  + alpha * reduced_entry(linear, kernel.tangent, i))
                 stats[JACOBIAN_EVALUATIONS] += 1
                 if not factorize_storage(linear.kind, linear.key, storage, linear.band_rows):
                     clock[FACTORED_STEP] = -1.0

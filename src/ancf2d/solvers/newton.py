@@ -44,7 +44,7 @@ import numpy as np
 
 from .._jit import njit
 from ..compiled.abi import Equation, NewtonSettings, NewtonWork, ReducedMass
-from ..compiled.sparse import csr_matvec, expand, reduce
+from ..compiled.sparse import expand, reduce, reduce_tangent
 from ..kernel import assemble, min_jacobian_loop
 from ..laws import THIN_BEAM
 from ..linalg import BANDED, banded_negative_pivots, factorize_storage, solve_storage
@@ -121,7 +121,7 @@ def factorize_at(kernel, reduction, linear, mass_storage, mass_factor, z):
     expand(r.t_indptr, r.t_indices, r.t_data, r.offset, z, r.displacement)
     assemble(kernel, r.displacement, r.force, bool(True), bool(False))  # noqa: UP018
     storage = linear.storage
-    csr_matvec(linear.op_indptr, linear.op_indices, linear.op_data, kernel.tangent, storage)
+    reduce_tangent(linear, kernel.tangent, storage)
     if mass_factor != 0.0:
         for i in range(storage.shape[0]):
             storage[i] += mass_factor * mass_storage[i]
@@ -136,8 +136,7 @@ def factorize_tangent(kernel, reduction, linear, z):
     r = reduction
     expand(r.t_indptr, r.t_indices, r.t_data, r.offset, z, r.displacement)
     assemble(kernel, r.displacement, r.force, bool(True), bool(False))  # noqa: UP018
-    csr_matvec(linear.op_indptr, linear.op_indices, linear.op_data, kernel.tangent,
-               linear.storage)
+    reduce_tangent(linear, kernel.tangent, linear.storage)
     return factorize_storage(linear.kind, linear.key, linear.storage, linear.band_rows)
 
 
@@ -220,8 +219,7 @@ def newton(kernel, reduction, linear, equation, z, settings, work, budget):
             counts[FACTORED] = 0
             counts[FACTORIZATIONS] += 1
             assemble(kernel, r.displacement, r.force, bool(True), bool(False))  # noqa: UP018
-            csr_matvec(linear.op_indptr, linear.op_indices, linear.op_data, kernel.tangent,
-                       storage)
+            reduce_tangent(linear, kernel.tangent, storage)
             if mass_factor != 0.0:
                 for i in range(storage.shape[0]):
                     storage[i] += mass_factor * mass.storage[i]

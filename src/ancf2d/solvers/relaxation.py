@@ -356,7 +356,7 @@ class RelaxationProblem:
                                        np.ascontiguousarray(mass.data, dtype=float),
                                        pattern.reduce(kernel.pattern_data(self.mass_matrix)))
             self._factors = Factorization(pattern, np.empty(pattern.storage_size))
-            arrays = (kernel.element_arrays(tangent=True, magnitude=True),
+            arrays = (kernel.element_arrays(magnitude=True, into=self._factors),
                       kernel.reduction(elim), self._factors.linear_system())
             work = new_work(pattern.size)
             self._compiled = (arrays, reduced_mass, work)

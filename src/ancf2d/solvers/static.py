@@ -220,7 +220,7 @@ class StaticProblem:
         kernel, pattern = self.model.kernel, self._pattern
         if self._arrays is None:
             self._factors = Factorization(pattern, np.empty(pattern.storage_size))
-            self._arrays = (kernel.element_arrays(tangent=True, magnitude=True),
+            self._arrays = (kernel.element_arrays(magnitude=True, into=self._factors),
                             kernel.reduction(self.elimination), self._factors.linear_system())
             self._work = core.new_work(pattern.size)
             z = np.zeros(pattern.size)
