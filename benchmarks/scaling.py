@@ -15,7 +15,7 @@ warm-up process, so that numba's cache is filled), one at a time, and reports
   ``iteration_cpu_s``, less inflated than the wall time on a loaded machine;
 * ``setup_peak_gb`` and ``peak_gb``: the process's peak resident memory after the set-up and
   after the solve (the interpreter with numpy, scipy, scikit-fem and numba is ~0.12 GB of
-  it, numba's compiler for the SuperLU calls ~0.05 GB more);
+  it);
 * ``load``: the 1-minute load average when the case started (the machine may be shared).
 
 Backends: ``superlu`` (always) and CHOLMOD through each installed provider (``cvxopt``,

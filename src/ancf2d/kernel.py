@@ -15,9 +15,10 @@ lost to round-off in the absolute coordinates. A law gives W(g), ∂W/∂g and �
 are Eq. (18) and its consistent tangent. One compiled loop (numba) runs over the elements and
 their points and scatters each element's entries through a map built once into the CSR data of
 the tangent; a sparse operator, also built once, takes that data to the storage of the reduced
-tangent Tᵀ K T of the supports (:class:`ancf2d.linalg.ReducedPattern`). Small problems are
-thereby not dominated by the per-call overhead of many small array operations, and large ones
-do no temporary work.
+tangent Tᵀ K T of the supports (:class:`ancf2d.linalg.ReducedPattern`); where T is a selection,
+the map composed with the entries' places there scatters straight into that storage. Small
+problems are thereby not dominated by the per-call overhead of many small array operations,
+and large ones do no temporary work.
 """
 
 import numpy as np

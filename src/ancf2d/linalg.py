@@ -2,8 +2,10 @@
 
 The tangent and mass matrices of a model live in the kernel's CSR pattern; the supports'
 elimination u = T z + g reduces them to Tᵀ A T. :class:`ReducedPattern` maps the CSR data to the
-storage of the reduced matrix with a sparse operator built once, and chooses that storage by
-the cost of factorising it:
+storage of the reduced matrix with a sparse operator built once (or, where T is a selection,
+with the place of each entry, composed with the element loop's scatter map so that the loop
+adds the tangent straight into the storage), and chooses that storage by the cost of
+factorising it:
 
 * ``banded``: the lower band of the matrix with rows and columns permuted by reverse
   Cuthill-McKee, factorised in place by a compiled LDLᵀ without pivoting (strips and beams);
@@ -15,8 +17,14 @@ the cost of factorising it:
 
 :func:`factorize_storage` and :func:`solve_storage` are compiled (numba) and serve both kinds,
 so that a compiled time-step loop factorises and solves without returning to Python. For the
-``csr`` kind they call SuperLU through numba's object mode; the call costs about a microsecond,
-negligible beside a sparse factorisation. The SuperLU factors live in a slot of
+``csr`` kind they call SuperLU (or CHOLMOD, :mod:`.sparse_backends`) through a C callback
+(:func:`_sparse_call`, a ctypes function registered with LLVM under one symbol name, so the
+compiled code that calls it is cached like any other): only integers cross (the operation, the
+slot, the arrays' addresses and length); a singular matrix is a status, and what the call
+raises is raised in the compiled caller (:func:`_call_sparse`). Unlike numba's object-mode
+blocks, which compile at their first call in every process and start numba's whole compiler
+(~50 MB, 0.3-1 s), a process that loads cached code compiles nothing. The call costs a few
+microseconds, negligible beside a sparse factorisation. The factors live in a slot of
 ``_SPARSE_SLOTS`` owned by a :class:`Factorization` and released with it.
 """
 
@@ -532,6 +540,14 @@ class ReducedPattern:
     band of the symmetric matrix with its rows and columns permuted by reverse Cuthill-McKee
     (``kind == "banded"``, a compiled band LDLᵀ), chosen by the cost of the factorisation
     (n b² <= 4e6 flops): beams and thin strips are banded.
+
+    Where T is a selection (its columns unit vectors: supports that hold whole coordinates,
+    clamps and fixed x or y on nodes; :attr:`scatters_directly`) each entry of A is one entry
+    of the storage or none, and no operator is built: :meth:`element_scatter` composes the
+    element loop's scatter map with those places, so that the compiled loops assemble the
+    reduced tangent straight into the storage (``Kernel.element_arrays(into=...)``), with the
+    same sums in the same order as the operator's (the same bits) and without a buffer of A's
+    data (-80 MB of 190 at 63k unknowns: operator 53, tangent data 26, less the map 23).
 
     Parameters
     ----------

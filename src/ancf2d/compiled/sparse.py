@@ -3,10 +3,11 @@
 The elimination of the supports is u = T z + g with T an n x m CSR matrix (``t_indptr``,
 ``t_indices``, ``t_data``) and g the offset; the reduced tangent is gathered from the kernel's
 CSR data by the reduction operator of :class:`ancf2d.linalg.ReducedPattern`, itself a CSR
-matrix applied to that data. These are the only copies of those loops: the static Newton, the
-arc-length corrector, generalized-α, the central difference and the kernel's reduced force
-call them. Each keeps the summation order of a plain row loop, so results are reproducible
-to the last bit.
+matrix applied to that data (:func:`reduce_tangent`; where T is a selection the element loop
+has added the tangent straight into the storage, and there is no operator). These are the only
+copies of those loops: the static Newton, the arc-length corrector, generalized-α, the central
+difference and the kernel's reduced force call them. Each keeps the summation order of a plain
+row loop, so results are reproducible to the last bit.
 """
 
 from .._jit import njit
