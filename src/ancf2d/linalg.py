@@ -485,12 +485,15 @@ def _reduction_operator(k_indptr, k_indices, t_indptr, t_indices, t_data, indptr
 
 
 @njit(cache=True)
-def _selected_entries(k_indptr, k_indices, column, indptr, indices, position, banded, out):
+def _selected_entries(k_indptr, k_indices, column, indptr, indices, position, banded, data,
+                      out):
     """For T a selection (coordinate a is the free coordinate ``column[a]``, or held: -1): the
-    storage entry of each stored entry p = (a, b) of K into ``out[p]``, in the band storage
-    (lower part, permuted, as in :func:`_operator_terms`) or in the CSR storage; -1 where a or b
-    is held or the entry lies above the band's diagonal."""
+    storage entry s of each stored entry p = (a, b) of K, in the band storage (lower part,
+    permuted, as in :func:`_operator_terms`) or in the CSR storage, or -1 where a or b is held
+    or the entry lies above the band's diagonal: into ``out[p]`` where ``data`` is empty, else
+    ``out[s] = data[p]`` (the storage of K's CSR data; ``out`` zero where no entry lands)."""
     m = len(position)
+    values = data.shape[0] > 0
     where = np.empty(0 if banded else m, np.int64)
     for a in range(len(k_indptr) - 1):
         i = column[a]
@@ -499,13 +502,16 @@ def _selected_entries(k_indptr, k_indices, column, indptr, indices, position, ba
                 where[indices[s]] = s
         for p in range(k_indptr[a], k_indptr[a + 1]):
             j = column[k_indices[p]] if i >= 0 else -1
-            if j < 0:
-                out[p] = -1
-            elif banded:
-                out[p] = (position[i] - position[j]) * m + position[j] \
-                    if position[i] >= position[j] else -1
-            else:
-                out[p] = where[j]
+            s = -1
+            if j >= 0:
+                if not banded:
+                    s = where[j]
+                elif position[i] >= position[j]:
+                    s = (position[i] - position[j]) * m + position[j]
+            if not values:
+                out[p] = s
+            elif s >= 0:
+                out[s] = data[p]
 
 
 @njit(cache=True)
@@ -612,14 +618,11 @@ class ReducedPattern:
                 k_indptr, k_indices, t_indptr, t_indices, T.data.astype(float), csr_indptr,
                 csr_indices, position, banded, size, self._columns)
 
-    def _entries(self):
-        """For a selection T: the storage entry of each entry of A's CSR data, or -1 (made on
-        each call: the element loop needs it only composed with its scatter map)."""
+    def _selected(self, data, out):
         k_indptr, k_indices, indptr, indices, position, banded = self._selection
-        entries = np.empty(self._columns, self._entries_index)
         _selected_entries(k_indptr, k_indices, self._column, indptr, indices, position, banded,
-                          entries)
-        return entries
+                          data, out)
+        return out
 
     def element_scatter(self, scatter):
         """Where T is a selection (:attr:`scatters_directly`): the element loop's scatter map
@@ -629,18 +632,18 @@ class ReducedPattern:
         operator (the same sums in the same order: the same bits). Built once per map."""
         if self._element_scatter is None or self._element_scatter[0] is not scatter:
             composed = np.empty(scatter.shape, self._entries_index)
-            _compose_scatter(scatter, self._entries(), composed)
+            entries = self._selected(np.zeros(0), np.empty(self._columns, self._entries_index))
+            _compose_scatter(scatter, entries, composed)
             self._element_scatter = (scatter, composed)
         return self._element_scatter[1]
 
     def reduce(self, data):
         """Storage of Tᵀ A T from the CSR data of A (in the kernel's pattern)."""
         if self.scatters_directly:
-            entries = self._entries()
-            kept = entries >= 0
-            out = np.zeros(int(np.prod(self.shape)))
-            out[entries[kept]] = np.asarray(data, dtype=float)[kept]
-            return out
+            data = np.ascontiguousarray(data, dtype=float)
+            if len(data) == 0:  # nothing stored (no elements): nothing to place
+                return np.zeros(int(np.prod(self.shape)))
+            return self._selected(data, np.zeros(int(np.prod(self.shape))))
         op_indptr, op_indices, op_data = self._operator_arrays
         operator = sp.csr_matrix((op_data, op_indices, op_indptr),
                                  shape=(len(op_indptr) - 1, self._columns))
