@@ -514,16 +514,6 @@ def _selected_entries(k_indptr, k_indices, column, indptr, indices, position, ba
                 out[s] = data[p]
 
 
-@njit(cache=True)
-def _compose_scatter(scatter, entries, out):
-    """``out[e, k] = entries[scatter[e, k]]`` (-1 stays -1): an element scatter map into K's
-    data made one into the reduced storage."""
-    for e in range(scatter.shape[0]):
-        for k in range(scatter.shape[1]):
-            q = scatter[e, k]
-            out[e, k] = entries[q] if q >= 0 else -1
-
-
 def _selected_columns(T):
     """The free coordinate of each coordinate (-1: held) where T (CSR, n x m) is a selection,
     its columns unit vectors of distinct coordinates; else None."""
@@ -631,10 +621,12 @@ class ReducedPattern:
         the reduced matrix straight into its storage, with no buffer of A's data and no
         operator (the same sums in the same order: the same bits). Built once per map."""
         if self._element_scatter is None or self._element_scatter[0] is not scatter:
-            composed = np.empty(scatter.shape, self._entries_index)
-            entries = self._selected(np.zeros(0), np.empty(self._columns, self._entries_index))
-            _compose_scatter(scatter, entries, composed)
-            self._element_scatter = (scatter, composed)
+            # the map's own integer type where it holds the storage's places: the element
+            # loop's compiled code is the same; entries[-1] = -1 keeps a -1 (NumPy's indexing)
+            entries = np.empty(self._columns + 1, np.result_type(scatter, self._entries_index))
+            entries[-1] = -1
+            self._selected(np.zeros(0), entries[:-1])
+            self._element_scatter = (scatter, entries[scatter])
         return self._element_scatter[1]
 
     def reduce(self, data):
