@@ -201,6 +201,17 @@ def _sparse_solve(key, rhs):
     return _SPARSE_SLOTS[key].lu.solve(rhs)
 
 
+def _import_sparse_backends():
+    """Import SuperLU (scipy.sparse.linalg, ~50 ms) and the CHOLMOD providers that
+    :mod:`.sparse_backends` chooses from, as a ``csr`` pattern is built: set-up time, not the
+    first factorisation's."""
+    import scipy.sparse.linalg  # noqa: F401
+
+    from . import sparse_backends
+
+    sparse_backends.provider()
+
+
 FACTORIZE, SOLVE = 0, 1
 _SYMBOL = "ancf2d_sparse_call"  # the name under which compiled code calls the callback
 _CALL_TYPE = ctypes.CFUNCTYPE(ctypes.c_int64, ctypes.c_int64, ctypes.c_int64, ctypes.c_int64,
@@ -589,6 +600,8 @@ class ReducedPattern:
             self.shape = (len(csr_indices),)
             self.order, self.band = np.zeros(0, np.int64), 0
         self.kind_code = BANDED if banded else SPARSE
+        if not banded:
+            _import_sparse_backends()
         self.band_rows = self.shape[0] if banded else 1
         self.order = np.ascontiguousarray(self.order, dtype=np.int64)
         size = self.storage_size = int(np.prod(self.shape))  # entries of the storage
