@@ -2,8 +2,9 @@
 
 The small cantilever of ``studies/scenes/small_cantilever.toml`` (0.5 m x 0.05 m, clamped left,
 tip load 0.025 N, one load step, tolerance 1e-10) meshed with square-ish cells, nx = 10 ny, from
-~1e3 to ``--max`` unknowns, for 2432 and 2332. Every case runs in a fresh process (after one
-warm-up process, so that numba's cache is filled), one at a time, and reports
+~1e3 to ``--max`` unknowns, for 2432 and 2332. Every case runs in a fresh process (after
+warm-up processes, a band and a csr case for each backend, so that numba's cache is filled),
+one at a time, and reports
 
 * ``setup_s``: ``problem_from_scene`` (kernel, elimination, reduced pattern, loading the
   compiled code);
@@ -206,7 +207,9 @@ def main(argv=None):
                              "at a time), replacing a case run again")
     args = parser.parse_args(argv)
     names = args.backends or backends()
-    run_case(args.elements[0], 10, 1, names[0])  # fills numba's cache
+    for backend in names:  # fill numba's cache for the band and csr storages, each backend
+        run_case(args.elements[0], 10, 1, backend)
+        run_case(args.elements[0], 16, 8, backend)
     rows = []
     if args.append and (args.out / "scaling.json").exists():
         rows = json.loads((args.out / "scaling.json").read_text())["rows"]
