@@ -55,8 +55,8 @@ def warm_up(scenes) -> int:
     """Solve a tiny copy of each ``(raw scene, path)`` once: imports and compiled kernels.
 
     A solve, not only a build: building loads the solver's compiled loops from numba's cache,
-    but the first solve still loads the rest (SuperLU's object-mode blocks, the stability
-    count), about as much again; the tiny solve itself takes milliseconds.
+    but the first solve still loads the rest (the stability count, the inversion check); the
+    tiny solve itself takes milliseconds.
     Best effort: a tiny copy that is invalid or fails is skipped. Returns how many ran.
     """
     from ..result import solve
