@@ -647,8 +647,8 @@ class ReducedPattern:
         if self.scatters_directly:
             data = np.ascontiguousarray(data, dtype=float)
             if len(data) == 0:  # nothing stored (no elements): nothing to place
-                return np.zeros(int(np.prod(self.shape)))
-            return self._selected(data, np.zeros(int(np.prod(self.shape))))
+                return np.zeros(self.storage_size)
+            return self._selected(data, np.zeros(self.storage_size))
         op_indptr, op_indices, op_data = self._operator_arrays
         operator = sp.csr_matrix((op_data, op_indices, op_indptr),
                                  shape=(len(op_indptr) - 1, self._columns))
