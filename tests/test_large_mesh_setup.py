@@ -73,10 +73,15 @@ def _eliminations(model):
 def test_reduced_pattern_holds_the_reduced_matrix(code, band_flops):
     """Both storages hold Tᵀ K T entry for entry (the band: its lower part in the RCM order);
     the operator's terms come in increasing K position (the summation order), its indices are
-    int32 and scipy's view of it shares the compiled loops' arrays."""
+    int32 and scipy's view of it shares the compiled loops' arrays. A selection T has no
+    operator: the element loop assembles into the storage the same bits."""
+    from ancf2d.kernel import assemble
+    from ancf2d.linalg import Factorization
+
     model = _model(code, seed=5)
     kernel = model.kernel
-    _, data = kernel.tangent_data(1e-3 * np.random.default_rng(2).standard_normal(model.n))
+    u = 1e-3 * np.random.default_rng(2).standard_normal(model.n)
+    _, data = kernel.tangent_data(u)
     K = sp.csr_matrix((data, kernel._indices, kernel._indptr), shape=(model.n, model.n))
     for elimination in _eliminations(model):
         dense = (elimination.T.T @ K @ elimination.T).toarray()
@@ -97,6 +102,14 @@ def test_reduced_pattern_holds_the_reduced_matrix(code, band_flops):
             assert np.count_nonzero(np.tril(permuted, -pattern.shape[0])) == 0
         op_indptr, op_indices, op_data = pattern.operator_arrays()
         assert op_indptr.dtype == op_indices.dtype == np.int32
+        assert pattern.scatters_directly == elimination.is_selection
+        if pattern.scatters_directly:
+            assert len(op_indptr) == len(op_indices) == len(op_data) == 0
+            factorization = Factorization(pattern, np.full(pattern.storage_size, np.nan))
+            assemble(kernel.element_arrays(into=factorization), u, np.zeros(model.n), True,
+                     False)
+            assert factorization.storage.tobytes() == storage.tobytes()
+            continue
         for s in range(len(op_indptr) - 1):
             terms = op_indices[op_indptr[s]:op_indptr[s + 1]]
             assert np.all(np.diff(terms) > 0)
