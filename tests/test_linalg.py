@@ -6,6 +6,7 @@ import pytest
 import scipy.sparse as sp
 from _scenes import QUAD_CANTILEVER
 
+from ancf2d._jit import njit
 from ancf2d.constraints import Constraints, boundary_rows
 from ancf2d.constraints import eliminate as eliminate_constraints
 from ancf2d.elements import get_element
@@ -150,3 +151,91 @@ def test_static_solve_is_the_same_with_either_sparse_backend(monkeypatch):
         result = problem.solve()
         tips[choice] = np.asarray(result.probes["tip"].displacement)
     assert np.allclose(tips["cholmod"], tips["superlu"], rtol=1e-9, atol=0)
+
+
+@njit
+def _factorize_then_solve(kind, key, storage, band_rows, order, rhs):
+    """A compiled caller of the compiled entry points (as the Newton core is)."""
+    if not factorize_storage(kind, key, storage, band_rows):
+        return np.empty(0)
+    return solve_storage(kind, key, storage, band_rows, order, rhs)
+
+
+class _Broken(Exception):
+    pass
+
+
+@pytest.mark.parametrize("error", [_Broken, KeyboardInterrupt])
+@pytest.mark.parametrize("operation", ["_sparse_factorize", "_sparse_solve"])
+def test_what_the_sparse_call_raises_reaches_the_python_caller(clamped_plate, monkeypatch,
+                                                               operation, error):
+    """csr storage is factorised and solved from compiled code through a C callback: what the
+    SuperLU (or CHOLMOD) call raises there is raised to the Python caller as it is, type and
+    traceback, through compiled callers too (not printed and lost by ctypes); a singular matrix
+    is a False, and the next call works."""
+    from ancf2d import linalg
+
+    model, elimination, data, dense = clamped_plate
+    pattern = ReducedPattern(model.kernel._indptr, model.kernel._indices, elimination.T,
+                             band_flops=0.0)
+    factorization = pattern.factorize(pattern.reduce(data))
+    rhs = np.random.default_rng(2).standard_normal(pattern.size)
+    arguments = (SPARSE, factorization.key, pattern.reduce(data), 1, pattern.order, rhs)
+
+    def broken(*args):
+        raise error("raised in the callback")
+
+    with monkeypatch.context() as patch:
+        patch.setattr(linalg, operation, broken)
+        with pytest.raises(error, match="raised in the callback") as raised:
+            _factorize_then_solve(*arguments)
+        assert raised.traceback[-1].name == "broken"
+        with pytest.raises(error, match="raised in the callback"):
+            factorization.factorize() if operation == "_sparse_factorize" else \
+                factorization.solve(rhs)
+    x = _factorize_then_solve(*arguments)
+    assert np.linalg.norm(dense @ x - rhs) < 1e-8 * np.linalg.norm(rhs)
+    singular = (SPARSE, factorization.key, np.zeros_like(arguments[2]), 1, pattern.order, rhs)
+    assert _factorize_then_solve(*singular).shape == (0,)
+    with pytest.raises(KeyError):  # a slot that does not exist
+        factorize_storage(SPARSE, -1, arguments[2], 1)
+
+
+@pytest.mark.parametrize("band_flops", [1e12, 0.0], ids=["banded", "csr"])
+def test_a_selection_is_assembled_straight_into_the_storage(clamped_plate, monkeypatch,
+                                                            band_flops):
+    """Where T is a selection (a clamp) the element loop adds its entries straight into the
+    reduced storage, through its scatter map composed with their places there: the same bits
+    as the tangent's CSR data reduced by the operator, and so does ``reduce``; a T that
+    couples coordinates (a pin inside a cell) keeps the operator."""
+    from ancf2d import linalg
+    from ancf2d.constraints import point_rows
+    from ancf2d.kernel import assemble
+    from ancf2d.linalg import Factorization
+
+    model, elimination, data, _ = clamped_plate
+    kernel = model.kernel
+    direct = ReducedPattern(kernel._indptr, kernel._indices, elimination.T, band_flops)
+    with monkeypatch.context() as patch:
+        patch.setattr(linalg, "_selected_columns", lambda T: None)
+        reference = ReducedPattern(kernel._indptr, kernel._indices, elimination.T, band_flops)
+    assert direct.scatters_directly and not reference.scatters_directly
+    assert len(direct.operator_arrays()[0]) == 0 and len(reference.operator_arrays()[0]) > 0
+    u = 1e-2 * np.random.default_rng(5).standard_normal(model.n)
+    _, data = kernel.tangent_data(u)
+    expected = reference.reduce(data)
+    assert expected.tobytes() == direct.reduce(data).tobytes()
+    factorization = Factorization(direct, np.full(expected.shape, np.nan))
+    arrays = kernel.element_arrays(into=factorization)
+    assert arrays.tangent is factorization.storage
+    assemble(arrays, u, np.zeros(model.n), True, False)
+    assert factorization.storage.tobytes() == expected.tobytes()
+    assert kernel.element_arrays(into=Factorization(reference, expected.copy())).tangent.shape \
+        == (kernel.nnz,)
+
+    constraints = Constraints(model.n)
+    constraints.add(boundary_rows(model, "left", "clamp"), "clamp")
+    constraints.add(point_rows(model, (0.6, 0.15), "pin"), "pin")
+    pinned = eliminate_constraints(constraints.matrix, np.zeros(len(constraints)), model.n)
+    assert not ReducedPattern(kernel._indptr, kernel._indices, pinned.T,
+                              band_flops).scatters_directly

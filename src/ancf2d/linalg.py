@@ -2,8 +2,10 @@
 
 The tangent and mass matrices of a model live in the kernel's CSR pattern; the supports'
 elimination u = T z + g reduces them to Tᵀ A T. :class:`ReducedPattern` maps the CSR data to the
-storage of the reduced matrix with a sparse operator built once, and chooses that storage by
-the cost of factorising it:
+storage of the reduced matrix with a sparse operator built once (or, where T is a selection,
+with the place of each entry, composed with the element loop's scatter map so that the loop
+adds the tangent straight into the storage), and chooses that storage by the cost of
+factorising it:
 
 * ``banded``: the lower band of the matrix with rows and columns permuted by reverse
   Cuthill-McKee, factorised in place by a compiled LDLᵀ without pivoting (strips and beams);
@@ -15,17 +17,29 @@ the cost of factorising it:
 
 :func:`factorize_storage` and :func:`solve_storage` are compiled (numba) and serve both kinds,
 so that a compiled time-step loop factorises and solves without returning to Python. For the
-``csr`` kind they call SuperLU through numba's object mode; the call costs about a microsecond,
-negligible beside a sparse factorisation. The SuperLU factors live in a slot of
+``csr`` kind they call SuperLU (or CHOLMOD, :mod:`.sparse_backends`) through a C callback
+(:func:`_sparse_call`, a ctypes function registered with LLVM under one symbol name, so the
+compiled code that calls it is cached like any other): only integers cross (the operation, the
+slot, the arrays' addresses and length); a singular matrix is a status, and what the call
+raises is raised in the compiled caller (:func:`_call_sparse`). Unlike numba's object-mode
+blocks, which compile at their first call in every process and start numba's whole compiler
+(~50 MB, 0.3-1 s), a process that loads cached code compiles nothing. The call costs a few
+microseconds, negligible beside a sparse factorisation. The factors live in a slot of
 ``_SPARSE_SLOTS`` owned by a :class:`Factorization` and released with it.
 """
 
+import ctypes
 import itertools
+import threading
+import traceback
 import weakref
 
 import numpy as np
 import scipy.sparse as sp
-from numba import objmode
+from llvmlite import binding as ll
+from llvmlite import ir
+from numba.core import cgutils, types
+from numba.extending import intrinsic
 
 from ._jit import njit
 from .compiled.abi import LinearSystem
@@ -157,8 +171,9 @@ def lower_by_columns(indptr, indices):
 
 
 def _sparse_factorize(key, data):
-    """Object-mode callback: SuperLU of the csr storage ``data`` into slot ``key`` (CHOLMOD
-    first where it is installed and the matrix positive definite, :mod:`.sparse_backends`)."""
+    """SuperLU of the csr storage ``data`` into slot ``key`` (CHOLMOD first where it is
+    installed and the matrix positive definite, :mod:`.sparse_backends`); False where the
+    matrix is singular (a zero pivot)."""
     import scipy.sparse.linalg as spla
 
     from . import sparse_backends
@@ -182,8 +197,95 @@ def _sparse_factorize(key, data):
 
 
 def _sparse_solve(key, rhs):
-    """Object-mode callback: solve with the SuperLU factors of slot ``key``."""
+    """The solution of a system with the factors of slot ``key``."""
     return _SPARSE_SLOTS[key].lu.solve(rhs)
+
+
+def _import_sparse_backends():
+    """Import SuperLU (scipy.sparse.linalg, ~50 ms) and the CHOLMOD providers that
+    :mod:`.sparse_backends` chooses from, as a ``csr`` pattern is built: set-up time, not the
+    first factorisation's."""
+    import scipy.sparse.linalg  # noqa: F401
+
+    from . import sparse_backends
+
+    sparse_backends.provider()
+
+
+FACTORIZE, SOLVE = 0, 1
+_SYMBOL = "ancf2d_sparse_call"  # the name under which compiled code calls the callback
+_CALL_TYPE = ctypes.CFUNCTYPE(ctypes.c_int64, ctypes.c_int64, ctypes.c_int64, ctypes.c_int64,
+                              ctypes.c_int64, ctypes.c_int64)
+_pending = threading.local()  # the exception a callback raised, until compiled code raises it
+
+
+def _array_at(address, size):
+    """The ``size`` float64 at ``address`` (an array of compiled code) as a NumPy array."""
+    if size == 0:
+        return np.empty(0)
+    return np.frombuffer((ctypes.c_double * size).from_address(address), np.float64)
+
+
+def _sparse_operation(operation, key, source, size, target):
+    data = _array_at(source, size)
+    if operation == FACTORIZE:
+        return 1 if _sparse_factorize(key, data) else 0
+    _array_at(target, size)[:] = _sparse_solve(key, data)
+    return 1
+
+
+def _sparse_call(operation, key, source, size, target):
+    """The callback that compiled code calls for ``csr`` storage (through :func:`_call_sparse`):
+    factorise the ``size`` values at address ``source`` into slot ``key`` (``FACTORIZE``), or
+    solve for the right-hand side at ``source`` into ``target`` (``SOLVE``). Returns 1, 0 where
+    the matrix is singular, or, where the call raised, the address of the exception, kept
+    here until the compiled caller raises it."""
+    try:
+        return _sparse_operation(operation, key, source, size, target)
+    except BaseException as error:  # noqa: BLE001 - a KeyboardInterrupt too: raised by the caller
+        # the frames of the traceback hold views of compiled code's arrays, freed later
+        traceback.clear_frames(error.__traceback__)
+        _pending.error = error
+        return id(error)
+
+
+# one callback per process, kept for the process's lifetime (a reload of this module keeps it)
+_CALLBACK = globals().get("_CALLBACK") or _CALL_TYPE(_sparse_call)
+ll.add_symbol(_SYMBOL, ctypes.cast(_CALLBACK, ctypes.c_void_p).value)
+
+
+@intrinsic
+def _call_sparse(typingctx, operation, key, source, target):
+    """``_sparse_call(operation, key, source.data, source.size, target.data)`` from compiled
+    code, through the symbol :data:`_SYMBOL`: True where it succeeded, False where the matrix
+    is singular; an exception the callback raised is raised in the compiled caller, as an
+    object-mode block would (numba's status "Python exception set")."""
+    if not (isinstance(source, types.Array) and isinstance(target, types.Array)):
+        return None
+    signature = types.boolean(types.int64, types.int64, source, target)
+
+    def codegen(context, builder, signature, args):
+        word = ir.IntType(64)
+        function = cgutils.get_or_insert_function(builder.module,
+                                                  ir.FunctionType(word, [word] * 5), _SYMBOL)
+        arrays = [context.make_array(kind)(context, builder, value)
+                  for kind, value in zip(signature.args[2:], args[2:], strict=True)]
+        status = builder.call(function, [args[0], args[1],
+                                          builder.ptrtoint(arrays[0].data, word),
+                                          arrays[0].nitems,
+                                          builder.ptrtoint(arrays[1].data, word)])
+        with builder.if_then(builder.icmp_unsigned(">", status, word(1)), likely=False):
+            pyapi = context.get_python_api(builder)
+            gil = pyapi.gil_ensure()
+            error = builder.inttoptr(status, pyapi.pyobj)
+            kind = pyapi.object_type(error)
+            pyapi.err_set_object(kind, error)
+            pyapi.decref(kind)
+            pyapi.gil_release(gil)
+            context.call_conv.return_exc(builder)
+        return builder.icmp_unsigned("==", status, word(1))
+
+    return signature, codegen
 
 
 @njit(cache=True)
@@ -194,9 +296,7 @@ def factorize_storage(kind, key, storage, band_rows):
     """
     if kind == BANDED:
         return _banded_ldlt_factor(storage.reshape((band_rows, storage.shape[0] // band_rows)))
-    with objmode(ok="boolean"):
-        ok = _sparse_factorize(key, storage)
-    return ok
+    return _call_sparse(FACTORIZE, key, storage, storage)
 
 
 @njit(cache=True)
@@ -205,34 +305,10 @@ def solve_storage(kind, key, storage, band_rows, order, rhs):
     if kind == BANDED:
         factors = storage.reshape((band_rows, storage.shape[0] // band_rows))
         return _banded_solve_permuted(factors, order, rhs)
-    with objmode(x="float64[:]"):
-        x = _sparse_solve(key, rhs)
+    source = np.ascontiguousarray(rhs)
+    x = np.empty(source.shape[0])
+    _call_sparse(SOLVE, key, source, x)
     return x
-
-
-_sparse_calls_ready = False
-
-
-def _warm_sparse_calls():
-    """Run the object-mode SuperLU calls once on a 1 x 1 matrix.
-
-    numba compiles object-mode blocks at their first call in every process, cache or not; the
-    first one also starts numba's compiler (~0.5-1 s here). Done while a ``csr`` pattern is
-    built, that is set-up time; each compiled loop's own blocks still compile at their first
-    call (~0.1 s).
-    """
-    global _sparse_calls_ready
-    if _sparse_calls_ready:
-        return
-    key = next(_slot_keys)
-    _SPARSE_SLOTS[key] = _SparseSlot(np.array([0, 1]), np.array([0], np.int32), 1)
-    try:
-        storage = np.ones(1)
-        factorize_storage(SPARSE, key, storage, 1)
-        solve_storage(SPARSE, key, storage, 1, np.zeros(0, np.int64), np.ones(1))
-    finally:
-        _SPARSE_SLOTS.pop(key, None)
-    _sparse_calls_ready = True
 
 
 @njit(cache=True)
@@ -407,17 +483,20 @@ def _operator_terms(k_indptr, k_indices, t_indptr, t_indices, t_data, indptr, in
 
 @njit(cache=True)
 def _reduced_storage(k_indptr, k_indices, t_indptr, t_indices, t_data, indptr, indices,
-                     position, band_flops, index):
+                     position, band_flops, index, with_operator):
     """The storage of Tᵀ K T and the operator to it, in one compiled call (one entry to load
     in a fresh process): the bandwidth b of the CSR pattern (``indptr``, ``indices``) of Tᵀ K T
     in the numbering ``position``; band storage where m b² <= ``band_flops``, else CSR; and
     the operator (CSR: indptr, indices, data; indices of the dtype of the empty array
     ``index``) from the CSR data of K to that storage: storage[s] is the sum of its terms
     T[a, i] T[b, j] K.data[p] in increasing p (:func:`_operator_terms`). Returns (b, whether
-    banded, the operator's indptr, indices, data)."""
+    banded, the operator's indptr, indices, data), the operator empty unless
+    ``with_operator`` (a selection T places A's entries instead, :meth:`element_scatter`)."""
     m = len(position)
     band = _bandwidth(indptr, indices, position)
     banded = float(m) * float(band) * float(band) <= band_flops
+    if not with_operator:
+        return band, banded, np.zeros(0, index.dtype), np.zeros(0, index.dtype), np.zeros(0)
     size = (band + 1) * m if banded else len(indices)
     counts = np.zeros(size + 1, np.int64)
     empty = np.empty(0, index.dtype)
@@ -446,6 +525,50 @@ def _operator_index(k_indptr, k_indices, t_indptr):
     return np.int32 if max(terms, len(k_indices)) < 2**31 else np.int64
 
 
+@njit(cache=True)
+def _selected_entries(k_indptr, k_indices, column, indptr, indices, position, banded, data,
+                      out):
+    """For T a selection (coordinate a is the free coordinate ``column[a]``, or held: -1): the
+    storage entry s of each stored entry p = (a, b) of K, in the band storage (lower part,
+    permuted, as in :func:`_operator_terms`) or in the CSR storage, or -1 where a or b is held
+    or the entry lies above the band's diagonal: into ``out[p]`` where ``data`` is empty, else
+    ``out[s] = data[p]`` (the storage of K's CSR data; ``out`` zero where no entry lands)."""
+    m = len(position)
+    values = data.shape[0] > 0
+    where = np.empty(0 if banded else m, np.int64)
+    for a in range(len(k_indptr) - 1):
+        i = column[a]
+        if i >= 0 and not banded:
+            for s in range(indptr[i], indptr[i + 1]):
+                where[indices[s]] = s
+        for p in range(k_indptr[a], k_indptr[a + 1]):
+            j = column[k_indices[p]] if i >= 0 else -1
+            s = -1
+            if j >= 0:
+                if not banded:
+                    s = where[j]
+                elif position[i] >= position[j]:
+                    s = (position[i] - position[j]) * m + position[j]
+            if not values:
+                out[p] = s
+            elif s >= 0:
+                out[s] = data[p]
+
+
+def _selected_columns(T):
+    """The free coordinate of each coordinate (-1: held) where T (CSR, n x m) is a selection,
+    its columns unit vectors of distinct coordinates; else None."""
+    n, m = T.shape
+    if T.nnz != m or not np.all(T.data == 1.0) or np.any(np.diff(T.indptr) > 1):
+        return None
+    column = np.full(n, -1, np.int64)
+    rows = np.flatnonzero(np.diff(T.indptr))
+    column[rows] = T.indices[T.indptr[rows]]
+    if np.any(np.bincount(column[rows], minlength=m) != 1):
+        return None
+    return column
+
+
 class ReducedPattern:
     """The reduced matrix Tᵀ A T of an elimination, with its storage chosen once.
 
@@ -454,6 +577,14 @@ class ReducedPattern:
     band of the symmetric matrix with its rows and columns permuted by reverse Cuthill-McKee
     (``kind == "banded"``, a compiled band LDLᵀ), chosen by the cost of the factorisation
     (n b² <= 4e6 flops): beams and thin strips are banded.
+
+    Where T is a selection (its columns unit vectors: supports that hold whole coordinates,
+    clamps and fixed x or y on nodes; :attr:`scatters_directly`) each entry of A is one entry
+    of the storage or none, and no operator is built: :meth:`element_scatter` composes the
+    element loop's scatter map with those places, so that the compiled loops assemble the
+    reduced tangent straight into the storage (``Kernel.element_arrays(into=...)``), with the
+    same sums in the same order as the operator's (the same bits) and without a buffer of A's
+    data (-80 MB of 190 at 63k unknowns: operator 53, tangent data 26, less the map 23).
 
     Parameters
     ----------
@@ -495,10 +626,13 @@ class ReducedPattern:
             order = np.zeros(0, np.int32)
         position = np.empty(m, np.int64)
         position[order] = np.arange(m)
+        self._column = _selected_columns(T)
+        self.scatters_directly = self._column is not None
         index = _operator_index(k_indptr, k_indices, t_indptr)
         band, banded, *operator = _reduced_storage(
             k_indptr, k_indices, t_indptr, t_indices, T.data.astype(float), csr_indptr,
-            csr_indices, position, float(band_flops), np.empty(0, index))
+            csr_indices, position, float(band_flops), np.empty(0, index),
+            not self.scatters_directly)
         if index is np.int64 and max(len(operator[1]), len(k_indices)) < 2**31:
             operator = [operator[0].astype(np.int32), operator[1].astype(np.int32),
                         operator[2]]
@@ -513,22 +647,57 @@ class ReducedPattern:
             self.shape = (len(csr_indices),)
             self.order, self.band = np.zeros(0, np.int64), 0
         self.kind_code = BANDED if banded else SPARSE
-        if self.kind_code == SPARSE:
-            _warm_sparse_calls()
+        if not banded:
+            _import_sparse_backends()
         self.band_rows = self.shape[0] if banded else 1
         self.order = np.ascontiguousarray(self.order, dtype=np.int64)
         self.storage_size = int(np.prod(self.shape))  # entries of the storage
         self._columns = len(indices)
+        if self.scatters_directly:  # no operator: the entries of A are placed, not summed
+            kept = (csr_indptr, csr_indices) if not banded else (np.zeros(0, np.int64),
+                                                                  np.zeros(0, np.int32))
+            self._selection = (k_indptr, k_indices, *kept, position, banded)
+            index = np.int32 if max(self.storage_size, self._columns) < 2**31 else np.int64
+            self._entries_index = index
+            self._operator_arrays = (np.zeros(0, index), np.zeros(0, index), np.zeros(0))
+            self._element_scatter = None
+
+    def _selected(self, data, out):
+        k_indptr, k_indices, indptr, indices, position, banded = self._selection
+        _selected_entries(k_indptr, k_indices, self._column, indptr, indices, position, banded,
+                          data, out)
+        return out
+
+    def element_scatter(self, scatter):
+        """Where T is a selection (:attr:`scatters_directly`): the element loop's scatter map
+        (``scatter[e, k]``: the place of element e's entry k in A's CSR data, or -1) composed
+        with the place of each of those in the storage, so that the element loop assembles
+        the reduced matrix straight into its storage, with no buffer of A's data and no
+        operator (the same sums in the same order: the same bits). Built once per map."""
+        if self._element_scatter is None or self._element_scatter[0] is not scatter:
+            # the map's own integer type where it holds the storage's places: the element
+            # loop's compiled code is the same; entries[-1] = -1 keeps a -1 (NumPy's indexing)
+            entries = np.empty(self._columns + 1, np.result_type(scatter, self._entries_index))
+            entries[-1] = -1
+            self._selected(np.zeros(0), entries[:-1])
+            self._element_scatter = (scatter, entries[scatter])
+        return self._element_scatter[1]
 
     def reduce(self, data):
         """Storage of Tᵀ A T from the CSR data of A (in the kernel's pattern)."""
+        if self.scatters_directly:
+            data = np.ascontiguousarray(data, dtype=float)
+            if len(data) == 0:  # nothing stored (no elements): nothing to place
+                return np.zeros(self.storage_size)
+            return self._selected(data, np.zeros(self.storage_size))
         op_indptr, op_indices, op_data = self._operator_arrays
         operator = sp.csr_matrix((op_data, op_indices, op_indptr),
                                  shape=(len(op_indptr) - 1, self._columns))
         return operator @ data
 
     def operator_arrays(self):
-        """CSR arrays (indptr, indices, data) of the operator from A's data to the storage."""
+        """CSR arrays (indptr, indices, data) of the operator from A's data to the storage;
+        empty where T is a selection (:meth:`element_scatter` takes its place)."""
         return self._operator_arrays
 
     def factorize(self, data):
