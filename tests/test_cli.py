@@ -13,6 +13,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from _scenes import BEAM_SCENE
 
 import ancf2d
 from ancf2d.cli import main
@@ -174,9 +175,10 @@ def test_console_script_runs(tmp_path):
     _check_small_results(json.loads(proc.stdout))
 
 
-def test_console_entry_collects_less_and_freezes_what_is_left(monkeypatch):
+def test_console_entry_pauses_the_collector_and_freezes_what_is_left(monkeypatch):
     """The console script and ``python -m ancf2d`` run :func:`ancf2d.cli.console`: main with
-    rarer collections, then the objects left frozen so that the shutdown does not walk them."""
+    the collector off while it starts, then the objects left frozen so that the shutdown does
+    not walk them."""
     import gc
 
     from ancf2d import cli
@@ -186,12 +188,64 @@ def test_console_entry_collects_less_and_freezes_what_is_left(monkeypatch):
     assert scripts["ancf2d"] == "ancf2d.cli:console"
     assert "console()" in (ROOT / "src" / "ancf2d" / "__main__.py").read_text()
     calls = []
+    monkeypatch.setattr(gc, "isenabled", lambda: True)
+    for name in ("disable", "enable", "freeze"):
+        monkeypatch.setattr(gc, name, lambda name=name: calls.append(name))
     monkeypatch.setattr(gc, "set_threshold", lambda *t: calls.append(("threshold", t)))
-    monkeypatch.setattr(gc, "freeze", lambda: calls.append(("freeze",)))
-    monkeypatch.setattr(cli, "main", lambda argv=None: calls.append(("main", argv)) or 3)
+
+    def command(argv=None):  # a command other than run resumes the collector before it starts
+        calls.append(("main", argv))
+        cli.resume_collector()
+        return 3
+
+    monkeypatch.setattr(cli, "main", command)
     assert cli.console(["elements"]) == 3
-    assert calls == [("threshold", cli.GC_THRESHOLDS), ("main", ["elements"]), ("freeze",)]
-    assert cli.GC_THRESHOLDS[0] > gc.get_threshold()[0]
+    assert calls == ["disable", ("main", ["elements"]), "freeze",
+                     ("threshold", cli.GC_THRESHOLDS), "enable", "freeze"]
+    assert cli.GC_THRESHOLDS[0] > 700  # CPython's default young generation
+
+
+_COLLECTOR_DURING_RUN = """
+import gc, json, sys
+import ancf2d.problem as front
+from ancf2d import cli
+
+seen = {}
+build = front.problem_from_scene
+
+
+def spied(*args, **options):
+    seen["set-up"] = gc.isenabled()
+    problem = build(*args, **options)
+    solve = problem.solve
+
+    def solving(*args, **options):
+        seen["solve"], seen["thresholds"] = gc.isenabled(), list(gc.get_threshold())
+        return solve(*args, **options)
+
+    problem.solve = solving
+    return problem
+
+
+front.problem_from_scene = spied
+status = cli.console(["run", sys.argv[1], "--json"])
+print(json.dumps({**seen, "status": status}), file=sys.stderr)
+"""
+
+
+def test_run_sets_up_without_collections_and_solves_with_them(tmp_path):
+    """``ancf2d run`` builds its problem with the collector off (~50 ms of collections of the
+    start's long-lived objects) and solves with it on again, at the console's thresholds."""
+    from ancf2d import cli
+
+    scene = tmp_path / "beam.toml"
+    scene.write_text(BEAM_SCENE)
+    run = subprocess.run([sys.executable, "-c", _COLLECTOR_DURING_RUN, str(scene)],
+                         capture_output=True, text=True, timeout=600)
+    seen = json.loads(run.stderr.strip().splitlines()[-1])
+    assert seen == {"set-up": False, "solve": True, "thresholds": list(cli.GC_THRESHOLDS),
+                    "status": 0}
+    assert json.loads(run.stdout)["stats"]["newton_iterations"] > 0
 
 
 # ------------------------------------------------------------------------------------------

@@ -214,6 +214,7 @@ def _run(args, session):
 
     try:
         problem = problem_from_scene(scene, progress=progress)
+        resume_collector()  # the set-up's objects frozen: the solve's collections skip them
         activity(f"solving {scene.analysis.type}")
         solver = problem.solver
         if hasattr(solver, "load_factor"):  # statics: the last converged load factor
@@ -419,6 +420,8 @@ def main(argv=None):
 
         announce_compilation()  # one line on stderr, only when something must be compiled
 
+    if args.command != "run":  # run resumes it after its set-up
+        resume_collector()
     with Session() as session:
         try:
             status = 0
@@ -465,26 +468,51 @@ def main(argv=None):
     return status
 
 
-#: Thresholds of CPython's cyclic garbage collector for the command's process (default 700,
-#: 10, 10): its start allocates ~1e5 long-lived objects (numpy, scipy, scikit-fem, numba),
-#: which the default young generation of 700 had collected over and over (~70 ms).
+#: Thresholds of CPython's cyclic garbage collector for the command's process once it runs
+#: (default 700, 10, 10): its start leaves ~1e5 long-lived objects (numpy, scipy, scikit-fem,
+#: numba), which the default young generation of 700 would collect over and over.
 GC_THRESHOLDS = (50_000, 20, 20)
+
+_collector_paused = False  # by console(), until resume_collector()
+
+
+def resume_collector():
+    """Switch the garbage collector that :func:`console` paused back on, with what exists
+    now frozen (``gc.freeze``: later collections do not walk it) and :data:`GC_THRESHOLDS`;
+    nothing where it was not paused (``main`` called from Python)."""
+    global _collector_paused
+    if _collector_paused:
+        import gc
+
+        gc.freeze()
+        gc.set_threshold(*GC_THRESHOLDS)
+        gc.enable()
+        _collector_paused = False
 
 
 def console(argv=None):
     """The ``ancf2d`` command in a process of its own (the console script, ``python -m
-    ancf2d``): :func:`main` with fewer garbage collections, and a quick end.
+    ancf2d``): :func:`main` without garbage collections while it starts, and a quick end.
 
-    A full collection walks every object the collector tracks, and the interpreter's shutdown
-    runs several (~0.2 s for what numpy, scipy, scikit-fem and numba leave). After
-    :func:`main` has written and flushed everything, what is left is frozen (``gc.freeze``)
-    so that the shutdown does not walk it; the process frees it all the same. Returns the
-    exit status.
+    Importing numpy, scipy, scikit-fem and numba and building a model allocate some 1e5
+    objects that live as long as the process; collecting young objects among them, even
+    with raised thresholds, took ~50 ms of a 0.6 s ``ancf2d run`` (7 collections). The
+    collector is off until the command has set up (:func:`resume_collector`: ``run`` after
+    building the problem, the other commands before they start), and what exists then is
+    frozen. After :func:`main` has written and flushed everything, what is left is frozen too,
+    so that the interpreter's shutdown (several full collections, ~0.2 s) does not walk it;
+    the process frees it all the same. Returns the exit status.
     """
     import gc
 
-    gc.set_threshold(*GC_THRESHOLDS)
-    status = main(argv)
+    global _collector_paused
+    if gc.isenabled():
+        gc.disable()
+        _collector_paused = True
+    try:
+        status = main(argv)
+    finally:
+        resume_collector()  # a failed set-up: collections on for whatever follows
     gc.freeze()
     return status
 
