@@ -260,9 +260,9 @@ print(json.dumps(sorted(loaded)))
 """
 
 # the model's patterns: the kernel's with the reduced one, and the reduced storage (two: the
-# reverse Cuthill-McKee ordering between them is scipy's); and, T being a selection in both
-# scenes, the places of the kernel's entries in that storage (the direct scatter)
-_PATTERN_ENTRIES = {"_patterns", "_reduced_storage", "_selected_entries"}
+# reverse Cuthill-McKee ordering between them is scipy's), which, T being a selection in both
+# scenes, also places the kernel's entries in that storage (the direct scatter, the mass's)
+_PATTERN_ENTRIES = {"_patterns", "_reduced_storage"}
 
 
 @pytest.mark.skipif(not _jit.CACHE, reason="needs numba's cache")

@@ -483,7 +483,7 @@ def _operator_terms(k_indptr, k_indices, t_indptr, t_indices, t_data, indptr, in
 
 @njit(cache=True)
 def _reduced_storage(k_indptr, k_indices, t_indptr, t_indices, t_data, indptr, indices,
-                     position, band_flops, index, with_operator):
+                     position, band_flops, index, with_operator, column, entries):
     """The storage of Tᵀ K T and the operator to it, in one compiled call (one entry to load
     in a fresh process): the bandwidth b of the CSR pattern (``indptr``, ``indices``) of Tᵀ K T
     in the numbering ``position``; band storage where m b² <= ``band_flops``, else CSR; and
@@ -491,10 +491,16 @@ def _reduced_storage(k_indptr, k_indices, t_indptr, t_indices, t_data, indptr, i
     ``index``) from the CSR data of K to that storage: storage[s] is the sum of its terms
     T[a, i] T[b, j] K.data[p] in increasing p (:func:`_operator_terms`). Returns (b, whether
     banded, the operator's indptr, indices, data), the operator empty unless
-    ``with_operator`` (a selection T places A's entries instead, :meth:`element_scatter`)."""
+    ``with_operator``; where T is a selection (``column``, :func:`_selected_entries`) the
+    place in the storage of each entry of K goes into ``entries`` instead (not empty), with
+    which :meth:`ReducedPattern.element_scatter` and :meth:`ReducedPattern.reduce` place A's
+    entries."""
     m = len(position)
     band = _bandwidth(indptr, indices, position)
     banded = float(m) * float(band) * float(band) <= band_flops
+    if entries.shape[0] > 0:
+        _selected_entries(k_indptr, k_indices, column, indptr, indices, position, banded,
+                          entries)
     if not with_operator:
         return band, banded, np.zeros(0, index.dtype), np.zeros(0, index.dtype), np.zeros(0)
     size = (band + 1) * m if banded else len(indices)
@@ -525,16 +531,14 @@ def _operator_index(k_indptr, k_indices, t_indptr):
     return np.int32 if max(terms, len(k_indices)) < 2**31 else np.int64
 
 
-@njit(cache=True)
-def _selected_entries(k_indptr, k_indices, column, indptr, indices, position, banded, data,
-                      out):
+@njit
+def _selected_entries(k_indptr, k_indices, column, indptr, indices, position, banded, out):
     """For T a selection (coordinate a is the free coordinate ``column[a]``, or held: -1): the
     storage entry s of each stored entry p = (a, b) of K, in the band storage (lower part,
-    permuted, as in :func:`_operator_terms`) or in the CSR storage, or -1 where a or b is held
-    or the entry lies above the band's diagonal: into ``out[p]`` where ``data`` is empty, else
-    ``out[s] = data[p]`` (the storage of K's CSR data; ``out`` zero where no entry lands)."""
+    permuted, as in :func:`_operator_terms`) or in the CSR storage (``indptr``, ``indices``
+    of Tᵀ K T; unused where ``banded``), or -1 where a or b is held or the entry lies above
+    the band's diagonal: into ``out[p]``. Each s is the place of one p at most."""
     m = len(position)
-    values = data.shape[0] > 0
     where = np.empty(0 if banded else m, np.int64)
     for a in range(len(k_indptr) - 1):
         i = column[a]
@@ -549,10 +553,7 @@ def _selected_entries(k_indptr, k_indices, column, indptr, indices, position, ba
                     s = where[j]
                 elif position[i] >= position[j]:
                     s = (position[i] - position[j]) * m + position[j]
-            if not values:
-                out[p] = s
-            elif s >= 0:
-                out[s] = data[p]
+            out[p] = s
 
 
 def _selected_columns(T):
@@ -626,13 +627,22 @@ class ReducedPattern:
             order = np.zeros(0, np.int32)
         position = np.empty(m, np.int64)
         position[order] = np.arange(m)
-        self._column = _selected_columns(T)
-        self.scatters_directly = self._column is not None
+        column = _selected_columns(T)
+        self.scatters_directly = column is not None
         index = _operator_index(k_indptr, k_indices, t_indptr)
+        # the storage's places: int32 where the storage has fewer than 2³¹ entries (at most
+        # the CSR's, or (b + 1) m <= min(m², m + sqrt(band_flops m)) for the band's)
+        bound = max(len(indices), len(csr_indices), min(m * m, m + (band_flops * m) ** 0.5))
+        self._entries_index = np.int32 if bound < 2**31 else np.int64
+        # entries[p]: the storage entry of K's entry p (-1: none); entries[-1] = -1 keeps a
+        # -1 of a scatter map a -1 (NumPy's indexing)
+        entries = np.full(len(indices) + 1 if self.scatters_directly else 0, -1,
+                          self._entries_index)
         band, banded, *operator = _reduced_storage(
             k_indptr, k_indices, t_indptr, t_indices, T.data.astype(float), csr_indptr,
             csr_indices, position, float(band_flops), np.empty(0, index),
-            not self.scatters_directly)
+            not self.scatters_directly,
+            np.zeros(0, np.int64) if column is None else column, entries[:-1])
         if index is np.int64 and max(len(operator[1]), len(k_indices)) < 2**31:
             operator = [operator[0].astype(np.int32), operator[1].astype(np.int32),
                         operator[2]]
@@ -654,42 +664,31 @@ class ReducedPattern:
         self.storage_size = int(np.prod(self.shape))  # entries of the storage
         self._columns = len(indices)
         if self.scatters_directly:  # no operator: the entries of A are placed, not summed
-            kept = (csr_indptr, csr_indices) if not banded else (np.zeros(0, np.int64),
-                                                                  np.zeros(0, np.int32))
-            self._selection = (k_indptr, k_indices, *kept, position, banded)
-            index = np.int32 if max(self.storage_size, self._columns) < 2**31 else np.int64
-            self._entries_index = index
+            self._entries = entries
             self._operator_arrays = (np.zeros(0, index), np.zeros(0, index), np.zeros(0))
             self._element_scatter = None
-
-    def _selected(self, data, out):
-        k_indptr, k_indices, indptr, indices, position, banded = self._selection
-        _selected_entries(k_indptr, k_indices, self._column, indptr, indices, position, banded,
-                          data, out)
-        return out
 
     def element_scatter(self, scatter):
         """Where T is a selection (:attr:`scatters_directly`): the element loop's scatter map
         (``scatter[e, k]``: the place of element e's entry k in A's CSR data, or -1) composed
         with the place of each of those in the storage, so that the element loop assembles
         the reduced matrix straight into its storage, with no buffer of A's data and no
-        operator (the same sums in the same order: the same bits). Built once per map."""
+        operator (the same sums in the same order: the same bits). Built once per map, in
+        the map's own integer type where it holds the storage's places (the element loop's
+        compiled code is the same)."""
         if self._element_scatter is None or self._element_scatter[0] is not scatter:
-            # the map's own integer type where it holds the storage's places: the element
-            # loop's compiled code is the same; entries[-1] = -1 keeps a -1 (NumPy's indexing)
-            entries = np.empty(self._columns + 1, np.result_type(scatter, self._entries_index))
-            entries[-1] = -1
-            self._selected(np.zeros(0), entries[:-1])
+            entries = self._entries
+            if entries.dtype != np.result_type(scatter, entries):
+                entries = entries.astype(np.result_type(scatter, entries))
             self._element_scatter = (scatter, entries[scatter])
         return self._element_scatter[1]
 
     def reduce(self, data):
         """Storage of Tᵀ A T from the CSR data of A (in the kernel's pattern)."""
-        if self.scatters_directly:
-            data = np.ascontiguousarray(data, dtype=float)
-            if len(data) == 0:  # nothing stored (no elements): nothing to place
-                return np.zeros(self.storage_size)
-            return self._selected(data, np.zeros(self.storage_size))
+        if self.scatters_directly:  # each entry of the storage is one entry of A or none
+            storage = np.zeros(self.storage_size + 1)  # the last: where -1 (none) lands
+            storage[self._entries[:-1]] = np.asarray(data, dtype=float)
+            return storage[:-1]
         op_indptr, op_indices, op_data = self._operator_arrays
         operator = sp.csr_matrix((op_data, op_indices, op_indptr),
                                  shape=(len(op_indptr) - 1, self._columns))
