@@ -206,7 +206,8 @@ def test_a_selection_is_assembled_straight_into_the_storage(clamped_plate, monke
                                                             band_flops):
     """Where T is a selection (a clamp) the element loop adds its entries straight into the
     reduced storage, through its scatter map composed with their places there: the same bits
-    as the tangent's CSR data reduced by the operator, and so does ``reduce``; a T that
+    as the tangent's CSR data reduced by the operator, and so does ``reduce`` (before and
+    after the scatter map); a T that
     couples coordinates (a pin inside a cell) keeps the operator."""
     from ancf2d import linalg
     from ancf2d.constraints import point_rows
@@ -230,6 +231,9 @@ def test_a_selection_is_assembled_straight_into_the_storage(clamped_plate, monke
     assert arrays.tangent is factorization.storage
     assemble(arrays, u, np.zeros(model.n), True, False)
     assert factorization.storage.tobytes() == expected.tobytes()
+    # the places, let go once composed with the scatter map, are found again for ``reduce``
+    assert direct._entries is None
+    assert direct.reduce(data).tobytes() == expected.tobytes()
     assert kernel.element_arrays(into=Factorization(reference, expected.copy())).tangent.shape \
         == (kernel.nnz,)
 

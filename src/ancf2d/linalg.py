@@ -638,10 +638,10 @@ class ReducedPattern:
         # -1 of a scatter map a -1 (NumPy's indexing)
         entries = np.full(len(indices) + 1 if self.scatters_directly else 0, -1,
                           self._entries_index)
+        arguments = (k_indptr, k_indices, t_indptr, t_indices, T.data.astype(float),
+                     csr_indptr, csr_indices, position, float(band_flops), np.empty(0, index))
         band, banded, *operator = _reduced_storage(
-            k_indptr, k_indices, t_indptr, t_indices, T.data.astype(float), csr_indptr,
-            csr_indices, position, float(band_flops), np.empty(0, index),
-            not self.scatters_directly,
+            *arguments, not self.scatters_directly,
             np.zeros(0, np.int64) if column is None else column, entries[:-1])
         if index is np.int64 and max(len(operator[1]), len(k_indices)) < 2**31:
             operator = [operator[0].astype(np.int32), operator[1].astype(np.int32),
@@ -664,9 +664,24 @@ class ReducedPattern:
         self.storage_size = int(np.prod(self.shape))  # entries of the storage
         self._columns = len(indices)
         if self.scatters_directly:  # no operator: the entries of A are placed, not summed
-            self._entries = entries
+            # kept until the element scatter map is composed with them; found again (the same
+            # compiled call) where needed after that
+            # (T's arrays are not needed for that: the same types, empty)
+            arguments = (k_indptr, k_indices, t_indptr[:0], t_indices[:0], np.zeros(0),
+                         *arguments[5:])
+            self._entries, self._selection = entries, (arguments, column)
             self._operator_arrays = (np.zeros(0, index), np.zeros(0, index), np.zeros(0))
             self._element_scatter = None
+
+    def _places(self):
+        """entries[p]: the storage entry of A's entry p (-1: none), where T is a selection;
+        entries[-1] = -1."""
+        if self._entries is not None:
+            return self._entries
+        arguments, column = self._selection
+        entries = np.full(self._columns + 1, -1, self._entries_index)
+        _reduced_storage(*arguments, False, column, entries[:-1])
+        return entries
 
     def element_scatter(self, scatter):
         """Where T is a selection (:attr:`scatters_directly`): the element loop's scatter map
@@ -677,9 +692,9 @@ class ReducedPattern:
         the map's own integer type where it holds the storage's places (the element loop's
         compiled code is the same)."""
         if self._element_scatter is None or self._element_scatter[0] is not scatter:
-            entries = self._entries
-            if entries.dtype != np.result_type(scatter, entries):
-                entries = entries.astype(np.result_type(scatter, entries))
+            entries = self._places()
+            self._entries = None  # (-14 MB during the solve at 63k unknowns)
+            entries = entries.astype(np.result_type(scatter, entries), copy=False)
             self._element_scatter = (scatter, entries[scatter])
         return self._element_scatter[1]
 
@@ -687,7 +702,7 @@ class ReducedPattern:
         """Storage of Tᵀ A T from the CSR data of A (in the kernel's pattern)."""
         if self.scatters_directly:  # each entry of the storage is one entry of A or none
             storage = np.zeros(self.storage_size + 1)  # the last: where -1 (none) lands
-            storage[self._entries[:-1]] = np.asarray(data, dtype=float)
+            storage[self._places()[:-1]] = np.asarray(data, dtype=float)
             return storage[:-1]
         op_indptr, op_indices, op_data = self._operator_arrays
         operator = sp.csr_matrix((op_data, op_indices, op_indptr),
