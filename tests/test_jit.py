@@ -515,3 +515,111 @@ def test_lock_events_muted_only_while_loading_and_only_for_numbas_timers():
         with _fastload.loading():
             assert lock._cblist == before
     assert lock._cblist == before
+
+
+_FIRST_DISPATCHER = """
+import json
+from ancf2d._numba_import import numba
+from llvmlite.binding import ffi
+from numba.core import event
+from numba.core.registry import cpu_target
+
+sent = []
+start = event.start_event
+
+
+def counting(kind, data=None):
+    sent.append(kind)
+    return start(kind, data)
+
+
+event.start_event = counting
+before = list(ffi.lib._lock._cblist)
+fresh = "_toplevel_target_context" not in vars(cpu_target)
+from ancf2d import _jit
+
+
+@_jit.njit
+def twice(x):
+    return 2.0 * x
+
+
+print(json.dumps({"fresh": fresh, "made": "_toplevel_target_context" in vars(cpu_target),
+                  "events": sent.count("numba:llvm_lock"),
+                  "restored": ffi.lib._lock._cblist == before, "value": twice(1.5)}))
+"""
+
+
+@pytest.mark.parametrize("full", [False, True], ids=["fast", "numba"])
+def test_the_first_dispatcher_makes_numbas_target_context_without_lock_events(full):
+    """The process's first dispatcher creates numba's target context (some 300 LLVM calls):
+    numba sends an LLVM-lock event at each (``ANCF2D_NUMBA_FULL_LOAD=1``), ancf2d's fast
+    loading none, nothing being compiled or timed then; the lock's callbacks are restored."""
+    from ancf2d import _fastload
+
+    env = dict(os.environ)
+    env.pop("ANCF2D_NUMBA_FULL_LOAD", None)
+    if full:
+        env["ANCF2D_NUMBA_FULL_LOAD"] = "1"
+    run = subprocess.run([sys.executable, "-c", _FIRST_DISPATCHER], env=env,
+                         capture_output=True, text=True, timeout=300)
+    assert run.returncode == 0, run.stderr
+    import json
+
+    out = json.loads(run.stdout)
+    assert out["fresh"] and out["made"] and out["restored"] and out["value"] == 3.0
+    if full or not _fastload.enabled():
+        assert out["events"] > 100
+    else:
+        assert out["events"] == 0
+
+
+def test_a_cache_folder_is_checked_once_while_locating(tmp_path, monkeypatch):
+    """numba checks a function's cache folder by writing a file there, for every function;
+    while ancf2d's caches are set up, a folder that passed is not checked again (the same
+    folder found as numba's), one that failed is (numba's OSError each time), and outside
+    that numba checks as always."""
+    import importlib.util
+    import tempfile
+
+    from numba.core import caching
+
+    from ancf2d import _fastload
+
+    if not _fastload.enabled():
+        pytest.skip("fast loading does not apply to this numba")
+    source = tmp_path / "module_a.py"
+    source.write_text("def f():\n    return 1\n")
+    spec = importlib.util.spec_from_file_location("module_a", source)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    written = []
+    temporary_file = tempfile.TemporaryFile
+
+    def counting(*args, **kwargs):
+        written.append(kwargs.get("dir"))
+        return temporary_file(*args, **kwargs)
+
+    monkeypatch.setattr(tempfile, "TemporaryFile", counting)
+    folder = str(tmp_path / "__pycache__")
+    expected = caching.FunctionCache(module.f).cache_path  # numba's own
+    assert written == [folder] and expected == folder
+    with _fastload.locating():
+        assert caching.FunctionCache(module.f).cache_path == expected
+        assert caching.FunctionCache(module.f).cache_path == expected
+    assert written == [folder] * 2
+    caching.FunctionCache(module.f)
+    assert written == [folder] * 3
+
+    blocked = tmp_path / "blocked"
+    blocked.mkdir()
+    (blocked / "__pycache__").write_text("a file in the way\n")
+    locator = caching.InTreeCacheLocator(module.f, str(blocked / "module_a.py"))
+    with _fastload.locating():
+        for _ in range(2):
+            with pytest.raises(OSError):
+                locator.ensure_cache_path()
+        (blocked / "__pycache__").unlink()
+        locator.ensure_cache_path()
+        locator.ensure_cache_path()
+    assert written.count(str(blocked / "__pycache__")) == 1

@@ -36,7 +36,15 @@ and reused:
   llvmlite (~3 µs a call, some 400 calls to load a solver) for the timers of its compilations'
   metadata; a load from the cache has no such metadata, and the dispatcher's timer that
   listens then records nothing. While ancf2d's code loads and nothing else listens to them
-  (only numba's own timers), those events are not sent.
+  (only numba's own timers), those events are not sent; nor while the first dispatcher of the
+  process creates numba's target context (~300 calls: LLVM's set-up, the runtime's symbols),
+  where no compilation, and so no timer, is under way (:class:`quiet_llvm`);
+* **the cache folder's check.** numba finds each function's cache folder by trying its
+  locators in turn, each checked by writing (and deleting) a temporary file there (~0.25 ms a
+  function). While ancf2d's functions set up their caches (:class:`locating`), a folder that
+  passed that check in this process is not checked again; a folder that failed it is (numba
+  then takes the next locator, e.g. a read-only package's user-wide folder), and saving a
+  compiled function always checks its folder as numba does.
 
 All touch numba internals. They are switched on only for the numba versions listed in
 :data:`TESTED` (and where every internal they use is found), only while ancf2d's own functions
@@ -57,7 +65,8 @@ import numba
 #: numba (major, minor) versions whose internals this module was checked against.
 TESTED = {(0, 68)}
 
-_state = threading.local()  # .active: an ancf2d function is being loaded in this thread
+_state = threading.local()  # .active: an ancf2d function is being loaded in this thread;
+#                              .locating: an ancf2d function's cache is being set up
 
 
 def _version():
@@ -411,3 +420,74 @@ class loading:
         if self.muted is not None:
             _restore_lock_events(self.muted)
         _state.active = self.previous
+
+
+class quiet_llvm:
+    """Context manager: numba's LLVM-lock events are not sent meanwhile, where fast loading
+    applies and only numba's own timers listen (for the creation of numba's target context by
+    the process's first dispatcher, when nothing is being compiled)."""
+
+    def __enter__(self):
+        self.muted = _mute_lock_events() if enabled() else None
+
+    def __exit__(self, *exc):
+        if self.muted is not None:
+            _restore_lock_events(self.muted)
+
+
+# -- the cache folder's check ----------------------------------------------------------------
+_verified = set()  # cache folders in which this process has written numba's check file
+_checks = []  # numba's _CacheLocator.ensure_cache_path, once replaced
+
+
+def _checked_once(original):
+    """_CacheLocator.ensure_cache_path that, while ancf2d's caches are set up, checks a
+    folder only where this process has not checked it successfully yet."""
+
+    def ensure_cache_path(self):
+        if not getattr(_state, "locating", False):
+            return original(self)
+        path = self.get_cache_path()
+        if path not in _verified:
+            original(self)  # raises OSError where the folder is not writable: not kept
+            _verified.add(path)
+        return None
+
+    ensure_cache_path.__wrapped__ = original
+    return ensure_cache_path
+
+
+def _install_check():
+    """Replace numba's ensure_cache_path (idempotent); False where it does not apply."""
+    if _checks:
+        return True
+    if not enabled():
+        return False
+    import inspect
+
+    try:
+        from numba.core import caching
+
+        locator = caching._CacheLocator
+        original = inspect.getattr_static(locator, "ensure_cache_path")
+        # every locator class of numba's uses the base class's check
+        if any(inspect.getattr_static(cls, "ensure_cache_path") is not original
+               for cls in caching.CacheImpl._locator_classes):
+            return False
+    except (ImportError, AttributeError):
+        return False
+    locator.ensure_cache_path = _checked_once(original)
+    _checks.append(original)
+    return True
+
+
+class locating:
+    """Context manager: ancf2d's function caches are being set up in this thread (numba's
+    ``FunctionCache``); a cache folder already checked is not checked again meanwhile."""
+
+    def __enter__(self):
+        self.previous = getattr(_state, "locating", False)
+        _state.locating = _install_check()
+
+    def __exit__(self, *exc):
+        _state.locating = self.previous

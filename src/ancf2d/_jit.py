@@ -17,7 +17,8 @@ numba's ``njit`` with these differences:
   usual before anything is compiled). Where :mod:`ancf2d._fastload` applies, the runtime's
   helper module is loaded from the cache too, and the cached functions' linking bitcode is not
   parsed. A function's cache (numba checks its folder by writing a file there) is set up when
-  the function is first compiled or loaded, not at import: a scene uses a few of them.
+  the function is first compiled or loaded, not at import: a scene uses a few of them (and
+  where fast loading applies, each folder is checked once in a process).
 * **NumPy's error model.** A float division by zero gives ±inf or nan, as in NumPy, instead
   of raising ZeroDivisionError: numba's default ("python") tests every divisor, and those
   branches keep LLVM from optimising the element loops (the 1222 force loop took 2.2 times as
@@ -53,8 +54,11 @@ def _cache_locatable():
     """Whether numba finds a writable cache folder for this package's functions."""
     from numba.core.caching import FunctionCache
 
+    from ._fastload import locating
+
     try:
-        FunctionCache(_probe)
+        with locating():
+            FunctionCache(_probe)
     except RuntimeError:  # "no locator available"
         return False
     return True
@@ -104,7 +108,10 @@ def _cache_path():
     if not _CACHE_PATH:
         from numba.core.caching import FunctionCache
 
-        _CACHE_PATH.append(FunctionCache(_probe).cache_path)
+        from ._fastload import locating
+
+        with locating():
+            _CACHE_PATH.append(FunctionCache(_probe).cache_path)
     return _CACHE_PATH[0]
 
 
@@ -169,9 +176,15 @@ class _LazyCache:
     def _create(self):
         from numba.core.caching import NullCache
 
+        from ._fastload import locating
+
         dispatcher = self._dispatcher
         try:
-            dispatcher.enable_caching()
+            if self._fast:
+                with locating():
+                    dispatcher.enable_caching()
+            else:
+                dispatcher.enable_caching()
         except RuntimeError:  # "no locator available" for this function's folder
             _note(f"cannot cache {dispatcher.py_func.__qualname__}: compiled in every process")
             dispatcher._cache = NullCache()
@@ -184,6 +197,9 @@ class _LazyCache:
         return getattr(self._create(), name)
 
 
+_TARGET_READY = []  # numba's target context exists (made by the first dispatcher)
+
+
 def njit(function=None, **options):
     """numba's ``njit`` (keyword options only) with the cache handling of this module and
     NumPy's error model (see the module docstring)."""
@@ -191,7 +207,14 @@ def njit(function=None, **options):
     cache = bool(options.pop("cache", False)) and CACHE
 
     def decorate(py_function):
-        dispatcher = numba.njit(**options)(py_function)
+        if _TARGET_READY:
+            dispatcher = numba.njit(**options)(py_function)
+        else:  # the process's first: it creates numba's target context
+            from ._fastload import quiet_llvm
+
+            with quiet_llvm():
+                dispatcher = numba.njit(**options)(py_function)
+            _TARGET_READY.append(True)
         if cache:
             fast = os.environ.get("ANCF2D_NUMBA_FULL_LOAD") != "1"
             dispatcher._cache = _LazyCache(dispatcher, fast)
