@@ -623,3 +623,27 @@ def test_a_cache_folder_is_checked_once_while_locating(tmp_path, monkeypatch):
         locator.ensure_cache_path()
         locator.ensure_cache_path()
     assert written.count(str(blocked / "__pycache__")) == 1
+
+
+def test_a_dispatchers_signature_is_found_once():
+    """numba finds a function's signature for its dispatcher and again for its compiler;
+    where fast loading applies the second is the first (equal to numba's own), and outside
+    ``njit`` numba's ``pysignature`` answers as always."""
+    import inspect
+
+    from numba.core import utils
+
+    from ancf2d import _fastload
+
+    def scaled(x, factor=2.0):
+        return factor * x
+
+    dispatcher = _jit.njit(scaled)
+    assert dispatcher.py_func is scaled and dispatcher(1.5) == 3.0
+    assert dispatcher._compiler.pysig == inspect.signature(scaled)
+    assert (dispatcher._compiler.pysig is utils.pysignature(scaled)) is False
+    if _fastload.enabled():
+        assert _fastload._install_signature()
+        with _fastload.decorating():
+            assert utils.pysignature(scaled) is utils.pysignature(scaled)
+        assert utils.pysignature(scaled) is not utils.pysignature(scaled)

@@ -38,7 +38,9 @@ and reused:
   listens then records nothing. While ancf2d's code loads and nothing else listens to them
   (only numba's own timers), those events are not sent; nor while the first dispatcher of the
   process creates numba's target context (~300 calls: LLVM's set-up, the runtime's symbols),
-  where no compilation, and so no timer, is under way (:class:`quiet_llvm`);
+  where no compilation, and so no timer, is under way (:class:`decorating`);
+* **the signature of each compiled function.** numba finds it twice as it creates the
+  function's dispatcher; the second time is the first's result (:class:`decorating`);
 * **the cache folder's check.** numba finds each function's cache folder by trying its
   locators in turn, each checked by writing (and deleting) a temporary file there (~0.25 ms a
   function). While ancf2d's functions set up their caches (:class:`locating`), a folder that
@@ -422,17 +424,61 @@ class loading:
         _state.active = self.previous
 
 
-class quiet_llvm:
-    """Context manager: numba's LLVM-lock events are not sent meanwhile, where fast loading
-    applies and only numba's own timers listen (for the creation of numba's target context by
-    the process's first dispatcher, when nothing is being compiled)."""
+class decorating:
+    """Context manager: a dispatcher is being created from a function (``njit``). numba finds
+    the function's signature twice (for the dispatcher and for its compiler, ~30 µs each, at
+    some 50 dispatchers a run): meanwhile, where fast loading applies, the second time is the
+    first's result (a Signature is immutable). With ``quiet``, numba's LLVM-lock events are
+    not sent meanwhile either where only numba's own timers listen (for the process's first
+    dispatcher, which creates numba's target context: some 300 LLVM calls, nothing compiled
+    or timed then)."""
+
+    def __init__(self, quiet=False):
+        self.quiet = quiet
 
     def __enter__(self):
-        self.muted = _mute_lock_events() if enabled() else None
+        self.previous = getattr(_state, "signatures", None)
+        if _install_signature():
+            _state.signatures = {}
+        self.muted = _mute_lock_events() if self.quiet and enabled() else None
 
     def __exit__(self, *exc):
         if self.muted is not None:
             _restore_lock_events(self.muted)
+        _state.signatures = self.previous
+
+
+_signatures = []  # numba's utils.pysignature, once replaced
+
+
+def _signature_once(original):
+    def pysignature(obj, *args, **kwargs):
+        found = getattr(_state, "signatures", None)
+        if found is None or args or kwargs:
+            return original(obj, *args, **kwargs)
+        kept = found.get(id(obj))
+        if kept is None or kept[0] is not obj:
+            kept = found[id(obj)] = (obj, original(obj))
+        return kept[1]
+
+    pysignature.__wrapped__ = original
+    return pysignature
+
+
+def _install_signature():
+    if _signatures:
+        return True
+    if not enabled():
+        return False
+    import inspect
+
+    from numba.core import utils
+
+    if getattr(utils, "pysignature", None) is not inspect.signature:
+        return False
+    utils.pysignature = _signature_once(utils.pysignature)
+    _signatures.append(inspect.signature)
+    return True
 
 
 # -- the cache folder's check ----------------------------------------------------------------

@@ -207,14 +207,12 @@ def njit(function=None, **options):
     cache = bool(options.pop("cache", False)) and CACHE
 
     def decorate(py_function):
-        if _TARGET_READY:
-            dispatcher = numba.njit(**options)(py_function)
-        else:  # the process's first: it creates numba's target context
-            from ._fastload import quiet_llvm
+        from ._fastload import decorating
 
-            with quiet_llvm():
-                dispatcher = numba.njit(**options)(py_function)
-            _TARGET_READY.append(True)
+        # the process's first dispatcher creates numba's target context: quietly
+        with decorating(quiet=not _TARGET_READY):
+            dispatcher = numba.njit(**options)(py_function)
+        _TARGET_READY[:] = [True]
         if cache:
             fast = os.environ.get("ANCF2D_NUMBA_FULL_LOAD") != "1"
             dispatcher._cache = _LazyCache(dispatcher, fast)
