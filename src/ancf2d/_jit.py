@@ -23,6 +23,14 @@ numba's ``njit`` with these differences:
   branches keep LLVM from optimising the element loops (the 1222 force loop took 2.2 times as
   long with them). The solvers test their results for finiteness, and the factorisations test
   their pivots, before anything is divided by them.
+* **Shared code of large callees** (``separate=True``). numba compiles a compiled callee into
+  each caller: the caller's library links the callee's optimised IR (its whole call tree) and
+  LLVM optimises and generates machine code for all of it again, at every level of callers,
+  on the first run. A ``separate`` function's code is generated once, in its own library;
+  compiled callers call it by its symbol (LLVM does not inline it, which is meant for loops
+  whose own work dwarfs a call) and load it before themselves: the caller's cache entry names
+  it, with the content hash of its source file, and a caller whose callee's file changed since
+  is compiled again rather than loaded (numba by itself keeps a caller's stale copy).
 * **A notice while compiling** (:func:`announce_compilation`, used by the command line): one
   line on stderr when a process has to compile, i.e. on the first run after installing or
   changing the package; nothing when everything comes from the cache.
@@ -159,6 +167,113 @@ def _nothing():
     pass
 
 
+class _Stale(Exception):
+    """A cached caller was compiled against a separate callee whose source has changed."""
+
+
+def _source_stamp(module):
+    """The content hash of a module's source file, as numba's cache index has it."""
+    from numba.core.caching import _hash_source_file
+
+    path = sys.modules[module].__file__
+    st = os.stat(path)
+    return _hash_source_file(path, st.st_mtime, st.st_size)
+
+
+class _Require:
+    """A compiled caller's need of one specialisation of a ``separate`` function, kept in the
+    caller's cache entry (numba runs these before it loads the caller's object code, which
+    refers to the callee's symbol): loads (or compiles) the callee first, and raises
+    :class:`_Stale` where the callee's source file has changed since the caller was compiled
+    (so that its calls keep the ABI they were compiled for)."""
+
+    def __init__(self, module, qualname, args, stamp):
+        self.module, self.qualname, self.args, self.stamp = module, qualname, args, stamp
+
+    def _key(self):
+        return self.module, self.qualname, self.args, self.stamp
+
+    def __eq__(self, other):
+        return isinstance(other, _Require) and self._key() == other._key()
+
+    def __hash__(self):
+        return hash(self._key())
+
+    def __reduce__(self):
+        return _Require, self._key()
+
+    def __call__(self):
+        import importlib
+
+        target = importlib.import_module(self.module)
+        if _source_stamp(self.module) != self.stamp:
+            raise _Stale(f"{self.module}.{self.qualname} changed")
+        for name in self.qualname.split("."):
+            target = getattr(target, name)
+        target.compile(self.args)
+
+
+def _keep_requirements(dispatcher, separate):
+    """Wrap ``dispatcher.add_overload`` so that each overload's library carries what a caller
+    compiled against it must load first: the overloads' own requirements (for one loaded
+    from the cache numba does not keep them on its library) and, where ``separate``, the
+    overload itself; a separate overload's library is marked so that callers do not link it."""
+    add_overload = dispatcher.add_overload
+
+    def add(cres):
+        add_overload(cres)
+        library = cres.library
+        if cres.objectmode or not hasattr(library, "_reload_init"):
+            return
+        library._reload_init.update(cres.reload_init or ())
+        if separate:
+            function = dispatcher.py_func
+            requirement = _Require(function.__module__, function.__qualname__,
+                                   tuple(cres.signature.args),
+                                   _source_stamp(function.__module__))
+            library._reload_init.add(requirement)
+            library._ancf2d_separate = True
+
+    dispatcher.add_overload = add
+
+
+_LINKING_PATCHED = []
+
+
+def _call_separate_by_symbol():
+    """Let compiled callers leave a separate callee's library unlinked (idempotent): they
+    declare its function (numba does anyway) and take over what it requires; the symbol is
+    resolved against the callee's code, loaded first."""
+    if _LINKING_PATCHED:
+        return
+    from numba.core.codegen import CPUCodeLibrary
+
+    link = CPUCodeLibrary.add_linking_library
+
+    def add_linking_library(self, library):
+        if getattr(library, "_ancf2d_separate", False):
+            library._ensure_finalized()
+            self._reload_init.update(library._reload_init)
+            return
+        link(self, library)
+
+    CPUCodeLibrary.add_linking_library = add_linking_library
+    _LINKING_PATCHED.append(link)
+
+
+def _reject_stale(cache):
+    """Let ``cache`` load nothing (so that numba compiles) for a stale cached caller."""
+    load = cache.load_overload
+
+    def load_overload(sig, target_context):
+        try:
+            return load(sig, target_context)
+        except _Stale:
+            return None
+
+    cache.load_overload = load_overload
+
+
 class _LazyCache:
     """A dispatcher's cache until it is first used: then numba's ``FunctionCache`` (with the
     loader of :func:`_load_without_compiler`) takes its place."""
@@ -178,20 +293,23 @@ class _LazyCache:
         else:
             if self._fast:
                 _load_without_compiler(dispatcher)
+            _reject_stale(dispatcher._cache)
         return dispatcher._cache
 
     def __getattr__(self, name):
         return getattr(self._create(), name)
 
 
-def njit(function=None, **options):
+def njit(function=None, *, separate=False, **options):
     """numba's ``njit`` (keyword options only) with the cache handling of this module and
-    NumPy's error model (see the module docstring)."""
+    NumPy's error model; ``separate``: compiled callers call this function's one copy by its
+    symbol (see the module docstring)."""
     options.setdefault("error_model", "numpy")
     cache = bool(options.pop("cache", False)) and CACHE
 
     def decorate(py_function):
         dispatcher = numba.njit(**options)(py_function)
+        _keep_requirements(dispatcher, separate)
         if cache:
             fast = os.environ.get("ANCF2D_NUMBA_FULL_LOAD") != "1"
             dispatcher._cache = _LazyCache(dispatcher, fast)
@@ -227,7 +345,18 @@ class _Notice(event.Listener):
         pass
 
 
+class _BeforeLowering(event.Listener):
+    """Installs :func:`_call_separate_by_symbol` at the first compilation of the process."""
+
+    def on_start(self, event):
+        _call_separate_by_symbol()
+
+    def on_end(self, event):
+        pass
+
+
 _notice = _Notice()
+event.register("numba:compile", _BeforeLowering())
 event.register("numba:compile", _notice)
 
 

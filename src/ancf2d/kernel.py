@@ -26,7 +26,7 @@ import scipy.sparse as sp
 
 from ._jit import EntryCache, load_compiled, njit
 from .compiled.abi import ElementArrays, Reduction
-from .compiled.sparse import csr_row, expand, reduce
+from .compiled.sparse import csr_row, expand, reduce, sort_segment
 from .kinematics import beam_axis_point, deformation_jacobian_point
 from .laws import THIN_BEAM, evaluate_point
 from .linalg import ReducedPattern, _reduced_csr, elimination_arrays
@@ -134,7 +134,7 @@ def min_jacobian_loop(derivatives, elements, displacement, beam):
     return smallest
 
 
-@njit(cache=True)
+@njit(cache=True, separate=True)
 def assemble(kernel, displacement, force, with_tangent, with_magnitude):
     """Q(u) into ``force``; with ``with_tangent`` the tangent's CSR data into
     ``kernel.tangent``, with ``with_magnitude`` the force's round-off magnitudes into
@@ -217,7 +217,7 @@ def _scalar_pattern(elements, n_scalar):
                             indices[indptr[a] + count] = b
                         count += 1
             if sweep:
-                indices[indptr[a]:indptr[a] + count].sort()
+                sort_segment(indices, indptr[a], indptr[a] + count)
             else:
                 indptr[a + 1] = indptr[a] + count
     return indptr, indices

@@ -43,6 +43,7 @@ from numba.extending import intrinsic
 
 from ._jit import njit
 from .compiled.abi import LinearSystem
+from .compiled.sparse import sort_segment
 
 BANDED, SPARSE = 0, 1
 
@@ -423,15 +424,15 @@ def _reduced_csr(k_indptr, k_indices, t_indptr, t_indices, tt_indptr, tt_indices
     marker = np.full(m, -1, np.int64)
     indptr = np.zeros(m + 1, np.int64)
     none = np.empty(0, np.int32)
-    for i in range(m):
+    for i in range(m):  # np.int64(0), not a literal 0: the two calls share one compiled copy
         indptr[i + 1] = indptr[i] + _reduced_row(i, i, k_indptr, k_indices, t_indptr,
                                                  t_indices, tt_indptr, tt_indices, marker,
-                                                 none, 0)
+                                                 none, np.int64(0))
     indices = np.empty(indptr[m], np.int32)
     for i in range(m):
         _reduced_row(i, m + i, k_indptr, k_indices, t_indptr, t_indices, tt_indptr,
                      tt_indices, marker, indices, indptr[i])
-        indices[indptr[i]:indptr[i + 1]].sort()
+        sort_segment(indices, indptr[i], indptr[i + 1])
     return indptr, indices
 
 
