@@ -123,8 +123,68 @@ def test_warmup_command():
     assert run.returncode == 0, run.stderr
     lines = run.stdout.splitlines()
     assert [line.split()[0] for line in lines] == ["static", "relaxation", "dynamic",
-                                                   "dynamic"]
+                                                   "dynamic", "static", "static"]
+    assert "arc-length" in lines[4] and "sparse storage" in lines[5]
     assert "error" not in run.stderr
+
+
+_AFTER_WARMUP = """
+import json
+from numba.core import event
+from numba.core.dispatcher import LiftedCode
+from ancf2d import problem_from_scene
+from ancf2d.scene import Scene
+from ancf2d.warmup import warmup
+
+warmup()
+compiled = []
+
+
+class Listener(event.Listener):
+    def on_start(self, ev):  # object-mode blocks compile in every process: not counted
+        if not isinstance(ev.data["dispatcher"], LiftedCode):
+            compiled.append(ev.data["dispatcher"].py_func.__qualname__)
+
+    def on_end(self, ev):
+        pass
+
+
+event.register("numba:compile", Listener())
+beam = {"element": "1222", "line": {"length": 1.0, "n": 4, "height": 0.1}}
+plate = {"element": "2432", "rectangle": {"length": 1.0, "height": 0.1, "nx": 4, "ny": 1}}
+large = {"element": "2432", "rectangle": {"length": 1.0, "height": 0.5, "nx": 40, "ny": 20}}
+common = {"material": {"E": 1e6, "nu": 0.3, "thickness": 0.1, "density": 1000.0},
+          "support": [{"on": "left", "fix": "clamp"}],
+          "load": [{"at": [1.0, 0.0], "force": [0.0, -1.0]}]}
+cases = [
+    (plate, {"type": "static", "load_steps": 2}),
+    (dict(plate, element="2332"), {"type": "static", "load_steps": 1}),
+    (beam, {"type": "static", "control": "auto", "line_search": True}),
+    (beam, {"type": "static", "control": "arc-length", "load_steps": 3}),
+    (beam, {"type": "buckling"}),
+    (large, {"type": "static", "load_steps": 1}),  # CSR storage, CHOLMOD where installed
+    (plate, {"type": "relaxation"}),
+    (plate, {"type": "dynamic", "integrator": "generalized-alpha", "t_end": 2e-3, "dt": 1e-3}),
+    (plate, {"type": "dynamic", "integrator": "central-difference", "t_end": 2e-6,
+             "dt": 1e-6}),
+]
+for mesh, analysis in cases:
+    problem_from_scene(Scene.from_dict({**common, "mesh": mesh, "analysis": analysis})).solve()
+print(json.dumps(compiled))
+"""
+
+
+@pytest.mark.skipif(not _jit.CACHE, reason="needs numba's cache")
+def test_warmup_compiles_what_every_kind_of_scene_uses(tmp_path):
+    """After ``ancf2d warmup`` (into an empty cache), no kind of scene compiles anything: each
+    analysis and control, both integrators, both elements' laws, band and CSR storage."""
+    env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path)}
+    run = subprocess.run([sys.executable, "-c", _AFTER_WARMUP], capture_output=True, text=True,
+                         timeout=900, env=env)
+    assert run.returncode == 0, run.stderr
+    import json
+
+    assert json.loads(run.stdout.splitlines()[-1]) == []
 
 
 class _Recorder:
