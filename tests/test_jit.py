@@ -327,7 +327,7 @@ _PATTERN_ENTRIES = {"_patterns", "_reduced_storage", "_selected_entries"}
 
 @pytest.mark.skipif(not _jit.CACHE, reason="needs numba's cache")
 @pytest.mark.parametrize(("index", "entries"), [
-    (0, {"static_newton", "assemble"}),
+    (0, {"static_newton", "newton", "assemble"}),
     (2, {"advance", "assemble"}),
 ], ids=["static", "generalized-alpha"])
 def test_a_fresh_process_loads_only_the_solvers_entries(index, entries):
@@ -336,8 +336,9 @@ def test_a_fresh_process_loads_only_the_solvers_entries(index, entries):
     the load's norm and counts the answer's inertia and smallest det F), generalized-α the
     step loop alone (it sets the initial acceleration itself, and measures the samples'
     strain energy and det F); both the element loop, compiled ``separate`` (``assemble``:
-    its code is in no caller's, so that it is not compiled again into each on a first run),
-    and the entries of the model's sparsity patterns."""
+    its code is in no caller's, so that it is not compiled again into each on a first run;
+    the Newton iterations likewise for statics' entry), and the entries of the model's
+    sparsity patterns."""
     from ancf2d import problem_from_scene
     from ancf2d.warmup import scenes
 

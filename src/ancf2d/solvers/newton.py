@@ -159,7 +159,7 @@ def _converged(norm, floor, step, stagnation, z, settings):
     return is_at_roundoff(step, norm, z, s.extent, s.tolerance)
 
 
-@njit(cache=True)
+@njit(cache=True, separate=True)
 def newton(kernel, reduction, linear, equation, z, settings, work, budget):
     """Newton iterations on ``equation``, at most ``budget`` of them in this call; ``z`` and
     ``work`` are updated.
