@@ -172,12 +172,16 @@ class _Stale(Exception):
 
 
 def _source_stamp(module):
-    """The content hash of a module's source file, as numba's cache index has it."""
+    """The content hash of a module's source file, as numba's cache index has it (None where
+    the module has no readable source file: nothing of it is cached then)."""
     from numba.core.caching import _hash_source_file
 
-    path = sys.modules[module].__file__
-    st = os.stat(path)
-    return _hash_source_file(path, st.st_mtime, st.st_size)
+    try:
+        path = sys.modules[module].__file__
+        st = os.stat(path)
+        return _hash_source_file(path, st.st_mtime, st.st_size)
+    except (AttributeError, KeyError, TypeError, OSError):
+        return None
 
 
 class _Require:
