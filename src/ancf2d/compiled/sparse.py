@@ -41,14 +41,6 @@ def reduce_tangent(linear, tangent, storage):
 
 
 @njit(cache=True, inline="always")
-def reduced_entry(linear, tangent, s):
-    """Entry ``s`` of the reduced tangent's storage (:func:`reduce_tangent`) on its own."""
-    if linear.op_indptr.shape[0] != 0:
-        return csr_row(linear.op_indptr, linear.op_indices, linear.op_data, tangent, s)
-    return tangent[s]
-
-
-@njit(cache=True, inline="always")
 def expand(t_indptr, t_indices, t_data, offset, z, out):
     """``out = T z + g``: the coordinates' displacement u from the free coordinates z."""
     for i in range(out.shape[0]):

@@ -30,7 +30,7 @@ sample): residual, tangent assembly, its reduction, factorisation and solve are 
 import numpy as np
 
 from .._jit import njit
-from ..compiled.sparse import csr_row, expand, reduce, reduced_entry
+from ..compiled.sparse import csr_row, expand, reduce
 from ..kernel import affine_residual_loop, assemble, min_jacobian_loop
 from ..laws import THIN_BEAM
 from ..linalg import factorize_storage, solve_storage
@@ -241,9 +241,15 @@ def advance(kernel, reduction, mass, linear, settings, load, state, before, cloc
                 # the residual call left u = T (z + α Δ) + g in ``displacement``
                 assemble(kernel, reduction.displacement, reduction.force, bool(True),  # noqa: UP018
                          bool(False))  # noqa: UP018
+                # where T is a selection the element loop added the tangent into the storage
+                # itself (no operator); the record's fields are read once, out of the loop
+                tangent, op_indptr = kernel.tangent, linear.op_indptr
+                op_indices, op_data = linear.op_indices, linear.op_data
+                direct = op_indptr.shape[0] == 0
                 for i in range(storage.shape[0]):
-                    storage[i] = (mass_factor * mass.storage[i]
-                                  + alpha * reduced_entry(linear, kernel.tangent, i))
+                    entry = (tangent[i] if direct
+                             else csr_row(op_indptr, op_indices, op_data, tangent, i))
+                    storage[i] = mass_factor * mass.storage[i] + alpha * entry
                 stats[JACOBIAN_EVALUATIONS] += 1
                 if not factorize_storage(linear.kind, linear.key, storage, linear.band_rows):
                     clock[FACTORED_STEP] = -1.0
