@@ -189,6 +189,16 @@ class Elimination:
             return e
         return self.T @ z + self.g
 
+    def apply(self, z):
+        """T z (a velocity, or any change of the independent coordinates: no offset). Where
+        T is a selection, z placed among zeros; ``z + 0.0`` gives -0.0 the sign the sparse
+        product gives it (0.0 + 1.0 (-0.0) = 0.0), so both are the same bits."""
+        if self.is_selection:
+            e = np.zeros(self.T.shape[0])
+            e[self.independent] = z + 0.0
+            return e
+        return self.T @ z
+
     def restrict(self, e):
         """Independent coordinates z of a full vector that satisfies the constraints."""
         return e[self.independent]

@@ -230,7 +230,7 @@ class DynamicProblem:
         reduction.displacement[:] = u  # the step loop's scratch buffer between calls
         clock = measure[1]
         clock[MEASURE] = 1.0
-        advance_alpha(*arrays, *measure, 0.0)
+        self._advance_alpha(*arrays, *measure, 0.0)
         return float(clock[ENERGY]), float(clock[MIN_JACOBIAN])
 
     def critical_step(self):
@@ -254,7 +254,7 @@ class DynamicProblem:
         traj = self.trajectory
         traj.t.append(t)
         traj.displacement.append(u)
-        traj.velocity.append(self.elimination.T @ v)  # the supports hold still: g is constant
+        traj.velocity.append(self.elimination.apply(v))  # the supports hold still: g constant
         traj.kinetic.append(kinetic)
         traj.strain.append(strain)
         traj.gravity.append(gravity)
@@ -407,8 +407,7 @@ class DynamicProblem:
         before = (np.empty(m), np.empty(m))
         clock, counters = np.zeros(CLOCK_SIZE), np.zeros(4, np.int64)
         if self.integrator == "generalized-alpha":
-            load_compiled(advance_alpha, *self._alpha_arrays(z, v), before, clock, counters,
-                          0.0)
+            self._alpha_entry(self._alpha_arrays(z, v), (before, clock, counters))
             return
         self.model.kernel.prepare()
         self.model.kernel.prepare_min_jacobian()  # the samples' det F
@@ -443,7 +442,17 @@ class DynamicProblem:
         m = z.shape[0]
         measure = ((np.empty(m), np.empty(m)), np.zeros(CLOCK_SIZE), np.zeros(4, np.int64))
         self._alpha = (self._alpha_arrays(z, v), measure)
+        self._alpha_entry(*self._alpha)
         return self._alpha[0]
+
+    def _alpha_entry(self, arrays, buffers):
+        """The step loop's compiled entry for these arrays (``ElasticKernel.compiled_entry``:
+        loaded once per kernel and elimination, then called without numba's per-call type
+        dispatch, ~6 µs of its records at each of the ~200 calls of a run: every argument
+        has its type by construction)."""
+        self._advance_alpha = self.model.kernel.compiled_entry(
+            advance_alpha, self.elimination, *arrays, *buffers, 0.0)
+        return self._advance_alpha
 
     def _run_generalized_alpha(self, z, v):
         """Generalized-α (:mod:`ancf2d.solvers.generalized_alpha`): compiled runs of steps
@@ -460,7 +469,7 @@ class DynamicProblem:
             raise SolverError(f"generalized-alpha: {what} at t = {t + h:.6g} s (dt = {h:g} s);"
                               f" last converged time {t:.6g} s", time=t + h)
 
-        self._drive(advance_alpha, arrays, z, v, failure, start=1.0)
+        self._drive(self._advance_alpha, arrays, z, v, failure, start=1.0)
 
     def _mass_singular(self):
         try:
