@@ -64,7 +64,6 @@ from .._jit import load_compiled
 from ..compiled.abi import AlphaSettings, CentralSettings, FactorizedMass, ReducedMass
 from ..errors import ArgumentError, SolverError
 from ..linalg import Factorization
-from .central_difference import advance as advance_central_difference
 from .generalized_alpha import (
     CLOCK_SIZE,
     DISSIPATED,
@@ -86,6 +85,14 @@ from .generalized_alpha import coefficients as alpha_coefficients
 from .status import CONVERGED, NOT_CONVERGED
 
 INTEGRATORS = ("generalized-alpha", "rk45", "central-difference")
+
+
+def _central_difference():
+    """The central difference's compiled step loop, imported where a scene uses it (its
+    module's dispatchers cost a generalized-α scene's set-up ~1.5 ms)."""
+    from .central_difference import advance
+
+    return advance
 
 #: A generalized-α run fails when its energy balance is off by more than this many times the
 #: energy scale (|Q_e|₁ times the body's size; ``energy_error`` and ``energy_scale`` in the
@@ -412,7 +419,7 @@ class DynamicProblem:
         self.model.kernel.prepare()
         self.model.kernel.prepare_min_jacobian()  # the samples' det F
         if self.integrator == "central-difference":
-            load_compiled(advance_central_difference, *self._central_arrays(z, v), before,
+            load_compiled(_central_difference(), *self._central_arrays(z, v), before,
                           clock, counters, 0.0)
         else:
             self.model.kernel.reduced_force(z, self.elimination)
@@ -516,7 +523,7 @@ class DynamicProblem:
             self._check_explicit(t, z, v, scale)
 
         # the energy test at every sample, and at least every 100 steps
-        self._drive(advance_central_difference, arrays, z, v, failure, check, 100 * self.dt)
+        self._drive(_central_difference(), arrays, z, v, failure, check, 100 * self.dt)
 
     def _run_rk45(self, z, v):
         RK45 = self._rk45_class
