@@ -220,14 +220,8 @@ def test_statics_build_no_basis_and_the_basis_is_the_same_when_asked():
     from ancf2d import Scene, problem_from_scene
     from ancf2d import model as model_module
 
-    scene = Scene.from_dict({
-        "mesh": {"element": "2432", "rectangle": {"length": 0.5, "height": 0.05, "nx": 8,
-                                                  "ny": 2}},
-        "material": {"E": 2.0e6, "nu": 0.3, "thickness": 0.01},
-        "support": [{"on": "left", "fix": "clamp"}],
-        "load": [{"at": [0.5, 0.0], "force": [0.0, -0.0125]}],
-        "analysis": {"type": "static", "load_steps": 1, "tolerance": 1e-10},
-        "probes": {"tip": [0.5, 0.025]}})
+    scene = (Scene.from_dict(QUAD_CANTILEVER).replace("mesh.rectangle.nx", 8)
+             .replace("mesh.rectangle.ny", 2))
     problem = problem_from_scene(scene)
     problem.solve()
     model = problem.model
