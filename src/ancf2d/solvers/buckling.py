@@ -54,7 +54,7 @@ def load_derivative(model, elimination, external_force):
     g = elimination.expand(np.zeros(elimination.T.shape[1]))
     k0 = _reduced_tangent(model, elimination, g)
     q = elimination.reduce_vector(external_force)
-    u1 = elimination.T @ spla.splu(sp.csc_matrix(k0)).solve(q)
+    u1 = elimination.apply(spla.splu(sp.csc_matrix(k0)).solve(q))
     size = model.extent
     largest = float(np.max(np.abs(u1)))
     if largest == 0.0:
@@ -122,7 +122,7 @@ def linear_buckling(model, elimination, external_force, modes=1, dense_limit=200
     if nodes.shape[1] == 1:  # a beam's line mesh
         nodes = np.column_stack([nodes[:, 0], np.zeros(len(nodes))])
     for index in order:
-        u = elimination.T @ phi[:, index]
+        u = elimination.apply(phi[:, index])
         moved = model.shape_matrix(nodes) @ u.reshape(-1, 2)
         flat = moved.ravel()
         scale = flat[np.argmax(np.abs(flat))]
