@@ -338,7 +338,8 @@ def test_a_fresh_process_loads_only_the_solvers_entries(index, entries):
     strain energy and det F); both the element loop, compiled ``separate`` (``assemble``:
     its code is in no caller's, so that it is not compiled again into each on a first run;
     the Newton iterations likewise for statics' entry), and the entries of the model's
-    sparsity patterns."""
+    sparsity patterns. (Through numba's loader: stored entries, tests/test_entries.py, link
+    the same entries.)"""
     from ancf2d import problem_from_scene
     from ancf2d.warmup import scenes
 
@@ -346,7 +347,8 @@ def test_a_fresh_process_loads_only_the_solvers_entries(index, entries):
     assert scene.analysis.type == ("static", "relaxation", "dynamic")[index]
     problem_from_scene(scene).solve()  # compiles here where the cache lacks something
     run = subprocess.run([sys.executable, "-c", _LOADED_ENTRIES, str(index)],
-                         capture_output=True, text=True, timeout=600)
+                         capture_output=True, text=True, timeout=600,
+                         env={**os.environ, "ANCF2D_NUMBA_ENTRIES": "0"})
     assert run.returncode == 0, run.stderr
     import json
 
@@ -432,19 +434,19 @@ def test_stored_runtime_file_round_trip_and_damage(tmp_path):
     from ancf2d import _fastload
 
     path = str(tmp_path / "nrt.bin")
-    _fastload._write_nrt(path, b"object", b"bitcode")
-    assert _fastload._read_nrt(path) == (b"object", b"bitcode")
+    _fastload.write_stored(path, b"object", b"bitcode")
+    assert _fastload.read_stored(path) == (b"object", b"bitcode")
     blob = Path(path).read_bytes()
     Path(path).write_bytes(blob[:-3])  # truncated
-    assert _fastload._read_nrt(path) is None
+    assert _fastload.read_stored(path) is None
     Path(path).write_bytes(blob[:-1] + b"X")  # damaged
-    assert _fastload._read_nrt(path) is None
+    assert _fastload.read_stored(path) is None
     Path(path).write_bytes(blob[:20])
-    assert _fastload._read_nrt(path) is None
+    assert _fastload.read_stored(path) is None
     Path(path).write_bytes(b"something else entirely")
-    assert _fastload._read_nrt(path) is None
-    assert _fastload._read_nrt(str(tmp_path / "missing.bin")) is None
-    _fastload._write_nrt(str(tmp_path / "no" / "folder.bin"), b"x", b"y")  # silently skipped
+    assert _fastload.read_stored(path) is None
+    assert _fastload.read_stored(str(tmp_path / "missing.bin")) is None
+    _fastload.write_stored(str(tmp_path / "no" / "folder.bin"), b"x", b"y")  # silently skipped
 
 
 def test_kept_magic_tuple_is_numbas_for_the_configured_cpu(monkeypatch):

@@ -109,9 +109,10 @@ def enabled():
 
 
 # -- symbols defined by object code ----------------------------------------------------------
-def elf_defined_symbols(data):
-    """Names of the symbols an ELF64 little-endian relocatable object defines (functions,
-    data; not files or sections), or None for any other object format."""
+def elf_symbols(data):
+    """(defined, undefined): names of the symbols an ELF64 little-endian relocatable object
+    defines (functions, data; not files or sections) and of those it refers to without
+    defining them; None for any other object format."""
     if len(data) < 64 or data[:4] != b"\x7fELF" or data[4] != 2 or data[5] != 1:
         return None
     (shoff,) = struct.unpack_from("<Q", data, 0x28)
@@ -119,18 +120,25 @@ def elf_defined_symbols(data):
     if shentsize != 64 or shoff + shnum * 64 > len(data):
         return None
     sections = [struct.unpack_from("<IIQQQQIIQQ", data, shoff + 64 * i) for i in range(shnum)]
-    names = set()
+    defined, undefined = set(), set()
     for _, kind, _, _, offset, size, link, _, _, entsize in sections:
         if kind != 2 or entsize != 24:  # SHT_SYMTAB, Elf64_Sym
             continue
         strings = sections[link][4]
         for name, info, _, index, _, _ in struct.iter_unpack("<IBBHQQ",
                                                              data[offset:offset + size]):
-            if index == 0 or name == 0 or (info & 0xF) in (3, 4):  # undefined; section, file
+            if name == 0 or (info & 0xF) in (3, 4):  # unnamed; section, file
                 continue
             end = data.index(b"\0", strings + name)
-            names.add(data[strings + name:end].decode())
-    return names
+            (undefined if index == 0 else defined).add(data[strings + name:end].decode())
+    return defined, undefined
+
+
+def elf_defined_symbols(data):
+    """Names of the symbols an ELF64 little-endian relocatable object defines (functions,
+    data; not files or sections), or None for any other object format."""
+    symbols = elf_symbols(data)
+    return None if symbols is None else symbols[0]
 
 
 def _lazy_unserialize(original):
@@ -148,6 +156,7 @@ def _lazy_unserialize(original):
         self = codegen.create_library(name)
         self.enable_object_caching()
         self._set_compiled_object(object_code)
+        self._ancf2d_object = object_code  # for a stored entry (ancf2d._entries)
         self._ancf2d_bitcode = shared_bitcode  # parsed by _get_module_for_linking if needed
         self._finalize_final_module()
         codegen._engine._defined_symbols |= symbols
@@ -188,13 +197,19 @@ def _deferred_environments(original, environment):
         env.consts[:] = consts
         env.env_name = env_name
         environment.Environment._memo[env_name] = env
-        _pending.append((weakref.ref(env), modname))
+        defer_globals(env, modname)
         return env
 
     # pickled by reference, as numba's own (environments are pickled into the cache with it)
     rebuild_env.__module__, rebuild_env.__qualname__ = original.__module__, original.__qualname__
     rebuild_env.__name__ = original.__name__
     return rebuild_env
+
+
+def defer_globals(env, modname):
+    """Let ``env`` (made with only ``__name__`` as its globals) get its module's globals where
+    anything is compiled in the process (:func:`complete_environments`)."""
+    _pending.append((weakref.ref(env), modname))
 
 
 def complete_environments():
@@ -273,8 +288,9 @@ def _nrt_path(cache_dir, codegen_instance):
 _MAGIC = b"ancf2d\x00\x02"
 
 
-def _read_nrt(path):
-    """(object code, bitcode) from a file written by :func:`_write_nrt`, or None (missing,
+def read_stored(path):
+    """(first, second) part of a file written by :func:`write_stored` (the runtime module's
+    object code and bitcode; a stored entry of :mod:`ancf2d._entries`), or None (missing,
     truncated or damaged: its checksum does not match)."""
     try:
         with open(path, "rb") as f:
@@ -290,12 +306,13 @@ def _read_nrt(path):
     return payload[:length], payload[length:]
 
 
-def _write_nrt(path, object_code, bitcode):
+def write_stored(path, object_code, bitcode):
+    """Write the two parts atomically, with their checksum (a read-only folder: nothing)."""
     payload = object_code + bitcode
     blob = _MAGIC + hashlib.sha256(payload).digest() + struct.pack("<Q", len(object_code))
     temporary = None
     try:
-        fd, temporary = tempfile.mkstemp(dir=os.path.dirname(path), prefix=".ancf2d-nrt-")
+        fd, temporary = tempfile.mkstemp(dir=os.path.dirname(path), prefix=".ancf2d-stored-")
         with os.fdopen(fd, "wb") as f:
             f.write(blob + payload)
         os.replace(temporary, path)
@@ -320,7 +337,7 @@ def initialize_runtime(target_context, cache_dir):
         return
     codegen_instance = target_context.codegen()
     path = _nrt_path(cache_dir, codegen_instance)
-    stored = _read_nrt(path)
+    stored = read_stored(path)
     # what rtsys.initialize does before compiling the helpers
     if numba.config.NRT_STATS:
         nrt_python.memsys_enable_stats()
@@ -336,7 +353,7 @@ def initialize_runtime(target_context, cache_dir):
         library.add_ir_module(module)
         library.finalize()
         _, _, (object_code, bitcode) = library.serialize_using_object_code()
-        _write_nrt(path, object_code, bitcode)
+        write_stored(path, object_code, bitcode)
         runtime_source = "compiled"
     rtsys._library, rtsys._init = library, True
 

@@ -213,15 +213,23 @@ class _Require:
     def __reduce__(self):
         return _Require, self._key()
 
-    def __call__(self):
+    def _dispatcher(self):
         import importlib
 
         target = importlib.import_module(self.module)
-        if _source_stamp(self.module) != self.stamp:
-            raise _Stale(f"{self.module}.{self.qualname} changed")
         for name in self.qualname.split("."):
             target = getattr(target, name)
+        return target
+
+    def __call__(self):
+        target = self._dispatcher()
+        if _source_stamp(self.module) != self.stamp:
+            raise _Stale(f"{self.module}.{self.qualname} changed")
         target.compile(self.args)
+
+    def overload(self):
+        """The callee's compile result in this process (loaded before its caller), or None."""
+        return self._dispatcher().overloads.get(self.args)
 
 
 def _keep_requirements(dispatcher, separate):
@@ -400,15 +408,48 @@ class EntryCache(dict):
         return type(self), ()
 
 
+def _target_context():
+    from numba.core.registry import cpu_target
+
+    return cpu_target.target_context
+
+
 def load_compiled(dispatcher, *args):
     """Load ``dispatcher``'s code for the types of ``args`` from the cache (compiling it where
     it is not cached) without calling it: solvers do this while they are set up, so that their
-    solve time does not include it.
+    solve time does not include it. A stored entry (:mod:`ancf2d._entries`) is linked where
+    one is valid; otherwise numba loads (or compiles) the code, and the entry is stored for
+    the next process.
 
     Returns the code's entry point: a callable that converts its arguments by the types of
     ``args``, without numba's per-call dispatch on their types and without checking them (an
     array of another type is misread): only for calls whose arguments have those types by
     construction. Where numba gives no entry point, the dispatcher itself.
     """
-    entry = dispatcher.compile(tuple(numba.typeof(value) for value in args))
-    return entry if callable(entry) else dispatcher
+    from . import _entries
+
+    types = tuple(numba.typeof(value) for value in args)
+    use_stored = CACHE and _entries.enabled()
+    if use_stored:
+        entry = _entries.load(dispatcher, types)
+        if entry is not None:
+            return entry
+    entry = dispatcher.compile(types)
+    if not callable(entry):
+        return dispatcher
+    if use_stored:
+        _entries.store(dispatcher, types)
+    return entry
+
+
+def prepare(dispatcher, *args):
+    """Load ``dispatcher``'s code for the types of ``args`` into the dispatcher itself (from
+    numba's cache; compiled where it is not cached), for solvers whose calls go through the
+    dispatcher: set up so that their solve time does not include the loading."""
+    dispatcher.compile(tuple(numba.typeof(value) for value in args))
+
+
+def call_compiled(dispatcher, *args):
+    """``dispatcher(*args)`` through :func:`load_compiled`'s entry (for calls made once or
+    twice per solver set-up, where numba's loader would be most of their cost)."""
+    return load_compiled(dispatcher, *args)(*args)

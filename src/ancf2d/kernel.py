@@ -24,7 +24,7 @@ and large ones do no temporary work.
 import numpy as np
 import scipy.sparse as sp
 
-from ._jit import EntryCache, load_compiled, njit
+from ._jit import EntryCache, call_compiled, load_compiled, njit, prepare
 from .compiled.abi import ElementArrays, Reduction
 from .compiled.sparse import csr_row, expand, reduce, sort_segment
 from .kinematics import beam_axis_point, deformation_jacobian_point
@@ -301,7 +301,7 @@ def _vector_pattern(elements, n_scalar, elimination=_NO_ELIMINATION):
     """
     nel, nb = elements.shape
     index = np.int32 if nel * 4 * nb * nb < 2**31 else np.int64
-    out = _patterns(elements, n_scalar, np.empty(0, index), *elimination)
+    out = call_compiled(_patterns, elements, n_scalar, np.empty(0, index), *elimination)
     return out if elimination is not _NO_ELIMINATION else out[:3]
 
 
@@ -378,12 +378,12 @@ class ElasticKernel:
     def prepare(self):
         """Load the compiled element loop for this kernel's arrays (from the cache; compiled
         on a first run), so that the first force or tangent call does not pay for it."""
-        load_compiled(assemble, self.element_arrays(), np.zeros(self.n), np.zeros(self.n),
+        prepare(assemble, self.element_arrays(), np.zeros(self.n), np.zeros(self.n),
                       True, True)
 
     def prepare_min_jacobian(self):
         """Load the compiled pass of :meth:`min_jacobian` (see :meth:`prepare`)."""
-        load_compiled(min_jacobian_loop, self._d, self._elem, np.zeros(self.n),
+        prepare(min_jacobian_loop, self._d, self._elem, np.zeros(self.n),
                       self.law.law_id == THIN_BEAM)
 
     def min_jacobian(self, displacement):

@@ -41,7 +41,7 @@ from llvmlite import ir
 from numba.core import cgutils, types
 from numba.extending import intrinsic
 
-from ._jit import njit
+from ._jit import call_compiled, njit
 from .compiled.abi import LinearSystem
 from .compiled.sparse import sort_segment
 
@@ -641,8 +641,8 @@ class ReducedPattern:
                           self._entries_index)
         arguments = (k_indptr, k_indices, t_indptr, t_indices, T.data.astype(float),
                      csr_indptr, csr_indices, position, float(band_flops), np.empty(0, index))
-        band, banded, *operator = _reduced_storage(
-            *arguments, not self.scatters_directly,
+        band, banded, *operator = call_compiled(
+            _reduced_storage, *arguments, not self.scatters_directly,
             np.zeros(0, np.int64) if column is None else column, entries[:-1])
         if index is np.int64 and max(len(operator[1]), len(k_indices)) < 2**31:
             operator = [operator[0].astype(np.int32), operator[1].astype(np.int32),
@@ -681,7 +681,7 @@ class ReducedPattern:
             return self._entries
         arguments, column = self._selection
         entries = np.full(self._columns + 1, -1, self._entries_index)
-        _reduced_storage(*arguments, False, column, entries[:-1])
+        call_compiled(_reduced_storage, *arguments, False, column, entries[:-1])
         return entries
 
     def element_scatter(self, scatter):

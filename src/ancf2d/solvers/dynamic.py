@@ -60,7 +60,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import scipy.sparse.linalg as spla
 
-from .._jit import load_compiled
+from .._jit import prepare
 from ..compiled.abi import AlphaSettings, CentralSettings, FactorizedMass, ReducedMass
 from ..errors import ArgumentError, SolverError
 from ..linalg import Factorization
@@ -419,7 +419,7 @@ class DynamicProblem:
         self.model.kernel.prepare()
         self.model.kernel.prepare_min_jacobian()  # the samples' det F
         if self.integrator == "central-difference":
-            load_compiled(_central_difference(), *self._central_arrays(z, v), before,
+            prepare(_central_difference(), *self._central_arrays(z, v), before,
                           clock, counters, 0.0)
         else:
             self.model.kernel.reduced_force(z, self.elimination)

@@ -103,7 +103,7 @@ import scipy.linalg as la
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
-from .._jit import load_compiled
+from .._jit import prepare
 from ..compiled.abi import Equation, NewtonSettings
 from ..errors import SolverError
 from .convergence import is_at_roundoff, vector_norm
@@ -218,8 +218,8 @@ class RelaxationProblem:
         self.model.kernel.prepare_min_jacobian()
         _, _, work = self._prepare()
         z = np.zeros(work.residual.shape[0])
-        load_compiled(is_at_roundoff, 1.0, 1.0, z, 1.0, 1.0)  # the stop at rest
-        load_compiled(vector_norm, z)
+        prepare(is_at_roundoff, 1.0, 1.0, z, 1.0, 1.0)  # the stop at rest
+        prepare(vector_norm, z)
 
     def _report(self, first, relative, moving):
         """The progress bar: decades of max(residual, damping force) from the first step's

@@ -1,0 +1,269 @@
+"""Compiled entry points linked straight from their machine code, without numba's loader.
+
+A fresh process that finds its code in numba's cache still pays numba's loader for each entry
+point (:func:`ancf2d._jit.load_compiled`): its index lookup, the unpickling of the compile
+result (function descriptor, types, environments), its code library and dispatcher
+book-keeping, and, once per process, its JIT engine's first code generation (for an empty
+module) and the runtime's helper module. Together that is about twice what linking the
+entries' machine code takes.
+
+Once an entry has been loaded or compiled through numba, everything its calls need is known
+and small: the object code of its library and of the ``separate`` callees it calls by symbol
+(:mod:`ancf2d._jit`), the name of its CPython wrapper, and the environments (module name,
+constants) its code reads. That is kept as a *stored entry* in numba's cache folder
+(``ancf2d-entry-<key>.bin``, written atomically with a checksum). A later process adds the
+object code to a JIT engine of its own (LLVM's MCJIT, as numba's, with the same target
+options; numba's runtime helper module, stored by :mod:`ancf2d._fastload`, is its first
+object, so that the engine never generates code) and makes the callable numba would
+(``_dynfunc.make_function``), with the environments set where the code finds them.
+
+A stored entry is keyed by the function, its argument types, the versions of numba, llvmlite
+and Python, the CPU (numba's magic tuple: triple, CPU name and features) and numba's
+optimisation and bounds-check settings. It holds the size and modification time of every
+module of the package that was imported when it was stored (those include every module whose
+code numba compiled into it) and is not used where any of them differs. A stale, missing or
+damaged entry is never used: numba loads or compiles the function as before, and the entry is
+stored again. A stored entry is only as fresh as the code numba gave for it.
+
+This applies only where :mod:`ancf2d._fastload` applies (the numba versions it was checked
+against, not with ``ANCF2D_NUMBA_FULL_LOAD=1``), where numba's cache is in use, and not with
+``ANCF2D_NUMBA_ENTRIES=0``. Anything unexpected (numba's own reload hooks, object-mode code, a
+symbol or an environment the engine does not find) leaves that function to numba.
+"""
+
+import ctypes
+import hashlib
+import os
+import pickle
+import sys
+import threading
+
+_lock = threading.RLock()
+_loaded = {}  # (module, qualname, argument types) -> entry point, for this process
+_state = {}  # "key": this process's part of every key; "engine": the JIT engine
+_stats = {}  # file -> (size, modification time), read once per process
+
+
+def enabled():
+    """Whether stored entries are used (and stored) in this process."""
+    from . import _fastload
+
+    return os.environ.get("ANCF2D_NUMBA_ENTRIES", "1") != "0" and _fastload.enabled()
+
+
+# -- keys and freshness ----------------------------------------------------------------------
+def _codegen():
+    from ._jit import _target_context
+
+    return _target_context().codegen()
+
+
+def _path(function, types):
+    if "key" not in _state:
+        import llvmlite
+        import numba
+
+        _state["key"] = (numba.__version__, llvmlite.__version__, sys.version, sys.platform,
+                         _codegen().magic_tuple(), numba.config.OPT, numba.config.BOUNDSCHECK)
+    from ._jit import _cache_path
+
+    key = repr((function.__module__, function.__qualname__, tuple(str(t) for t in types),
+                _state["key"])).encode()
+    return os.path.join(_cache_path(),
+                        f"ancf2d-entry-{hashlib.sha256(key).hexdigest()[:24]}.bin")
+
+
+def _stat(path):
+    if path not in _stats:
+        try:
+            st = os.stat(path)
+            _stats[path] = (st.st_size, st.st_mtime_ns)
+        except OSError:
+            _stats[path] = None
+    return _stats[path]
+
+
+def _modules(own):
+    """(file, size, modification time) of the module ``own`` and of every module of the
+    package imported now."""
+    paths = set()
+    for name, module in list(sys.modules.items()):
+        path = getattr(module, "__file__", None)
+        if path and (name == own or name == "ancf2d" or name.startswith("ancf2d.")):
+            paths.add(path)
+    return sorted((path, *(_stat(path) or (-1, -1))) for path in paths)
+
+
+def _fresh(modules):
+    return all(_stat(path) == (size, mtime) for path, size, mtime in modules)
+
+
+# -- storing ---------------------------------------------------------------------------------
+def _object_code(library):
+    code = getattr(library, "_ancf2d_object", None)  # loaded by ancf2d._fastload
+    return code if code is not None else getattr(library, "_compiled_object", None)
+
+
+def _environments(cres):
+    found = cres.referenced_envs
+    if found is None:  # compiled in this process: numba finds them when it caches
+        found = cres._find_referenced_environments()
+    return [cres.environment, *found]
+
+
+def _record(dispatcher, types):
+    """What the stored entry holds, or None where this overload is not for storing."""
+    from ._jit import _Require
+
+    cres = dispatcher.overloads.get(tuple(types))
+    if cres is None or cres.objectmode or cres.lifted:
+        return None
+    parts = [cres]
+    for requirement in sorted(getattr(cres.library, "_reload_init", ()), key=repr):
+        if not isinstance(requirement, _Require):
+            return None  # numba's own reload hooks: left to numba
+        callee = requirement.overload()
+        if callee is None:
+            return None
+        parts.append(callee)
+    objects, environments = [], {}
+    for part in parts:
+        code = _object_code(part.library)
+        if not code:
+            return None
+        objects.append(bytes(code))
+        for env in _environments(part):
+            environments[env.env_name] = (env.globals.get("__name__"), list(env.consts))
+    return {"modules": _modules(dispatcher.py_func.__module__), "objects": objects,
+            "wrapper": cres.fndesc.llvm_cpython_wrapper_name,
+            "environment": cres.environment.env_name, "environments": environments}
+
+
+def store(dispatcher, types):
+    """Keep the entry of ``dispatcher`` for ``types`` (just loaded or compiled by numba) for
+    later processes; nothing where it does not apply or the folder is read-only."""
+    from . import _fastload
+
+    try:
+        record = _record(dispatcher, types)
+        if record is not None:
+            _fastload.write_stored(_path(dispatcher.py_func, types),
+                                   pickle.dumps(record, protocol=pickle.HIGHEST_PROTOCOL), b"")
+    except Exception:  # noqa: BLE001 - only a speed-up: numba's cache still has the code
+        pass
+
+
+# -- loading ---------------------------------------------------------------------------------
+def _engine():
+    """This process's JIT engine for stored entries, with numba's runtime helper module as
+    its first object (None where that module is not stored yet)."""
+    if "engine" not in _state:
+        import numba
+        from llvmlite import binding as ll
+        from numba.core.runtime import _nrt_python
+
+        from . import _fastload
+        from ._jit import _cache_path
+
+        codegen = _codegen()
+        runtime = _fastload.read_stored(_fastload._nrt_path(_cache_path(), codegen))
+        if runtime is None:
+            return None
+        for name, address in _nrt_python.c_helpers.items():  # as numba's runtime does
+            ll.add_symbol(name if name.startswith("_") else "NRT_" + name, address)
+        options = {"opt": numba.config.OPT}  # numba's own target machine's options
+        codegen._customize_tm_options(options)
+        machine = ll.Target.from_triple(ll.get_process_triple()).create_target_machine(
+            **options)
+        module = ll.parse_assembly("")
+        engine = ll.create_mcjit_compiler(module, machine)
+        engine.set_object_cache(lambda _module, _code: None,
+                                lambda asked: runtime[0] if asked is module else None)
+        engine.finalize_object()  # the empty module's "code": the runtime's object
+        _state["engine"] = engine
+        _state["runtime symbols"] = _fastload.elf_defined_symbols(runtime[0]) or set()
+    return _state["engine"]
+
+
+def _resolvable(objects):
+    """Whether every symbol the objects refer to is defined by one of them, by the runtime
+    module or in the process (numba's and the package's registered symbols, CPython, the C
+    library): an unresolved one would abort the process when the engine links the code."""
+    from llvmlite import binding as ll
+
+    from ._fastload import elf_symbols
+
+    defined, wanted = set(_state["runtime symbols"]), set()
+    for code in objects:
+        symbols = elf_symbols(code)
+        if symbols is None:
+            return False
+        defined |= symbols[0]
+        wanted |= symbols[1]
+    return all(ll.address_of_symbol(name) for name in wanted - defined)
+
+
+def _environment(name, modname, consts):
+    from numba.core import environment
+
+    from . import _fastload
+
+    env = environment.lookup_environment(name)
+    if env is None:
+        env = environment.Environment({"__name__": modname})
+        env.consts[:] = consts
+        env.env_name = name
+        environment.Environment._memo[name] = env
+        _fastload.defer_globals(env, modname)
+    return env
+
+
+def _link(function, record):
+    """Add the record's object code to the engine; its entry point (None: not linkable)."""
+    from llvmlite import binding as ll
+    from numba import _dynfunc
+
+    engine = _engine()
+    if engine is None or not _resolvable(record["objects"]):
+        return None
+    for code in record["objects"]:
+        engine.add_object_file(ll.ObjectFileRef.from_data(code))
+    engine.finalize_object()
+    envs = {}
+    for name, (modname, consts) in record["environments"].items():
+        address = engine.get_global_value_address(name)
+        if address:
+            envs[name] = _environment(name, modname, consts)
+            (ctypes.c_void_p * 1).from_address(address)[0] = id(envs[name])
+    wrapper = engine.get_function_address(record["wrapper"])
+    own = envs.get(record["environment"])
+    if not wrapper or own is None:
+        return None
+    return _dynfunc.make_function(sys.modules.get(function.__module__), function.__name__,
+                                  f"compiled wrapper for {function.__qualname__!r}",
+                                  wrapper, own, tuple(envs.values()))
+
+
+def load(dispatcher, types):
+    """The stored entry point of ``dispatcher`` for the argument ``types``, or None (not
+    stored, stale, damaged or not applicable: numba's loader then)."""
+    function = dispatcher.py_func
+    key = (function.__module__, function.__qualname__, tuple(types))
+    with _lock:
+        if key in _loaded:
+            return _loaded[key]
+        from . import _fastload
+
+        try:
+            stored = _fastload.read_stored(_path(function, types))
+            if stored is None:
+                return None
+            record = pickle.loads(stored[0])
+            if not _fresh(record["modules"]):
+                return None
+            entry = _link(function, record)
+        except Exception:  # noqa: BLE001 - numba loads it instead
+            return None
+        if entry is not None:
+            _loaded[key] = entry
+        return entry

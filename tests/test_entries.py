@@ -1,0 +1,149 @@
+"""Stored entries (ancf2d._entries): the same results as numba's loader, nothing through
+numba's loader where they are valid, and never a stale, damaged or unlinkable one."""
+
+import json
+import os
+import pickle
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from ancf2d import _entries, _fastload, _jit
+
+pytestmark = pytest.mark.skipif(not (_jit.CACHE and _entries.enabled()),
+                                reason="stored entries need numba's cache and fast loading")
+
+_SOLVE = """
+import json, sys
+from numba.core.dispatcher import Dispatcher
+from ancf2d import _entries, problem_from_scene
+from ancf2d.warmup import scenes
+
+through_numba = set()
+original = Dispatcher.compile
+
+
+def compile(self, sig):
+    if self.py_func.__module__.startswith("ancf2d"):
+        through_numba.add(self.py_func.__name__)
+    return original(self, sig)
+
+
+Dispatcher.compile = compile
+scene = scenes()[int(sys.argv[1])]  # 0 statics, 1 relaxation, 2 generalized-alpha dynamics
+result = problem_from_scene(scene).solve()
+state = result.trajectory.displacement[-1] if result.is_transient else result.displacement
+out = {"state": [float(x).hex() for x in state]}
+out["numba"] = sorted(through_numba)
+out["stored"] = sorted(key[1] for key in _entries._loaded)
+print(json.dumps(out))
+"""
+
+
+def _solve(index, **env):
+    run = subprocess.run([sys.executable, "-c", _SOLVE, str(index)], capture_output=True,
+                         text=True,
+                         timeout=600, env={**os.environ, **env})
+    assert run.returncode == 0, run.stderr
+    assert run.stderr == ""
+    return json.loads(run.stdout)
+
+
+@pytest.mark.parametrize(("index", "entries"), [
+    (0, {"static_newton", "_patterns", "_reduced_storage"}),
+    (1, None),
+    (2, {"advance", "_patterns", "_reduced_storage"}),
+], ids=["static", "relaxation", "generalized-alpha"])
+def test_stored_entries_give_numbas_results(index, entries):
+    """The same bits as numba's loader; statics and generalized-alpha then load not one
+    function through numba's loader (relaxation's stop test and force calls still go
+    through numba's dispatchers)."""
+    numba_own = _solve(index, ANCF2D_NUMBA_ENTRIES="0")
+    _solve(index)  # stores what the first run of this source still lacks
+    stored = _solve(index)
+    assert stored["state"] == numba_own["state"]
+    assert numba_own["stored"] == []
+    if entries is not None:
+        assert numba_own["numba"]
+        assert stored["numba"] == []
+        assert set(stored["stored"]) == entries
+
+
+@_jit.njit(cache=True)
+def _scaled_sum(x, factor):
+    return factor * np.sum(np.sqrt(x))
+
+
+def _fresh_load(types):
+    _entries._loaded.clear()
+    return _entries.load(_scaled_sum, types)
+
+
+def test_an_entry_is_stored_loaded_and_refused_when_stale_or_damaged():
+    x = np.arange(5.0)
+    expected = _scaled_sum(x, 2.0)
+    entry = _jit.load_compiled(_scaled_sum, x, 2.0)  # numba's, or a stored one already
+    types = tuple(_jit.numba.typeof(v) for v in (x, 2.0))
+    _entries.store(_scaled_sum, types)
+    path = _entries._path(_scaled_sum.py_func, types)
+    assert os.path.exists(path)
+    linked = _fresh_load(types)
+    assert linked is not None and linked is not entry
+    assert linked(x, 2.0) == entry(x, 2.0) == expected
+    record = pickle.loads(_fastload.read_stored(path)[0])
+    assert any(p == os.path.abspath(__file__) or p == __file__ for p, *_ in record["modules"])
+
+    stale = dict(record, modules=[(p, size + 1, mtime) for p, size, mtime in record["modules"]])
+    _fastload.write_stored(path, pickle.dumps(stale), b"")
+    assert _fresh_load(types) is None
+
+    _entries.store(_scaled_sum, types)
+    with open(path, "r+b") as f:  # one byte of the object code changed: its checksum fails
+        f.seek(-100, os.SEEK_END)
+        byte = f.read(1)
+        f.seek(-100, os.SEEK_END)
+        f.write(bytes([byte[0] ^ 0xFF]))
+    assert _fresh_load(types) is None
+
+    os.remove(path)
+    assert _fresh_load(types) is None
+    _entries.store(_scaled_sum, types)  # as it was
+    assert _fresh_load(types)(x, 2.0) == expected
+
+
+def _object_calling(symbol):
+    from llvmlite import binding as ll
+
+    ll.initialize_native_target()
+    ll.initialize_native_asmprinter()
+    module = ll.parse_assembly(f"""
+        declare i64 @{symbol}()
+        define i64 @ancf2d_probe_caller() {{
+            %r = call i64 @{symbol}()
+            ret i64 %r
+        }}""")
+    machine = ll.Target.from_default_triple().create_target_machine(reloc="static",
+                                                                    codemodel="jitdefault")
+    return machine.emit_object(module)
+
+
+def test_an_entry_referring_to_a_missing_symbol_is_not_linked():
+    """MCJIT aborts the process on an unresolved symbol: such code must never reach it."""
+    missing = _object_calling("ancf2d_no_such_symbol")
+    assert _fastload.elf_symbols(missing) == ({"ancf2d_probe_caller"},
+                                              {"ancf2d_no_such_symbol"})
+    assert _entries._engine() is not None
+    assert not _entries._resolvable([missing])
+    assert _entries._resolvable([_object_calling("NRT_MemInfo_alloc")])  # numba's runtime
+    assert _entries._link(_scaled_sum.py_func, {"objects": [missing], "wrapper": "w",
+                                                 "environment": "e",
+                                                 "environments": {}}) is None
+
+
+def test_switched_off_by_the_environment_variable():
+    run = subprocess.run([sys.executable, "-c", "from ancf2d import _entries; "
+                          "print(_entries.enabled())"], capture_output=True, text=True,
+                         env={**os.environ, "ANCF2D_NUMBA_ENTRIES": "0"})
+    assert run.stdout.strip() == "False"
