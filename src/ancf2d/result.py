@@ -44,7 +44,6 @@ ones keep their meaning.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
 from typing import Any, NamedTuple
 
 import numpy as np
@@ -61,9 +60,8 @@ class Field(NamedTuple):
     displacement: np.ndarray
 
 
-@dataclass(frozen=True)
 class ProbeResult:
-    """One probe: its material point and where it went.
+    """One probe: its material point and where it went (read-only).
 
     Attributes
     ----------
@@ -75,10 +73,20 @@ class ProbeResult:
         Sample times of a transient run, s.
     """
 
-    reference: np.ndarray
-    displacement: np.ndarray
-    position: np.ndarray
-    t: np.ndarray | None = None
+    def __init__(self, reference, displacement, position, t=None):
+        fields = self.__dict__  # read-only after this: __setattr__ refuses
+        fields["reference"], fields["displacement"] = reference, displacement
+        fields["position"], fields["t"] = position, t
+
+    def __setattr__(self, name, value):
+        raise AttributeError(f"ProbeResult is read-only: cannot assign {name!r}")
+
+    def __delattr__(self, name):
+        raise AttributeError(f"ProbeResult is read-only: cannot delete {name!r}")
+
+    def __repr__(self):
+        return (f"ProbeResult(reference={self.reference!r}, displacement={self.displacement!r},"
+                f" position={self.position!r}, t={self.t!r})")
 
 
 def _number(value) -> float:
@@ -90,7 +98,6 @@ def _numbers(array) -> Any:
     return (np.asarray(array, float) + 0.0).tolist()
 
 
-@dataclass
 class Result:
     """The solution of a scene, as arrays.
 
@@ -131,20 +138,23 @@ class Result:
         to a largest nodal displacement of a tenth of the body's size (what --vtk/--png draw).
     """
 
-    scene: Any
-    model: Any
-    analysis: str
-    displacement: np.ndarray
-    probes: dict
-    stats: dict
-    t: np.ndarray | None = None
-    energy: dict | None = None
-    trajectory: Any = field(default=None, repr=False)
-    load_factor: float = 1.0
-    completed: bool = True
-    message: str = ""
-    path: dict | None = None
-    buckling: dict | None = None
+    def __init__(self, scene, model, analysis, displacement, probes, stats, t=None,
+                 energy=None, trajectory=None, load_factor=1.0, completed=True, message="",
+                 path=None, buckling=None):
+        self.scene = scene
+        self.model = model
+        self.analysis = analysis
+        self.displacement = displacement
+        self.probes = probes
+        self.stats = stats
+        self.t = t
+        self.energy = energy
+        self.trajectory = trajectory
+        self.load_factor = load_factor
+        self.completed = completed
+        self.message = message
+        self.path = path
+        self.buckling = buckling
 
     # -- construction ------------------------------------------------------------------------
     @classmethod

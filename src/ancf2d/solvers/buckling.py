@@ -23,23 +23,22 @@ Lanczos for the largest μ (``eigsh``, K₀ factorised by SuperLU) above: those 
 separated from the mass of μ near 0 (the stiff modes), so that it converges in few steps.
 """
 
-from dataclasses import dataclass
-
 import numpy as np
 import scipy.sparse as sp
 
 from ..errors import SolverError
+from .status import Record
 
 
-@dataclass
-class Buckling:
+class Buckling(Record):
     """Critical load factors (ascending, > 0) and mode shapes: ``modes[i]`` is the
     coordinate displacement u of mode i (length ``model.n``), scaled so that the nodal
-    displacement component largest in magnitude is +1 m."""
+    displacement component largest in magnitude is +1 m; ``wall_time_s`` of the analysis."""
 
-    load_factors: np.ndarray
-    modes: np.ndarray
-    wall_time_s: float = 0.0
+    def __init__(self, load_factors, modes, wall_time_s=0.0):
+        self.load_factors = load_factors
+        self.modes = modes
+        self.wall_time_s = wall_time_s
 
 
 def _reduced_tangent(model, elimination, u):
@@ -130,12 +129,12 @@ def linear_buckling(model, elimination, external_force, modes=1, dense_limit=200
     return Buckling(factors, np.array(shapes), time.perf_counter() - start)
 
 
-@dataclass
-class BucklingStats:
+class BucklingStats(Record):
     """Counters of a buckling analysis."""
 
-    modes: int = 0
-    wall_time_s: float = 0.0
+    def __init__(self, modes=0, wall_time_s=0.0):
+        self.modes = modes
+        self.wall_time_s = wall_time_s
 
     def as_dict(self):
         return {"modes": self.modes, "wall_time_s": self.wall_time_s}

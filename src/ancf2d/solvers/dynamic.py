@@ -55,7 +55,6 @@ physics; with damping, that sum plus the dissipated work is.
 
 import math
 import time
-from dataclasses import dataclass, field
 
 import numpy as np
 import scipy.sparse.linalg as spla
@@ -82,7 +81,7 @@ from .generalized_alpha import (
 )
 from .generalized_alpha import advance as advance_alpha
 from .generalized_alpha import coefficients as alpha_coefficients
-from .status import CONVERGED, NOT_CONVERGED
+from .status import CONVERGED, NOT_CONVERGED, Record
 
 INTEGRATORS = ("generalized-alpha", "rk45", "central-difference")
 
@@ -100,36 +99,36 @@ def _central_difference():
 ENERGY_TOLERANCE = 1.0
 
 
-@dataclass
-class DynamicStats:
+class DynamicStats(Record):
     """Counters of a transient run."""
 
-    steps: int = 0  #: accepted time steps
-    rejected_steps: int = 0  #: steps halved by the adaptive integrator (rk45)
-    newton_iterations: int = 0  #: over all steps (implicit integrators)
-    jacobian_evaluations: int = 0  #: effective-tangent assemblies and factorisations
-    force_evaluations: int = 0  #: elastic-force (residual) evaluations
-    wall_time_s: float = 0.0  #: the integration alone, s (set-up is ``setup_s``)
-    min_jacobian: float = 1.0  # smallest det F (plane) or stretch |r'| (beam) at the samples
-    energy_error: float = 0.0  # J, largest |total + dissipated - initial| at the samples
-    energy_scale: float = 0.0  # J, |Q_e|_1 times the body's size
+    def __init__(self):
+        self.steps = 0  #: accepted time steps
+        self.rejected_steps = 0  #: steps halved by the adaptive integrator (rk45)
+        self.newton_iterations = 0  #: over all steps (implicit integrators)
+        self.jacobian_evaluations = 0  #: effective-tangent assemblies and factorisations
+        self.force_evaluations = 0  #: elastic-force (residual) evaluations
+        self.wall_time_s = 0.0  #: the integration alone, s (set-up is ``setup_s``)
+        self.min_jacobian = 1.0  # smallest det F (plane) or stretch |r'| (beam) at the samples
+        self.energy_error = 0.0  # J, largest |total + dissipated - initial| at the samples
+        self.energy_scale = 0.0  # J, |Q_e|_1 times the body's size
 
     def as_dict(self):
         return dict(self.__dict__)
 
 
-@dataclass
-class Trajectory:
+class Trajectory(Record):
     """Sampled output of a run: times, reduced states and energies."""
 
-    t: list = field(default_factory=list)
-    displacement: list = field(default_factory=list)  # full u at each sample
-    velocity: list = field(default_factory=list)  # full du/dt at each sample, m/s
-    kinetic: list = field(default_factory=list)
-    strain: list = field(default_factory=list)
-    gravity: list = field(default_factory=list)
-    external: list = field(default_factory=list)
-    dissipated: list = field(default_factory=list)
+    def __init__(self):
+        self.t = []
+        self.displacement = []  # full u at each sample
+        self.velocity = []  # full du/dt at each sample, m/s
+        self.kinetic = []
+        self.strain = []
+        self.gravity = []
+        self.external = []
+        self.dissipated = []
 
     @property
     def total(self):

@@ -96,7 +96,6 @@ the residual reached and the pseudo-time.
 
 import math
 import time
-from dataclasses import dataclass, field
 
 import numpy as np
 import scipy.linalg as la
@@ -110,7 +109,7 @@ from .convergence import is_at_roundoff, vector_norm
 from .inversion import check_inversion
 from .linear import tiny_load_answer
 from .newton import FACTORED, FACTORIZATIONS, ITERATIONS, factorize_at, iterate, new_work, newton
-from .status import CONVERGED
+from .status import CONVERGED, Record
 from .stepping import StepController
 
 PERIOD_METHODS = ("eigen", "trial")
@@ -121,21 +120,21 @@ DENSE_LIMIT = 64
 DENSE_FALLBACK_LIMIT = 3000
 
 
-@dataclass
-class RelaxationStats:
+class RelaxationStats(Record):
     """Counters of a dynamic-relaxation solve."""
 
-    pseudo_time_steps: int = 0
-    period_s: float | None = None
-    newton_iterations: int = 0
-    factorizations: int = 0
-    cutbacks: int = 0
-    pseudo_time_s: float = 0.0
-    relative_residual: float | None = None
-    min_jacobian: float | None = None  # smallest det F (beam: |r'|) of the answer
-    wall_time_s: float = 0.0
-    period_wall_time_s: float = 0.0
-    history: list = field(default_factory=list)  # (pseudo-time, relative residual, damping)
+    def __init__(self):
+        self.pseudo_time_steps = 0
+        self.period_s = None
+        self.newton_iterations = 0
+        self.factorizations = 0
+        self.cutbacks = 0
+        self.pseudo_time_s = 0.0
+        self.relative_residual = None
+        self.min_jacobian = None  # smallest det F (beam: |r'|) of the answer
+        self.wall_time_s = 0.0
+        self.period_wall_time_s = 0.0
+        self.history = []  # (pseudo-time, relative residual, damping)
 
     def as_dict(self):
         """The stats of the results JSON. ``load_steps`` is 1 (the full load from the start)

@@ -29,7 +29,6 @@ converged state showed: its smallest det F and the inertia of its tangent (docs/
 """
 
 import time
-from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -39,7 +38,7 @@ from ..linalg import Factorization
 from . import newton as core
 from .inversion import check_inversion
 from .linear import tiny_load_answer
-from .status import CONVERGED
+from .status import CONVERGED, Record
 from .stepping import StepController
 
 CONTROLS = ("load", "arc-length", "auto")
@@ -47,20 +46,20 @@ LINE_SEARCH = False  # the default of StaticProblem(line_search=...)
 EASY_ITERATIONS = 6  # a load step that took at most this many iterations is easy
 
 
-@dataclass
-class StaticStats:
+class StaticStats(Record):
     """Counters of a static solve."""
 
-    newton_iterations: int = 0  #: over all load steps
-    load_steps: int = 0  #: converged load steps
-    cutbacks: int = 0  #: halved load steps
-    wall_time_s: float = 0.0  #: the solve alone, s (set-up is ``setup_s``)
-    history: list = field(default_factory=list)  # (load factor, iterations, relative residual)
-    arc_length_steps: int = 0  # converged steps of the arc-length continuation
-    control: str = "load"  # how the path was followed: "load", "arc-length" or "load+arc-length"
-    negative_eigenvalues: int = 0  # of the reduced tangent at the answer
-    stability_changes: list = field(default_factory=list)  # (load factor, count before, after)
-    min_jacobian: float | None = None  # smallest det F (beam: |r'|) of the answer
+    def __init__(self):
+        self.newton_iterations = 0  #: over all load steps
+        self.load_steps = 0  #: converged load steps
+        self.cutbacks = 0  #: halved load steps
+        self.wall_time_s = 0.0  #: the solve alone, s (set-up is ``setup_s``)
+        self.history = []  # (load factor, iterations, relative residual)
+        self.arc_length_steps = 0  # converged steps of the arc-length continuation
+        self.control = "load"  # how the path was followed: "load", "arc-length", "load+arc-length"
+        self.negative_eigenvalues = 0  # of the reduced tangent at the answer
+        self.stability_changes = []  # (load factor, count before, count after)
+        self.min_jacobian = None  # smallest det F (beam: |r'|) of the answer
 
     @property
     def relative_residual(self):
@@ -76,19 +75,19 @@ class StaticStats:
                 "stable": self.negative_eigenvalues == 0, "min_jacobian": self.min_jacobian}
 
 
-@dataclass
-class PathPoint:
-    """One converged state of the equilibrium path.
+class PathPoint(Record):
+    """One converged state of the equilibrium path: its ``load_factor``, the
+    ``negative_eigenvalues`` of the reduced tangent Tᵀ K T there and the reduced state ``z``.
 
-    ``negative_eigenvalues`` counts the negative eigenvalues of the reduced tangent Tᵀ K T
-    (from the pivots of a factorisation: for load control that of the last Newton iteration,
-    one update before the converged state, or at the state itself after a one-iteration
-    step and at λ = 1; for arc-length at the state itself).
+    The count comes from the pivots of a factorisation: for load control that of the last
+    Newton iteration, one update before the converged state, or at the state itself after a
+    one-iteration step and at λ = 1; for arc-length at the state itself.
     """
 
-    load_factor: float
-    negative_eigenvalues: int
-    z: np.ndarray
+    def __init__(self, load_factor, negative_eigenvalues, z):
+        self.load_factor = load_factor
+        self.negative_eigenvalues = negative_eigenvalues
+        self.z = z
 
 
 class StaticProblem:

@@ -1,4 +1,5 @@
-"""The status codes of the compiled solver loops: one set for all of them.
+"""The status codes of the compiled solver loops: one set for all of them, and
+:class:`Record`, the base of the solvers' counters.
 
 :class:`Status` is the enum; the module constants are its values as plain integers, which is
 what the compiled (numba) loops return.
@@ -22,3 +23,15 @@ NOT_CONVERGED = int(Status.NOT_CONVERGED)
 SINGULAR = int(Status.SINGULAR)
 NON_FINITE = int(Status.NON_FINITE)
 RUNNING = int(Status.RUNNING)
+
+
+class Record:
+    """A plain record (the solvers' counters and samples): attributes set by ``__init__``,
+    shown by ``repr`` as a dataclass shows its fields. Not a dataclass: its generated methods
+    (compiled from source as the class is made) cost a fresh process 0.2-0.9 ms per class,
+    in the set-up of every scene."""
+
+    def __repr__(self):
+        fields = ", ".join(f"{key}={value!r}" for key, value in vars(self).items()
+                           if not key.startswith("_"))
+        return f"{type(self).__name__}({fields})"
