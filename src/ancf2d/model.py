@@ -325,11 +325,17 @@ class Model:
             return (X[0] >= -tol) & (X[1] >= -tol) & (X[0] + X[1] <= 1 + tol)
         return np.all((X >= -tol) & (X <= 1 + tol), axis=0)
 
-    def _local_fields(self, points):
-        cells, local = self.locate(points)
-        fields = [self.element.gbasis(self.mapping, local[:, :, None], a, tind=cells)[0]
-                  for a in range(self.dofs.element_dofs.shape[0])]
-        return cells, fields
+    def _local_fields(self, points, cache):
+        """(cells, the scalar functions' fields at the points), kept in ``cache`` (that of
+        :meth:`shape_matrix`): the values and the derivatives of one set of points come from
+        one evaluation."""
+        key = points.tobytes()
+        if key not in cache:
+            cells, local = self.locate(points)
+            cache[key] = cells, [self.element.gbasis(self.mapping, local[:, :, None], a,
+                                                     tind=cells)[0]
+                                 for a in range(self.dofs.element_dofs.shape[0])]
+        return cache[key]
 
     def shape_matrix(self, points, derivative=None):
         """Sparse matrix (npoints, n_scalar) of the scalar functions at material points.
@@ -343,7 +349,7 @@ class Model:
         cache_key = (points.tobytes(), derivative)
         cache = self.__dict__.setdefault("_shape_matrices", {})
         if cache_key not in cache:
-            cache[cache_key] = self._shape_matrix(points, derivative)
+            cache[cache_key] = self._shape_matrix(points, derivative, cache)
         return cache[cache_key]
 
     def point_shape_matrix(self, point, derivative=None):
@@ -354,8 +360,8 @@ class Model:
         except ArgumentError as error:
             raise error.renamed("point") from None
 
-    def _shape_matrix(self, points, derivative):
-        cells, fields = self._local_fields(points)
+    def _shape_matrix(self, points, derivative, cache):
+        cells, fields = self._local_fields(points, cache)
         npoints = len(cells)
         values = np.array([(f if derivative is None else f.grad[derivative]).reshape(npoints)
                            for f in fields])  # (nb, npoints)
@@ -379,17 +385,18 @@ class Model:
         states = np.asarray(displacement, float)
         series = states.ndim == 2
         states = states.reshape(-1, self.n)
-        shape = self.shape_matrix(points)
-        slope_shape = self.shape_matrix(points, derivative=0) if self.is_beam else None
-        out = np.empty((len(states), len(points), 2))
-        for index, state in enumerate(states):
-            u = state.reshape(-1, 2)
-            result = shape @ u
-            if slope_shape is not None:
-                slope = slope_shape @ u + (1.0, 0.0)
-                result = result + np.column_stack(director_offset(slope[:, 0], slope[:, 1],
-                                                                  points[:, 1]))
-            out[index] = result
+        # every state's (n_scalar, 2) block side by side: one sparse product for all of
+        # them, each entry summed as a product with one state sums it
+        count = len(states)
+        u = states.reshape(count, self.n_scalar, 2).transpose(1, 0, 2).reshape(self.n_scalar,
+                                                                               2 * count)
+        out = (self.shape_matrix(points) @ u).reshape(len(points), count, 2)
+        if self.is_beam:
+            slope = (self.shape_matrix(points, derivative=0) @ u).reshape(len(points), count,
+                                                                          2) + (1.0, 0.0)
+            offset = director_offset(slope[:, :, 0], slope[:, :, 1], points[:, 1, None])
+            out = out + np.stack(offset, axis=-1)
+        out = np.ascontiguousarray(out.transpose(1, 0, 2))
         return out if series else out[0]
 
     # -- rigid-body motions --------------------------------------------------------------------

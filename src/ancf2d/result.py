@@ -172,8 +172,9 @@ class Result:
             displacement = np.asarray(trajectory.displacement, float).reshape(len(times),
                                                                                model.n)
             matrix = problem.constraints.matrix
-            stats["constraint_residual"] = max(
-                (float(np.abs(matrix @ u).max(initial=0.0)) for u in displacement), default=0.0)
+            # every sample in one sparse product (each entry summed as for one sample)
+            stats["constraint_residual"] = float(np.abs(matrix @ displacement.T).max(
+                initial=0.0))
             moved = (model.displacements(displacement, points) if names
                      else np.zeros((len(times), 0, 2)))
             probes = {name: ProbeResult(points[i].copy(), moved[:, i], points[i] + moved[:, i],

@@ -16,6 +16,8 @@ from skfem.element import Element
 from skfem.element.discrete_field import DiscreteField
 from skfem.refdom import RefLine
 
+from .last_evaluation import LastEvaluation, gbasis_arguments
+
 
 def hermite_basis(xi, length):
     """Cubic Hermite functions and their first two derivatives in x.
@@ -49,7 +51,9 @@ def hermite_basis(xi, length):
 
 
 class ElementLineHermiteExact(Element):
-    """Cubic Hermite line element (scalar) with ``u``, ``u_x`` per node."""
+    """Cubic Hermite line element (scalar) with ``u``, ``u_x`` per node. scikit-fem asks for
+    the functions one at a time with the same points; all four are evaluated at once and the
+    last evaluation is kept for the next three."""
 
     nodal_dofs = 2
     maxdeg = 3
@@ -57,14 +61,20 @@ class ElementLineHermiteExact(Element):
     doflocs = np.array([[0.0], [0.0], [1.0], [1.0]])
     refdom = RefLine
 
-    def gbasis(self, mapping, X, i, tind=None):
+    def __init__(self):
+        self._last = LastEvaluation()
+
+    def _evaluate(self, mapping, X, tind):
         mesh = mapping.mesh
-        if tind is None:
-            tind = np.arange(mesh.t.shape[1])
         x = mapping.F(X, tind=tind)[0]  # (nel, npoints)
         if x.ndim == 1:
             x = x[None, :]
         x1 = mesh.p[0, mesh.t[0, tind]][:, None]
         length = mesh.p[0, mesh.t[1, tind]][:, None] - x1
-        values, first, second = hermite_basis((x - x1) / length, length)
+        return hermite_basis((x - x1) / length, length)
+
+    def gbasis(self, mapping, X, i, tind=None):
+        mesh, X, tind = gbasis_arguments(mapping, X, tind)
+        values, first, second = self._last.get(mesh, X, tind,
+                                               lambda: self._evaluate(mapping, X, tind))
         return (DiscreteField(value=values[i], grad=first[i][None], hess=second[i][None, None]),)
