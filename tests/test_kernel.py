@@ -198,6 +198,28 @@ def test_mass_matrix(code, mesh_name):
                                atol=1e-13 * expected)
 
 
+@pytest.mark.parametrize(("code", "mesh_name"), CASES, ids=IDS)
+def test_mass_matrix_is_the_kronecker_product_of_the_scalar_mass(code, mesh_name):
+    """The mass built directly holds the arrays of scipy's Kronecker product with I₂: the same
+    entries in the same order, with the same index types (what the compiled code is typed
+    by); an explicit zero of the scalar mass stays, as kron keeps it."""
+    import scipy.sparse as sp
+
+    from ancf2d.model import _interleaved
+
+    model = model_for(code, mesh_name)
+    scalar = model.scalar_mass * (DENSITY * model.section_area)
+    with_zero = scalar.copy()
+    with_zero.data[with_zero.indptr[1] + 1] = 0.0  # in the middle of a row
+    for mass, of in ((model.mass_matrix, scalar), (_interleaved(with_zero), with_zero)):
+        expected = sp.kron(of, sp.eye(2), format="csr")
+        assert mass.shape == expected.shape
+        for name in ("data", "indices", "indptr"):
+            got, want = getattr(mass, name), getattr(expected, name)
+            assert got.dtype == want.dtype, name
+            np.testing.assert_array_equal(got, want, err_msg=name, strict=True)
+
+
 def test_mass_matrix_needs_density():
     from ancf2d.errors import ArgumentError
 

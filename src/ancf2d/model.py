@@ -58,6 +58,25 @@ class Material:
     density: float | None = None
 
 
+def _interleaved(scalar):
+    """``sp.kron(scalar, sp.eye(2), format="csr")`` of a canonical CSR matrix, without the
+    COO round trip: row 2a holds the entries of scalar row a at columns 2b, row 2a + 1 at
+    2b + 1, in the row's order; the same values, indices, index types and explicit zeros."""
+    counts = np.diff(scalar.indptr)
+    first = np.repeat(2 * scalar.indptr[:-1], counts)  # where row a's pair of rows starts
+    within = np.arange(scalar.nnz) - np.repeat(scalar.indptr[:-1], counts)
+    even = first + within
+    odd = even + np.repeat(counts, counts)
+    indices = np.empty(2 * scalar.nnz, scalar.indices.dtype)
+    indices[even], indices[odd] = 2 * scalar.indices, 2 * scalar.indices + 1
+    data = np.empty(2 * scalar.nnz)
+    data[even] = data[odd] = scalar.data
+    indptr = np.zeros(2 * len(counts) + 1, scalar.indptr.dtype)
+    np.cumsum(np.repeat(counts, 2), out=indptr[1:])
+    rows, cols = scalar.shape
+    return sp.csr_matrix((data, indices, indptr), shape=(2 * rows, 2 * cols))
+
+
 class Model:
     """A body meshed with one element family.
 
@@ -183,8 +202,13 @@ class Model:
     @cached_property
     def mass_matrix(self):
         """Constant mass matrix M = ρ b ∫ Sᵀ S dA (Eq. 21), kg; beam: ρ b h ∫ Sᵀ S dx."""
-        rho = self._density("the mass matrix")
-        return sp.kron(self.scalar_mass * (rho * self.section_area), sp.eye(2), format="csr")
+        return self.mass_for(self._density("the mass matrix"))
+
+    def mass_for(self, density):
+        """The mass matrix (kg, CSR) of the density ρ (kg/m³): ρ b times the scalar mass on
+        each of the two components, the Kronecker product with I₂ (``sp.kron(...,
+        sp.eye(2), format="csr")``: the same arrays), built directly."""
+        return _interleaved(self.scalar_mass * (density * self.section_area))
 
     @property
     def total_mass(self):

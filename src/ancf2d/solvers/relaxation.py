@@ -234,9 +234,7 @@ class RelaxationProblem:
     @property
     def mass_matrix(self):
         """The full mass matrix ρ b ∫ Sᵀ S (kg) with the density of this problem."""
-        model = self.model
-        return sp.kron(model.scalar_mass * (self.density * model.section_area), sp.eye(2),
-                       format="csr")
+        return self.model.mass_for(self.density)
 
     def _reduced_mass(self):
         """M_r = Tᵀ M T (CSC), built once."""
