@@ -321,3 +321,20 @@ def test_component_rows_are_the_scalar_rows_on_each_component(components):
     assert rows.shape == (5 * len(components), 14)
     assert np.array_equal(rows.toarray(), expected.toarray())
     assert rows.has_sorted_indices
+
+
+def test_dense_components_label_as_scipy_does():
+    """The small-graph components of check_restrained's motion groups: the same count and
+    labels (the order of the groups, hence which free motion a message names) as scipy's."""
+    from scipy.sparse.csgraph import connected_components
+
+    from ancf2d.constraints import _dense_components
+
+    rng = np.random.default_rng(1)
+    for k in [1, 2, 3, 6, 9, 30, 60] * 10:
+        adjacent = rng.random((k, k)) < rng.choice([0.02, 0.1, 0.3])
+        adjacent |= adjacent.T
+        expected = connected_components(sp.csr_matrix(adjacent), directed=False)
+        count, label = _dense_components(adjacent)
+        assert count == expected[0]
+        np.testing.assert_array_equal(label, expected[1])

@@ -507,8 +507,8 @@ def _spectra(product, agree):
     if agree.shape[0] == 0 and k <= _DENSE_MOTIONS:
         dense = product.toarray()  # a product of scipy's: no stored zeros
         nonzero = dense != 0.0
-        coupled = sp.csr_matrix((nonzero.T.astype(float) @ nonzero.astype(float)) != 0.0)
-        count, group = connected_components(coupled, directed=False)
+        count, group = _dense_components((nonzero.T.astype(float) @ nonzero.astype(float))
+                                         != 0.0)
         blocks = []
         for g in range(count):
             columns = np.flatnonzero(group == g)
@@ -531,6 +531,26 @@ def _spectra(product, agree):
         _, s, vt = np.linalg.svd(block, full_matrices=len(block) < len(columns))
         spectra.append((columns, np.concatenate([s, np.zeros(len(columns) - len(s))]), vt))
     return spectra
+
+
+def _dense_components(adjacent):
+    """(count, labels) of the connected components of a small undirected graph given as a
+    dense boolean matrix, labelled as scipy's ``connected_components`` labels them (in the
+    order of their lowest node), without building a sparse graph for a handful of nodes."""
+    label = np.full(len(adjacent), -1)
+    count = 0
+    for start in range(len(adjacent)):
+        if label[start] >= 0:
+            continue
+        label[start] = count
+        stack = [start]
+        while stack:
+            node = stack.pop()
+            for neighbour in np.flatnonzero(adjacent[node] & (label < 0)):
+                label[neighbour] = count
+                stack.append(neighbour)
+        count += 1
+    return count, label
 
 
 def _motion_name(frame, extent, coefficients):
