@@ -31,7 +31,14 @@ class Record:
     (compiled from source as the class is made) cost a fresh process 0.2-0.9 ms per class,
     in the set-up of every scene."""
 
+    __hash__ = None  # mutable, compared by value: as a dataclass
+
     def __repr__(self):
         fields = ", ".join(f"{key}={value!r}" for key, value in vars(self).items()
                            if not key.startswith("_"))
         return f"{type(self).__name__}({fields})"
+
+    def __eq__(self, other):
+        if type(other) is not type(self):
+            return NotImplemented
+        return vars(self) == vars(other)
