@@ -44,6 +44,7 @@ from numba.extending import intrinsic
 from ._jit import njit
 from .compiled.abi import LinearSystem
 from .compiled.sparse import sort_segment
+from .superlu_pivots import pivots as superlu_pivots
 
 BANDED, SPARSE = 0, 1
 
@@ -339,7 +340,8 @@ def negative_pivot_count(kind, key, storage, band_rows):
     if getattr(lu, "positive_definite", False):  # CHOLMOD factorises only these
         return 0
     if np.array_equal(lu.perm_r, lu.perm_c):
-        return int(np.count_nonzero(lu.U.diagonal() < 0.0))
+        diagonal = superlu_pivots(lu)  # in SuperLU's storage: no copy of L and U (150 MB at 6e4)
+        return int(np.count_nonzero((lu.U.diagonal() if diagonal is None else diagonal) < 0.0))
     matrix = sp.csr_matrix((storage, slot.indices, slot.indptr), shape=(slot.size, slot.size))
     return int(np.count_nonzero(np.linalg.eigvalsh(matrix.toarray()) < 0.0))
 
