@@ -11,10 +11,10 @@ conversion finds it): n values, no copy of the factors.
 
 The layout of scipy's object (``scipy/sparse/linalg/_dsolve/_superluobject.h``, tested with
 scipy 1.17) and SuperLU's (``slu_util.h``, ``supermatrix.h``: ``int_t`` a C int) is private,
-so each read first checks it against what the object shows publicly: its size, the kinds and shapes of L
-and U, both permutations and the number of entries, and, where each diagonal entry is found,
-the row of its place; anything else, and :func:`pivots` returns None (the caller then reads
-``U.diagonal()``, as before).
+so each read first checks it against what the object shows publicly: its size, the kinds
+and shapes of L and U, both permutations and the number of entries, and, where each
+diagonal entry is found, the row of its place; anything else, and :func:`pivots` returns
+None (the caller then reads ``U.diagonal()``, as before).
 """
 
 import ctypes
