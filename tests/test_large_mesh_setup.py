@@ -140,8 +140,8 @@ def test_patterns_found_in_one_call_are_those_found_apart(code):
 
 @pytest.mark.parametrize("seed", [0, 1, 2])
 def test_lower_by_columns_is_the_lower_triangle(seed):
-    """Any pattern (not symmetric, empty rows and columns): the lower triangle by columns."""
-    matrix = sp.random(40, 40, density=0.08, random_state=seed, format="csr")
+    """Any CSC pattern (not symmetric, empty rows and columns): its lower triangle."""
+    matrix = sp.random(40, 40, density=0.08, random_state=seed, format="csc")
     matrix.sort_indices()
     source, indices, indptr = lower_by_columns(matrix.indptr, matrix.indices)
     lower = sp.csc_matrix((matrix.data[source], indices, indptr), shape=matrix.shape)

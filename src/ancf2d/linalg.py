@@ -9,7 +9,10 @@ factorising it:
 
 * ``banded``: the lower band of the matrix with rows and columns permuted by reverse
   Cuthill-McKee, factorised in place by a compiled LDLᵀ without pivoting (strips and beams);
-* ``csr``: compressed rows, factorised by SuperLU (plane meshes with several cells across,
+* ``csr``: the compressed rows of the (symmetric) pattern, which are also its compressed
+  columns, with the values by columns (entry (i, j) at the place of (j, i): the CSC of the
+  matrix, which SuperLU and CHOLMOD read in place, with no copy at each factorisation: 40 MB
+  at 6e4 unknowns of 2432), factorised by SuperLU (plane meshes with several cells across,
   where the band would cost more than n b² = 4e6 flops) in symmetric mode: a minimum-degree
   ordering of A + Aᵀ and diagonal pivots, an LDLᵀ without pivoting like the band's. On a
   32 x 8 strip of 2432 (1780 unknowns) it factorises in 9.6 ms against 27 ms for the band and
@@ -133,28 +136,26 @@ _slot_keys = itertools.count(1)
 
 
 @njit(cache=True)
-def _lower_by_columns(indptr, indices, lower_indptr, source, lower_indices):
-    """The entries (i, j), j <= i, of a CSR pattern by columns (rows in increasing order in
-    each): counted into ``lower_indptr[j + 1]`` where ``source`` is empty, else their places
-    in the CSR data into ``source`` and their rows into ``lower_indices`` (``lower_indptr``
-    then the column starts)."""
+def _lower_by_columns(indptr, indices, lower_indptr, source):
+    """The entries (i, j), i >= j, of a CSC pattern (rows in increasing order in each column:
+    the tail of each column): counted into ``lower_indptr[j + 1]`` where ``source`` is empty,
+    else their places into ``source`` (``lower_indptr`` then the column starts)."""
     place = source.shape[0] > 0
-    fill = lower_indptr[:-1].copy()
-    for i in range(len(indptr) - 1):
-        for p in range(indptr[i], indptr[i + 1]):
-            j = indices[p]
-            if j <= i:
-                if place:
-                    source[fill[j]] = p
-                    lower_indices[fill[j]] = i
-                    fill[j] += 1
-                else:
-                    lower_indptr[j + 1] += 1
+    for j in range(len(indptr) - 1):
+        start = indptr[j + 1]
+        while start > indptr[j] and indices[start - 1] >= j:
+            start -= 1
+        if place:
+            for p in range(start, indptr[j + 1]):
+                source[lower_indptr[j] + p - start] = p
+        else:
+            lower_indptr[j + 1] = indptr[j + 1] - start
 
 
 def lower_by_columns(indptr, indices):
-    """Where the lower triangle (diagonal included) of a CSR matrix sits in its data, by
-    columns: (source, lower_indices, lower_indptr) with ``csc_matrix((data[source],
+    """Where the lower triangle (diagonal included) of a CSC matrix (rows in increasing order
+    in each column; the ``csr`` storage of :class:`ReducedPattern` keeps its values so) sits in
+    its data: (source, lower_indices, lower_indptr) with ``csc_matrix((data[source],
     lower_indices, lower_indptr))`` that triangle (all that CHOLMOD reads of a symmetric
     matrix), int32 where it fits. Built once per pattern, so that each factorisation only
     gathers its values; no temporaries beyond the result."""
@@ -163,13 +164,11 @@ def lower_by_columns(indptr, indices):
     indptr = np.ascontiguousarray(indptr, np.int64)
     indices = np.ascontiguousarray(indices, index)
     lower_indptr = np.zeros(n + 1, np.int64)
-    empty = np.empty(0, index)
-    _lower_by_columns(indptr, indices, lower_indptr, empty, empty)
+    _lower_by_columns(indptr, indices, lower_indptr, np.empty(0, index))
     np.cumsum(lower_indptr, out=lower_indptr)
     source = np.empty(lower_indptr[-1], index)
-    lower_indices = np.empty(lower_indptr[-1], index)
-    _lower_by_columns(indptr, indices, lower_indptr, source, lower_indices)
-    return source, lower_indices, lower_indptr.astype(index)
+    _lower_by_columns(indptr, indices, lower_indptr, source)
+    return source, indices[source], lower_indptr.astype(index)
 
 
 def _sparse_factorize(key, data):
@@ -188,9 +187,10 @@ def _sparse_factorize(key, data):
         slot.lu = slot.plan.factor(data)
         if slot.lu is not None:
             return True
-    matrix = sp.csr_matrix((data, slot.indices, slot.indptr), shape=(slot.size, slot.size))
+    # the storage keeps the matrix by columns: SuperLU reads it in place
+    matrix = sp.csc_matrix((data, slot.indices, slot.indptr), shape=(slot.size, slot.size))
     try:
-        slot.lu = spla.splu(matrix.tocsc(), permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0,
+        slot.lu = spla.splu(matrix, permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0,
                             options={"SymmetricMode": True})
     except RuntimeError:  # a zero pivot
         slot.lu = None
@@ -342,7 +342,7 @@ def negative_pivot_count(kind, key, storage, band_rows):
     if np.array_equal(lu.perm_r, lu.perm_c):
         diagonal = superlu_pivots(lu)  # in SuperLU's storage: no copy of L and U (150 MB at 6e4)
         return int(np.count_nonzero((lu.U.diagonal() if diagonal is None else diagonal) < 0.0))
-    matrix = sp.csr_matrix((storage, slot.indices, slot.indptr), shape=(slot.size, slot.size))
+    matrix = sp.csc_matrix((storage, slot.indices, slot.indptr), shape=(slot.size, slot.size))
     return int(np.count_nonzero(np.linalg.eigvalsh(matrix.toarray()) < 0.0))
 
 
@@ -439,6 +439,19 @@ def _reduced_csr(k_indptr, k_indices, t_indptr, t_indices, tt_indptr, tt_indices
 
 
 @njit
+def _transposed_places(indptr, indices, out):
+    """``out[s]``: the place of (j, i) for the entry s = (i, j) of a symmetric CSR pattern
+    (columns in increasing order in each row): where the storage keeps its matrix by columns,
+    entry (i, j) lies at the place of (j, i) of the pattern."""
+    fill = indptr[:-1].copy()
+    for i in range(len(indptr) - 1):  # column j's rows i come in increasing order, as row j's
+        for s in range(indptr[i], indptr[i + 1]):
+            j = indices[s]
+            out[s] = fill[j]
+            fill[j] += 1
+
+
+@njit
 def _bandwidth(indptr, indices, position):
     """Largest |position[i] - position[j]| over the entries (i, j) of a CSR pattern."""
     band = 0
@@ -450,12 +463,13 @@ def _bandwidth(indptr, indices, position):
 
 @njit
 def _operator_terms(k_indptr, k_indices, t_indptr, t_indices, t_data, indptr, indices,
-                    position, banded, counts, fill, op_indices, op_data):
+                    transposed, position, banded, counts, fill, op_indices, op_data):
     """The terms T[a, i] T[b, j] K.data[p] of Tᵀ K T, over the stored entries p = (a, b) of K
     in order: counted into ``counts[s + 1]`` (``op_indices`` empty) or placed at ``fill[s]``
     of the storage entry s that keeps (i, j): in the band storage (lower part, permuted:
-    ``[pi - pj, pj]`` flattened, none above the diagonal) or in the CSR storage (row i's
-    positions spread into ``where`` once per (a, i))."""
+    ``[pi - pj, pj]`` flattened, none above the diagonal) or in the CSR storage, by columns
+    (the place of (j, i) in the pattern, ``transposed``: row i's places spread into ``where``
+    once per (a, i))."""
     m = len(position)
     place = op_indices.shape[0] > 0
     where = np.empty(0 if banded else m, np.int64)
@@ -464,7 +478,7 @@ def _operator_terms(k_indptr, k_indices, t_indptr, t_indices, t_data, indptr, in
             i = t_indices[qa]
             if not banded:
                 for s in range(indptr[i], indptr[i + 1]):
-                    where[indices[s]] = s
+                    where[indices[s]] = transposed[s]
             for p in range(k_indptr[a], k_indptr[a + 1]):
                 b = k_indices[p]
                 for qb in range(t_indptr[b], t_indptr[b + 1]):
@@ -501,16 +515,19 @@ def _reduced_storage(k_indptr, k_indices, t_indptr, t_indices, t_data, indptr, i
     m = len(position)
     band = _bandwidth(indptr, indices, position)
     banded = float(m) * float(band) * float(band) <= band_flops
+    transposed = np.empty(0 if banded else len(indices), entries.dtype)
+    if not banded:
+        _transposed_places(indptr, indices, transposed)
     if entries.shape[0] > 0:
-        _selected_entries(k_indptr, k_indices, column, indptr, indices, position, banded,
-                          entries)
+        _selected_entries(k_indptr, k_indices, column, indptr, indices, transposed, position,
+                          banded, entries)
     if not with_operator:
         return band, banded, np.zeros(0, index.dtype), np.zeros(0, index.dtype), np.zeros(0)
     size = (band + 1) * m if banded else len(indices)
     counts = np.zeros(size + 1, np.int64)
     empty = np.empty(0, index.dtype)
     _operator_terms(k_indptr, k_indices, t_indptr, t_indices, t_data, indptr, indices,
-                    position, banded, counts, empty, empty, np.empty(0))
+                    transposed, position, banded, counts, empty, empty, np.empty(0))
     for s in range(size):
         counts[s + 1] += counts[s]
     op_indptr = np.empty(size + 1, index.dtype)
@@ -520,7 +537,8 @@ def _reduced_storage(k_indptr, k_indices, t_indptr, t_indices, t_data, indptr, i
     op_indices = np.empty(counts[size], index.dtype)
     op_data = np.empty(counts[size])
     _operator_terms(k_indptr, k_indices, t_indptr, t_indices, t_data, indptr, indices,
-                    position, banded, np.empty(0, np.int64), fill, op_indices, op_data)
+                    transposed, position, banded, np.empty(0, np.int64), fill, op_indices,
+                    op_data)
     return band, banded, op_indptr, op_indices, op_data
 
 
@@ -535,19 +553,21 @@ def _operator_index(k_indptr, k_indices, t_indptr):
 
 
 @njit
-def _selected_entries(k_indptr, k_indices, column, indptr, indices, position, banded, out):
+def _selected_entries(k_indptr, k_indices, column, indptr, indices, transposed, position,
+                      banded, out):
     """For T a selection (coordinate a is the free coordinate ``column[a]``, or held: -1): the
     storage entry s of each stored entry p = (a, b) of K, in the band storage (lower part,
     permuted, as in :func:`_operator_terms`) or in the CSR storage (``indptr``, ``indices``
-    of Tᵀ K T; unused where ``banded``), or -1 where a or b is held or the entry lies above
-    the band's diagonal: into ``out[p]``. Each s is the place of one p at most."""
+    of Tᵀ K T, by columns: ``transposed``; unused where ``banded``), or -1 where a or b is
+    held or the entry lies above the band's diagonal: into ``out[p]``. Each s is the place of
+    one p at most."""
     m = len(position)
     where = np.empty(0 if banded else m, np.int64)
     for a in range(len(k_indptr) - 1):
         i = column[a]
         if i >= 0 and not banded:
             for s in range(indptr[i], indptr[i + 1]):
-                where[indices[s]] = s
+                where[indices[s]] = transposed[s]
         for p in range(k_indptr[a], k_indptr[a + 1]):
             j = column[k_indices[p]] if i >= 0 else -1
             s = -1
@@ -577,7 +597,8 @@ class ReducedPattern:
     """The reduced matrix Tᵀ A T of an elimination, with its storage chosen once.
 
     A sparse operator built once maps the kernel's CSR data of A straight to the storage of
-    Tᵀ A T. The storage is either CSR (``kind == "csr"``, factorised by SuperLU) or the lower
+    Tᵀ A T. The storage is either CSR (``kind == "csr"``, the values by columns: the CSC of
+    the matrix, in the same arrays as the symmetric pattern; factorised by SuperLU) or the lower
     band of the symmetric matrix with its rows and columns permuted by reverse Cuthill-McKee
     (``kind == "banded"``, a compiled band LDLᵀ), chosen by the cost of the factorisation
     (n b² <= 4e6 flops): beams and thin strips are banded.
@@ -728,10 +749,11 @@ class ReducedPattern:
         return Factorization(self, np.ascontiguousarray(data, dtype=float)).factorize()
 
     def as_sparse(self, data):
-        """The reduced matrix as a scipy sparse matrix (CSR storage only; for diagnostics)."""
+        """The reduced matrix as a scipy sparse matrix (CSR storage only, which keeps it by
+        columns: CSC; for diagnostics)."""
         if self.kind == "banded":
             raise ValueError("banded storage: no sparse view")
-        return sp.csr_matrix((data, self.indices, self.indptr), shape=(self.size, self.size))
+        return sp.csc_matrix((data, self.indices, self.indptr), shape=(self.size, self.size))
 
     def solve(self, data, rhs):
         """Solve (Tᵀ A T) x = rhs for reduced storage ``data`` (consumed)."""

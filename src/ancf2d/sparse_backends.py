@@ -136,9 +136,11 @@ def _cvxopt_options():
 
 
 class CholeskyPlan:
-    """CHOLMOD for the matrices of one symmetric CSR pattern (n x n): the map to the lower
-    triangle that CHOLMOD reads (:func:`ancf2d.linalg.lower_by_columns`) and, with cvxopt, the
-    symbolic analysis, made once; :meth:`factor` then gathers the values of each matrix."""
+    """CHOLMOD for the matrices of one CSC pattern (n x n, rows in increasing order in each
+    column: the ``csr`` storage of :class:`ancf2d.linalg.ReducedPattern`, whose values are by
+    columns): the map to the lower triangle that CHOLMOD reads
+    (:func:`ancf2d.linalg.lower_by_columns`) and, with cvxopt, the symbolic analysis, made
+    once; :meth:`factor` then gathers the values of each matrix."""
 
     def __init__(self, indptr, indices, size):
         from .linalg import lower_by_columns
@@ -149,7 +151,7 @@ class CholeskyPlan:
         self._matrix = self._symbolic = None
 
     def factor(self, data):
-        """CHOLMOD's factors of the matrix whose CSR data is ``data`` (positive definite),
+        """CHOLMOD's factors of the matrix whose CSC data is ``data`` (positive definite),
         with ``solve(rhs)``; None where it is not positive definite."""
         if self.provider == "cvxopt":
             return self._cvxopt_factor(data)
@@ -198,5 +200,6 @@ def cholesky(matrix):
         return None
     import scipy.sparse as sp
 
-    csr = sp.csr_matrix(matrix)
-    return CholeskyPlan(csr.indptr, csr.indices, csr.shape[0]).factor(csr.data)
+    csc = sp.csc_matrix(matrix)
+    csc.sort_indices()
+    return CholeskyPlan(csc.indptr, csc.indices, csc.shape[0]).factor(csc.data)
