@@ -95,6 +95,39 @@ def test_csr_storage_is_the_reduced_matrix(clamped_plate, support):
     assert np.allclose(reduced.toarray(), dense, rtol=0, atol=1e-12 * np.abs(dense).max())
 
 
+@pytest.mark.parametrize("support", ["clamp", "pin off the nodes"])
+def test_csr_storage_keeps_the_matrix_by_columns(clamped_plate, support):
+    """Entry (i, j) of the reduced matrix lies at the pattern's place of (j, i): the storage is
+    the matrix's CSC in the (symmetric) pattern's arrays, which SuperLU reads without a copy.
+    Values that are not symmetric on K's pattern tell the two readings apart: the element
+    loop's placement (a clamp) and the operator's sums (a pin inside a cell)."""
+    from ancf2d.constraints import point_rows
+
+    model, elimination, _, _ = clamped_plate
+    if support != "clamp":
+        constraints = Constraints(model.n)
+        constraints.add(boundary_rows(model, "left", "clamp"), "clamp")
+        constraints.add(point_rows(model, (0.6, 0.15), "pin"), "pin")
+        elimination = eliminate_constraints(constraints.matrix, np.zeros(len(constraints)),
+                                            model.n)
+    data = np.random.default_rng(7).standard_normal(len(model.kernel._indices))
+    dense = elimination.reduce_matrix(sp.csr_matrix(
+        (data, model.kernel._indices, model.kernel._indptr), shape=(model.n, model.n))).toarray()
+    assert np.abs(dense - dense.T).max() > 0.1 * np.abs(dense).max()
+    pattern = ReducedPattern(model.kernel._indptr, model.kernel._indices, elimination.T,
+                             band_flops=0.0)
+    assert pattern.kind == "csr"
+    assert pattern.scatters_directly == (support == "clamp")
+    storage = pattern.reduce(data)
+    by_columns = sp.csc_matrix((storage, pattern.indices, pattern.indptr),
+                               shape=dense.shape).toarray()
+    if support == "clamp":  # each entry placed, not summed: exactly
+        assert np.array_equal(by_columns, dense)
+    else:
+        assert np.allclose(by_columns, dense, rtol=0, atol=1e-13 * np.abs(dense).max())
+    assert np.array_equal(pattern.as_sparse(storage).toarray(), by_columns)
+
+
 def _laplacian(k, shift=0.0):
     """The 5-point Laplacian on k x k points (positive definite), shifted by ``shift`` I."""
     line = sp.diags([np.full(k - 1, -1.0), np.full(k, 2.0), np.full(k - 1, -1.0)], [-1, 0, 1])
