@@ -135,9 +135,12 @@ def test_an_entry_referring_to_a_missing_symbol_is_not_linked():
     assert _fastload.elf_symbols(missing) == ({"ancf2d_probe_caller"},
                                               {"ancf2d_no_such_symbol"})
     assert _entries._engine() is not None
-    assert not _entries._resolvable([missing])
-    assert _entries._resolvable([_object_calling("NRT_MemInfo_alloc")])  # numba's runtime
+    assert _entries._external_symbols([missing]) == ["ancf2d_no_such_symbol"]
+    assert not _entries._resolvable(_entries._external_symbols([missing]))
+    calling_runtime = _object_calling("NRT_MemInfo_alloc")  # numba's runtime module
+    assert _entries._resolvable(_entries._external_symbols([calling_runtime]))
     assert _entries._link(_scaled_sum.py_func, {"objects": [missing], "wrapper": "w",
+                                                 "external": ["ancf2d_no_such_symbol"],
                                                  "environment": "e",
                                                  "environments": {}}) is None
 

@@ -134,7 +134,11 @@ def _record(dispatcher, types):
         objects.append(bytes(code))
         for env in _environments(part):
             environments[env.env_name] = (env.globals.get("__name__"), list(env.consts))
+    external = _external_symbols(objects)
+    if external is None:
+        return None
     return {"modules": _modules(dispatcher.py_func.__module__), "objects": objects,
+            "external": external,
             "wrapper": cres.fndesc.llvm_cpython_wrapper_name,
             "environment": cres.environment.env_name, "environments": environments}
 
@@ -173,34 +177,41 @@ def _engine():
             ll.add_symbol(name if name.startswith("_") else "NRT_" + name, address)
         options = {"opt": numba.config.OPT}  # numba's own target machine's options
         codegen._customize_tm_options(options)
-        machine = ll.Target.from_triple(ll.get_process_triple()).create_target_machine(
-            **options)
-        module = ll.parse_assembly("")
-        engine = ll.create_mcjit_compiler(module, machine)
-        engine.set_object_cache(lambda _module, _code: None,
-                                lambda asked: runtime[0] if asked is module else None)
-        engine.finalize_object()  # the empty module's "code": the runtime's object
+        with _fastload.quiet_llvm():
+            machine = ll.Target.from_triple(ll.get_process_triple()).create_target_machine(
+                **options)
+            module = ll.parse_assembly("")
+            engine = ll.create_mcjit_compiler(module, machine)
+            engine.set_object_cache(lambda _module, _code: None,
+                                    lambda asked: runtime[0] if asked is module else None)
+            engine.finalize_object()  # the empty module's "code": the runtime's object
         _state["engine"] = engine
         _state["runtime symbols"] = _fastload.elf_defined_symbols(runtime[0]) or set()
     return _state["engine"]
 
 
-def _resolvable(objects):
-    """Whether every symbol the objects refer to is defined by one of them, by the runtime
-    module or in the process (numba's and the package's registered symbols, CPython, the C
-    library): an unresolved one would abort the process when the engine links the code."""
-    from llvmlite import binding as ll
-
+def _external_symbols(objects):
+    """The symbols the objects refer to that none of them defines (None: not ELF objects)."""
     from ._fastload import elf_symbols
 
-    defined, wanted = set(_state["runtime symbols"]), set()
+    defined, wanted = set(), set()
     for code in objects:
         symbols = elf_symbols(code)
         if symbols is None:
-            return False
+            return None
         defined |= symbols[0]
         wanted |= symbols[1]
-    return all(ll.address_of_symbol(name) for name in wanted - defined)
+    return sorted(wanted - defined)
+
+
+def _resolvable(external):
+    """Whether every symbol of ``external`` is defined by the runtime module or in the process
+    (numba's and the package's registered symbols, CPython, the C library): an unresolved one
+    would abort the process when the engine links the code."""
+    from llvmlite import binding as ll
+
+    runtime = _state["runtime symbols"]
+    return all(name in runtime or ll.address_of_symbol(name) for name in external)
 
 
 def _environment(name, modname, consts):
@@ -223,19 +234,22 @@ def _link(function, record):
     from llvmlite import binding as ll
     from numba import _dynfunc
 
+    from ._fastload import quiet_llvm
+
     engine = _engine()
-    if engine is None or not _resolvable(record["objects"]):
+    if engine is None or not _resolvable(record["external"]):
         return None
-    for code in record["objects"]:
-        engine.add_object_file(ll.ObjectFileRef.from_data(code))
-    engine.finalize_object()
-    envs = {}
-    for name, (modname, consts) in record["environments"].items():
-        address = engine.get_global_value_address(name)
-        if address:
-            envs[name] = _environment(name, modname, consts)
-            (ctypes.c_void_p * 1).from_address(address)[0] = id(envs[name])
-    wrapper = engine.get_function_address(record["wrapper"])
+    with quiet_llvm():
+        for code in record["objects"]:
+            engine.add_object_file(ll.ObjectFileRef.from_data(code))
+        engine.finalize_object()
+        envs = {}
+        for name, (modname, consts) in record["environments"].items():
+            address = engine.get_global_value_address(name)
+            if address:
+                envs[name] = _environment(name, modname, consts)
+                ctypes.c_void_p.from_address(address).value = id(envs[name])
+        wrapper = engine.get_function_address(record["wrapper"])
     own = envs.get(record["environment"])
     if not wrapper or own is None:
         return None

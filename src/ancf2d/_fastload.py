@@ -441,6 +441,18 @@ class loading:
         _state.active = self.previous
 
 
+class quiet_llvm:
+    """Context manager: numba's LLVM-lock events are not sent meanwhile where only its own
+    timers listen (for code that calls llvmlite outside numba's compiler and loader)."""
+
+    def __enter__(self):
+        self.muted = _mute_lock_events()
+
+    def __exit__(self, *exc):
+        if self.muted is not None:
+            _restore_lock_events(self.muted)
+
+
 class decorating:
     """Context manager: a dispatcher is being created from a function (``njit``). numba finds
     the function's signature twice (for the dispatcher and for its compiler, ~30 µs each, at
