@@ -37,6 +37,10 @@ result = problem_from_scene(scene).solve()
 state = result.trajectory.displacement[-1] if result.is_transient else result.displacement
 out = {"state": [float(x).hex() for x in state]}
 out["numba"] = sorted(through_numba)
+from numba.core.typing.typeof import typeof_impl
+from ancf2d import _fastload
+out["records typed at once"] = all(cls in typeof_impl.registry
+                                   for cls in _fastload._record_classes())
 out["stored"] = sorted(key[1] for key in _entries._loaded)
 print(json.dumps(out))
 """
@@ -64,6 +68,7 @@ def test_stored_entries_give_numbas_results(index, entries):
     _solve(index)  # stores what the first run of this source still lacks
     stored = _solve(index)
     assert stored["state"] == numba_own["state"]
+    assert stored["records typed at once"]  # no MRO composition at their first typing
     assert numba_own["stored"] == []
     if entries is not None:
         assert numba_own["numba"]

@@ -268,6 +268,17 @@ def register_records(classes):
     return done
 
 
+_RECORDS_REGISTERED = []
+
+
+def register_record_types():
+    """:func:`register_records` for the package's record classes, once (where fast loading
+    applies): before arguments are typed by a process that may not load through numba."""
+    if not _RECORDS_REGISTERED and enabled():
+        register_records(_record_classes())
+        _RECORDS_REGISTERED.append(True)
+
+
 def _record_classes():
     from .compiled import abi
 
@@ -388,7 +399,7 @@ def install():
     environment._rebuild_env = _deferred_environments(environment._rebuild_env, environment)
     listener = type("Listener", (_BeforeCompiling, event.Listener), {})()
     event.register("numba:compile", listener)
-    register_records(_record_classes())
+    register_record_types()
     _installed = True
     return True
 

@@ -426,8 +426,9 @@ def load_compiled(dispatcher, *args):
     array of another type is misread): only for calls whose arguments have those types by
     construction. Where numba gives no entry point, the dispatcher itself.
     """
-    from . import _entries
+    from . import _entries, _fastload
 
+    _fastload.register_record_types()
     types = tuple(numba.typeof(value) for value in args)
     use_stored = CACHE and _entries.enabled()
     if use_stored:
