@@ -309,7 +309,8 @@ original = Dispatcher.compile
 
 def compile(self, sig):  # loading from the cache: the entries called or loaded from Python
     name, module = self.py_func.__name__, self.py_func.__module__
-    if module.startswith(("ancf2d.solvers", "ancf2d.kernel", "ancf2d.linalg")):
+    if module.startswith(("ancf2d.solvers", "ancf2d.kernel", "ancf2d.linalg",
+                          "ancf2d.sparse_call")):
         loaded.add(name)
     return original(self, sig)
 
@@ -373,7 +374,7 @@ print(json.dumps({"storage": problem.solver._pattern.kind, "backend": sparse_bac
 @pytest.mark.parametrize("solver", ["superlu", "cholmod"])
 def test_a_csr_scene_from_the_cache_does_not_start_numbas_compiler(solver):
     """The compiled code factorises and solves csr storage through a C callback
-    (:func:`ancf2d.linalg._call_sparse`), not object-mode blocks, which numba compiles at their
+    (:func:`ancf2d.sparse_call.call_sparse`), not object-mode blocks, which numba compiles at their
     first call in every process: a fresh process that solves a csr scene from the cache neither
     loads numba's extensions nor fills its lowering registries (~0.3 s and ~50 MB)."""
     import json

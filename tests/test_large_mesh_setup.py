@@ -13,8 +13,9 @@ from conftest import quad_strip, tri_strip
 from ancf2d.constraints import Constraints, boundary_rows, eliminate, point_rows
 from ancf2d.elements import get_element
 from ancf2d.kernel import _vector_pattern
-from ancf2d.linalg import ReducedPattern, lower_by_columns
+from ancf2d.linalg import ReducedPattern
 from ancf2d.model import Material, Model
+from ancf2d.sparse_call import lower_by_columns
 
 MATERIAL = Material(1e7, 0.3, 0.1, 7800.0)
 

@@ -59,16 +59,16 @@ def test_singular_matrix_is_reported(clamped_plate, band_flops):
 
 
 def test_sparse_slots_are_released(clamped_plate):
-    from ancf2d import linalg
+    from ancf2d import sparse_call
 
     model, elimination, data, _ = clamped_plate
     pattern = ReducedPattern(model.kernel._indptr, model.kernel._indices, elimination.T,
                              band_flops=0.0)
-    before = len(linalg._SPARSE_SLOTS)
+    before = len(sparse_call._SPARSE_SLOTS)
     factorization = pattern.factorize(pattern.reduce(data))
-    assert len(linalg._SPARSE_SLOTS) == before + 1
+    assert len(sparse_call._SPARSE_SLOTS) == before + 1
     del factorization
-    assert len(linalg._SPARSE_SLOTS) == before
+    assert len(sparse_call._SPARSE_SLOTS) == before
 
 
 @pytest.mark.parametrize("support", ["clamp", "pin off the nodes"])
@@ -138,25 +138,26 @@ def _laplacian(k, shift=0.0):
 def test_cholmod_backend_where_positive_definite_superlu_otherwise(monkeypatch, capfd, shift,
                                                                    positive_definite):
     pytest.importorskip("sksparse_minimal")
-    from ancf2d import linalg, sparse_backends
+    from ancf2d import sparse_backends, sparse_call
 
     matrix = _laplacian(80, shift)  # 6400 unknowns: CHOLMOD's size under "auto"
     csr = sp.csr_matrix(matrix)
-    slot_key = next(linalg._slot_keys)
-    linalg._SPARSE_SLOTS[slot_key] = linalg._SparseSlot(csr.indptr, csr.indices, csr.shape[0])
+    slot_key = next(sparse_call._slot_keys)
+    sparse_call._SPARSE_SLOTS[slot_key] = sparse_call._SparseSlot(csr.indptr, csr.indices,
+                                                                  csr.shape[0])
     try:
         rhs = np.random.default_rng(1).standard_normal(csr.shape[0])
         for choice in ("auto", "superlu"):
             monkeypatch.setenv("ANCF2D_SPARSE_SOLVER", choice)
-            assert linalg._sparse_factorize(slot_key, csr.data.copy())
-            used = type(linalg._SPARSE_SLOTS[slot_key].lu).__name__
+            assert sparse_call._sparse_factorize(slot_key, csr.data.copy())
+            used = type(sparse_call._SPARSE_SLOTS[slot_key].lu).__name__
             assert used == ("_Cholesky" if choice == "auto" and positive_definite
                             else "SuperLU")
-            x = linalg._sparse_solve(slot_key, rhs)
+            x = sparse_call._sparse_solve(slot_key, rhs)
             assert np.linalg.norm(matrix @ x - rhs) < 1e-10 * np.linalg.norm(rhs)
         assert sparse_backends.backend() == "superlu"  # the variable still says superlu
     finally:
-        linalg._SPARSE_SLOTS.pop(slot_key)
+        sparse_call._SPARSE_SLOTS.pop(slot_key)
     out, err = capfd.readouterr()
     assert out == ""  # CHOLMOD's "not positive definite" printf does not reach stdout
 
@@ -206,7 +207,7 @@ def test_what_the_sparse_call_raises_reaches_the_python_caller(clamped_plate, mo
     SuperLU (or CHOLMOD) call raises there is raised to the Python caller as it is, type and
     traceback, through compiled callers too (not printed and lost by ctypes); a singular matrix
     is a False, and the next call works."""
-    from ancf2d import linalg
+    from ancf2d import sparse_call
 
     model, elimination, data, dense = clamped_plate
     pattern = ReducedPattern(model.kernel._indptr, model.kernel._indices, elimination.T,
@@ -219,7 +220,7 @@ def test_what_the_sparse_call_raises_reaches_the_python_caller(clamped_plate, mo
         raise error("raised in the callback")
 
     with monkeypatch.context() as patch:
-        patch.setattr(linalg, operation, broken)
+        patch.setattr(sparse_call, operation, broken)
         with pytest.raises(error, match="raised in the callback") as raised:
             _factorize_then_solve(*arguments)
         assert raised.traceback[-1].name == "broken"

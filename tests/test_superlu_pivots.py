@@ -6,7 +6,7 @@ import pytest
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
-from ancf2d import linalg, superlu_pivots
+from ancf2d import linalg, sparse_call, superlu_pivots
 from ancf2d.superlu_pivots import pivots
 
 SYMMETRIC = {"diag_pivot_thresh": 0.0, "options": {"SymmetricMode": True}}
@@ -66,10 +66,10 @@ def test_the_stability_count_reads_the_pivots_in_place(monkeypatch):
     assert pattern.kind == "csr"
     storage = pattern.reduce(matrix.data)
     factors = pattern.factorize(storage)
-    lu = linalg._SPARSE_SLOTS[factors.key].lu
+    lu = sparse_call._SPARSE_SLOTS[factors.key].lu
     converted = superlu_pivots._SuperLUObject.from_address(id(lu))  # its cache of L and U
     assert factors.negative_pivots() == expected
     assert not converted.cached_U and not converted.cached_L
-    monkeypatch.setattr(linalg, "superlu_pivots", lambda lu: None)
+    monkeypatch.setattr(sparse_call, "superlu_pivots", lambda lu: None)
     assert factors.negative_pivots() == expected
     assert converted.cached_U and converted.cached_L

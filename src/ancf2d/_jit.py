@@ -358,7 +358,7 @@ def njit(function=None, *, separate=False, **options):
 
 class _Notice(event.Listener):
     """Prints the notice at the first compilation of the process. Object-mode blocks (lifted
-    code; ancf2d's own SuperLU calls are a C callback now, :mod:`ancf2d.linalg`) compile in
+    code; ancf2d's own SuperLU calls are a C callback now, :mod:`ancf2d.sparse_call`) compile in
     every process at their first call, cache or not, in milliseconds: they are not what the
     notice is about."""
 

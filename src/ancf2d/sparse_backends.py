@@ -1,10 +1,10 @@
 """Optional faster factorisation of large reduced tangents: CHOLMOD, where it is installed.
 
-SuperLU (scipy) is the factorisation that always works: :mod:`ancf2d.linalg` uses it in
-symmetric mode for the ``csr`` storage of plane meshes. With the extra ``ancf2d[fast]``
-(``pip install "ancf2d[fast]"``, wheels, no compiler needed) matrices of at least
-:data:`MIN_SIZE` unknowns are first given to CHOLMOD's supernodal Cholesky. Two wheels carry
-CHOLMOD, used in this order where installed (:data:`PROVIDERS`):
+SuperLU (scipy) is the factorisation that always works: :mod:`ancf2d.sparse_call` uses it in
+symmetric mode for the ``csr`` storage of plane meshes (:mod:`ancf2d.linalg`). With the extra
+``ancf2d[fast]`` (``pip install "ancf2d[fast]"``, wheels, no compiler needed) matrices of at
+least :data:`MIN_SIZE` unknowns are first given to CHOLMOD's supernodal Cholesky. Two wheels
+carry CHOLMOD, used in this order where installed (:data:`PROVIDERS`):
 
 * ``cvxopt`` (CHOLMOD with AMD ordering and OpenBLAS): the symbolic analysis (ordering,
   elimination tree, supernodes) is done once per pattern (:class:`CholeskyPlan`) and only the
@@ -139,11 +139,11 @@ class CholeskyPlan:
     """CHOLMOD for the matrices of one CSC pattern (n x n, rows in increasing order in each
     column: the ``csr`` storage of :class:`ancf2d.linalg.ReducedPattern`, whose values are by
     columns): the map to the lower triangle that CHOLMOD reads
-    (:func:`ancf2d.linalg.lower_by_columns`) and, with cvxopt, the symbolic analysis, made
+    (:func:`ancf2d.sparse_call.lower_by_columns`) and, with cvxopt, the symbolic analysis, made
     once; :meth:`factor` then gathers the values of each matrix."""
 
     def __init__(self, indptr, indices, size):
-        from .linalg import lower_by_columns
+        from .sparse_call import lower_by_columns
 
         self.provider = provider()
         self.size = size

@@ -3,7 +3,7 @@
 scipy's ``SuperLU`` object shows its factors only as ``L`` and ``U``, and the first use of
 either converts both to new CSC matrices that the object then keeps: at 6e4 unknowns of 2432
 (1.5e7 entries of L and U) 150 MB more at the peak of a static solve, only to count the
-negative pivots of its stability report (:func:`ancf2d.linalg.negative_pivot_count`).
+negative pivots of its stability report (:func:`ancf2d.sparse_call.negative_pivots`).
 :func:`pivots` reads the diagonal of U in SuperLU's own storage instead, where U's diagonal
 sits in L's supernodes (``SCformat``: column j of a supernode whose first column is f lists
 the supernode's rows f, f + 1, ... first, so that (j, j) is its entry j - f, as scipy's own
