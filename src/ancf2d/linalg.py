@@ -142,7 +142,8 @@ def banded_negative_pivots(storage, band_rows):
 def negative_pivot_count(kind, key, storage, band_rows):
     """Negative pivots of a matrix factorised by :func:`factorize_storage`: the number of its
     negative eigenvalues (Sylvester's law of inertia; the factorisations do not pivot off the
-    diagonal; for SuperLU that is checked, :func:`.sparse_call.negative_pivots`).
+    diagonal); that of csr storage (SuperLU's or CHOLMOD's factors) is
+    :func:`.sparse_call.negative_pivots`.
     """
     if kind == BANDED:
         return int(banded_negative_pivots(storage, band_rows))
