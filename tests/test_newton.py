@@ -229,10 +229,12 @@ def test_a_long_load_step_shows_its_iterations_on_a_terminal(chunked):
     assert "Newton at load factor 1: iteration 5, residual " in text
 
 
-def test_statics_and_relaxation_run_one_compiled_core():
-    """The same machine code: the core's argument types are those of one specialisation."""
+def test_statics_and_relaxation_run_one_compiled_core(monkeypatch):
+    """The same machine code: the core's argument types are those of one specialisation
+    (loaded through numba's dispatchers, where they show; stored entries link numba's code)."""
     import numba
 
+    monkeypatch.setenv("ANCF2D_NUMBA_ENTRIES", "0")
     model, elimination, force = parts(beam(8, 1.0))
     static = StaticProblem(model, elimination, force)
     static.solve()
