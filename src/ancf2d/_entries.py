@@ -23,7 +23,8 @@ optimisation and bounds-check settings. It holds the size and modification time 
 module of the package that was imported when it was stored (those include every module whose
 code numba compiled into it) and is not used where any of them differs. A stale, missing or
 damaged entry is never used: numba loads or compiles the function as before, and the entry is
-stored again. A stored entry is only as fresh as the code numba gave for it.
+stored again. What numba gives is itself never older than the source of any module with
+compiled functions (:func:`ancf2d._jit._reject_stale`).
 
 This applies only where :mod:`ancf2d._fastload` applies (the numba versions it was checked
 against, not with ``ANCF2D_NUMBA_FULL_LOAD=1``), where numba's cache is in use, and not with

@@ -280,9 +280,47 @@ def _call_separate_by_symbol():
     _LINKING_PATCHED.append(link)
 
 
+_COMPILED_MODULES = {}  # module name -> its source file, for every module with a cached njit
+_NEWEST = [0, -1]  # [modules counted, newest modification time of their sources, ns]
+
+
+def _newest_compiled_source():
+    """The newest modification time (ns) of the source files of the modules that define
+    cached compiled functions (those already imported); times in the future are left out
+    (a clock's skew must not make every cached function look stale)."""
+    if _NEWEST[0] != len(_COMPILED_MODULES):
+        import time
+
+        now, newest = time.time_ns(), -1
+        for path in list(_COMPILED_MODULES.values()):
+            try:
+                mtime = os.stat(path).st_mtime_ns
+            except (OSError, TypeError):
+                continue
+            if mtime <= now:
+                newest = max(newest, mtime)
+        _NEWEST[:] = [len(_COMPILED_MODULES), newest]
+    return _NEWEST[1]
+
+
 def _reject_stale(cache):
-    """Let ``cache`` load nothing (so that numba compiles) for a stale cached caller."""
+    """Let ``cache`` load nothing (so that numba compiles) for a stale cached caller: one
+    compiled against a separate callee whose source has changed since (:class:`_Stale`), or
+    one whose cached code is older than the source of any module with compiled functions.
+    numba checks only the function's own file, but its code holds the code of every compiled
+    function it calls (inlined from other modules): one of those edited since would otherwise
+    stay in it, with environments whose constants no longer match the callee's own code."""
     load = cache.load_overload
+    cache_file = getattr(cache, "_cache_file", None)
+    load_data = getattr(cache_file, "_load_data", None)
+    data_path = getattr(cache_file, "_data_path", None)
+    if load_data is not None and data_path is not None:
+        def checked_load_data(name):
+            if os.stat(data_path(name)).st_mtime_ns < _newest_compiled_source():
+                raise OSError("cached before a compiled module's source changed")  # a miss
+            return load_data(name)
+
+        cache_file._load_data = checked_load_data
 
     def load_overload(sig, target_context):
         try:
@@ -337,6 +375,10 @@ def njit(function=None, *, separate=False, **options):
 
     def decorate(py_function):
         from ._fastload import decorating
+
+        if cache:
+            module = sys.modules.get(py_function.__module__)
+            _COMPILED_MODULES[py_function.__module__] = getattr(module, "__file__", None)
 
         # the process's first dispatcher creates numba's target context: quietly
         with decorating(quiet=not _TARGET_READY):

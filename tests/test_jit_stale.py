@@ -1,0 +1,65 @@
+"""A cached compiled function whose callee in another module has changed is compiled again
+(:func:`ancf2d._jit._reject_stale`): numba checks only the function's own file, and would keep
+the old callee's code inlined in it."""
+
+import json
+import os
+import subprocess
+import sys
+import textwrap
+import time
+from pathlib import Path
+
+import pytest
+
+import ancf2d
+from ancf2d import _jit
+
+SRC = str(Path(ancf2d.__file__).parent.parent)
+
+MODULES = {
+    "stale_inner.py": """
+        from ancf2d._jit import njit
+
+        @njit(cache=True)
+        def inner(x):
+            return x + 1.0
+    """,
+    "stale_outer.py": """
+        from ancf2d._jit import njit
+        from stale_inner import inner
+
+        @njit(cache=True)
+        def outer(x):
+            return 2.0 * inner(x)
+    """,
+}
+
+REPORT = """
+import json
+import stale_outer
+value = stale_outer.outer(1.0)
+print(json.dumps({"value": value, "hits": sum(stale_outer.outer.stats.cache_hits.values())}))
+"""
+
+
+@pytest.mark.skipif(not _jit.CACHE, reason="needs numba's cache")
+def test_a_cached_caller_of_an_edited_callee_is_compiled_again(tmp_path):
+    for name, text in MODULES.items():
+        (tmp_path / name).write_text(textwrap.dedent(text))
+    env = {key: value for key, value in os.environ.items() if not key.startswith("NUMBA_")}
+    env.update(PYTHONPATH=os.pathsep.join([str(tmp_path), SRC]), PYTHONDONTWRITEBYTECODE="1")
+
+    def run():
+        done = subprocess.run([sys.executable, "-c", REPORT], env=env, cwd=tmp_path,
+                              capture_output=True, text=True, timeout=300)
+        assert done.returncode == 0, done.stderr
+        return json.loads(done.stdout)
+
+    assert run() == {"value": 4.0, "hits": 0}
+    assert run() == {"value": 4.0, "hits": 1}  # from the cache
+    time.sleep(0.01)  # a modification time after the cached code's
+    inner = tmp_path / "stale_inner.py"
+    inner.write_text(inner.read_text().replace("x + 1.0", "x + 2.0"))
+    assert run() == {"value": 6.0, "hits": 0}  # numba alone: 4.0, the old inner inlined
+    assert run() == {"value": 6.0, "hits": 1}  # and cached again
