@@ -25,8 +25,9 @@ from pathlib import Path
 
 import numpy as np
 
-from ancf2d.constraints import check_restrained, eliminate
+from ancf2d.constraints import eliminate
 from ancf2d.problem import build_constraints, build_model
+from ancf2d.restraint import check_restrained
 from ancf2d.run import run_scene
 from ancf2d.scene import validate_scene
 

@@ -61,11 +61,12 @@ import numpy as np
 import skfem
 from _cli import study_main
 
-from ancf2d.constraints import Constraints, boundary_rows, check_restrained, eliminate
+from ancf2d.constraints import Constraints, boundary_rows, eliminate
 from ancf2d.elements import get_element
 from ancf2d.mesh import create_rectangle
 from ancf2d.model import Material, Model
 from ancf2d.references import timoshenko_tip_deflection
+from ancf2d.restraint import check_restrained
 from ancf2d.results import write_json_atomic
 from ancf2d.solvers.static import StaticProblem
 

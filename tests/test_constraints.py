@@ -1,5 +1,5 @@
-"""Tests of ancf2d.constraints: exact elimination, support rows, the rigid-motion check, and a
-small clamped cantilever solved through them."""
+"""Tests of ancf2d.constraints (exact elimination, support rows) and ancf2d.restraint (the
+rigid-motion check), and a small clamped cantilever solved through them."""
 
 import numpy as np
 import pytest
@@ -7,16 +7,11 @@ import scipy.sparse as sp
 import skfem
 from conftest import line, quad_strip, tri_strip
 
-from ancf2d.constraints import (
-    Constraints,
-    boundary_rows,
-    check_restrained,
-    eliminate,
-    point_rows,
-)
+from ancf2d.constraints import Constraints, boundary_rows, eliminate, point_rows
 from ancf2d.elements import get_element
 from ancf2d.errors import ArgumentError
 from ancf2d.model import Material, Model
+from ancf2d.restraint import check_restrained
 from ancf2d.solvers.static import StaticProblem
 
 MATERIAL = Material(2e6, 0.3, 0.01)
@@ -328,7 +323,7 @@ def test_dense_components_label_as_scipy_does():
     labels (the order of the groups, hence which free motion a message names) as scipy's."""
     from scipy.sparse.csgraph import connected_components
 
-    from ancf2d.constraints import _dense_components
+    from ancf2d.restraint import _dense_components
 
     rng = np.random.default_rng(1)
     for k in [1, 2, 3, 6, 9, 30, 60] * 10:

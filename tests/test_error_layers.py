@@ -23,7 +23,7 @@ from conftest import line, quad_strip
 
 from ancf2d import limits
 from ancf2d.cli import main
-from ancf2d.constraints import Constraints, boundary_rows, check_restrained, eliminate, point_rows
+from ancf2d.constraints import Constraints, boundary_rows, eliminate, point_rows
 from ancf2d.elements import get_element
 from ancf2d.errors import ArgumentError, FileError, InputError
 from ancf2d.io.atomic import check_file_target, check_folder_target
@@ -32,6 +32,7 @@ from ancf2d.model import Material, Model
 from ancf2d.output.render import check_picture_path, parse_size
 from ancf2d.output.vtk import check_output_dir
 from ancf2d.problem import problem_from_scene
+from ancf2d.restraint import check_restrained
 from ancf2d.result import solve
 from ancf2d.scene import load_scene
 from ancf2d.scene.spec import Section

@@ -12,10 +12,11 @@ import skfem
 from conftest import quad_strip, tri_strip
 
 from ancf2d.cli import main
-from ancf2d.constraints import Constraints, boundary_rows, check_restrained, eliminate, point_rows
+from ancf2d.constraints import Constraints, boundary_rows, eliminate, point_rows
 from ancf2d.elements import get_element
 from ancf2d.errors import ArgumentError, InputError, SolverError
 from ancf2d.model import Material, Model
+from ancf2d.restraint import check_restrained
 from ancf2d.run import run_scene
 from ancf2d.scene import validate_scene
 from ancf2d.solvers.static import StaticProblem

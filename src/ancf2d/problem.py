@@ -22,11 +22,12 @@ from contextlib import contextmanager
 
 import numpy as np
 
-from .constraints import Constraints, boundary_rows, check_restrained, eliminate, point_rows
+from .constraints import Constraints, boundary_rows, eliminate, point_rows
 from .elements import get_element
 from .errors import ArgumentError, FileError, InputError, SolverError
 from .mesh import cell_kind, create_line, create_rectangle, load_mesh
 from .model import Material, Model
+from .restraint import check_restrained
 
 _CELL_NAMES = {"quad": "quadrilateral", "tri": "triangle", "line": "line"}
 #: The scene keys of the arguments of the built-in meshes, the model and the solvers.
