@@ -46,6 +46,12 @@ print(json.dumps(out))
 """
 
 
+def _stored_files():
+    folder = _jit._cache_path()
+    return [os.path.join(folder, name) for name in os.listdir(folder)
+            if name.startswith("ancf2d-entry-")]
+
+
 def _solve(index, **env):
     run = subprocess.run([sys.executable, "-c", _SOLVE, str(index)], capture_output=True,
                          text=True,
@@ -70,6 +76,9 @@ def test_stored_entries_give_numbas_results(index, entries):
     assert stored["state"] == numba_own["state"]
     assert stored["records typed at once"]  # no MRO composition at their first typing
     assert numba_own["stored"] == []
+    for path in _stored_files():  # each library once (a separate function lists itself)
+        objects = pickle.loads(_fastload.read_stored(path)[0])["objects"]
+        assert len(set(objects)) == len(objects), path
     if entries is not None:
         assert numba_own["numba"]
         assert stored["numba"] == []

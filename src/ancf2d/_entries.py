@@ -126,7 +126,8 @@ def _record(dispatcher, types):
         callee = requirement.overload()
         if callee is None:
             return None
-        parts.append(callee)
+        if all(callee.library is not part.library for part in parts):  # (a separate
+            parts.append(callee)  # function's own library lists itself)
     objects, environments = [], {}
     for part in parts:
         code = _object_code(part.library)
