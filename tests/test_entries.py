@@ -77,8 +77,9 @@ def test_stored_entries_give_numbas_results(index, entries):
     assert stored["records typed at once"]  # no MRO composition at their first typing
     assert numba_own["stored"] == []
     for path in _stored_files():  # each library once (a separate function lists itself)
-        objects = pickle.loads(_fastload.read_stored(path)[0])["objects"]
-        assert len(set(objects)) == len(objects), path
+        record = pickle.loads(_fastload.read_stored(path)[0])
+        if _entries._fresh(record["modules"]):  # (not one of an earlier source's)
+            assert len(set(record["objects"])) == len(record["objects"]), path
     if entries is not None:
         assert numba_own["numba"]
         assert stored["numba"] == []
