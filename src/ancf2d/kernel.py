@@ -181,7 +181,10 @@ def affine_residual_loop(kernel, reduction, mass, z0, increment, alpha, mass_fac
     return np.sqrt(norm)
 
 
-@njit
+# the pattern passes below are inlined by numba into their one compiled caller, _patterns:
+# compiled on their own, each would be optimised and turned into machine code again inside
+# it (~0.6 s of a first run for the three)
+@njit(inline="always")
 def _scalar_pattern(elements, n_scalar):
     """CSR pattern (indptr, indices in increasing order in each row) of the coupling of the
     scalar DOF by the elements: row a holds every b that shares an element with a."""
@@ -223,7 +226,7 @@ def _scalar_pattern(elements, n_scalar):
     return indptr, indices
 
 
-@njit
+@njit(inline="always")
 def _spread_to_vector(elements, scalar_indptr, scalar_indices, indptr, indices, scatter):
     """The vector pattern's ``indices`` and the ``scatter`` map from the scalar pattern: row
     2 a + c holds the columns 2 b + d of scalar row a in order, so entry (2 a + c, 2 b + d) is
@@ -254,7 +257,7 @@ def _spread_to_vector(elements, scalar_indptr, scalar_indices, indptr, indices, 
                         scatter[e, ((2 * a + c) * nb + b) * 2 + d] = start + d
 
 
-@njit
+@njit(inline="always")
 def _vector_pattern_loop(elements, n_scalar, index):
     """:func:`_vector_pattern` compiled: ``index`` is an empty array of the dtype of the
     indices and the scatter map."""

@@ -436,7 +436,10 @@ def _reduced_csr(k_indptr, k_indices, t_indptr, t_indices, tt_indptr, tt_indices
     return indptr, indices
 
 
-@njit
+# _bandwidth, _operator_terms and _selected_entries are inlined by numba into their one
+# compiled caller, _reduced_storage: compiled on their own, each would be optimised and turned
+# into machine code again inside it (~0.6 s of a first run for the three)
+@njit(inline="always")
 def _bandwidth(indptr, indices, position):
     """Largest |position[i] - position[j]| over the entries (i, j) of a CSR pattern."""
     band = 0
@@ -446,7 +449,7 @@ def _bandwidth(indptr, indices, position):
     return band
 
 
-@njit
+@njit(inline="always")
 def _operator_terms(k_indptr, k_indices, t_indptr, t_indices, t_data, indptr, indices,
                     position, banded, counts, fill, op_indices, op_data):
     """The terms T[a, i] T[b, j] K.data[p] of Tᵀ K T, over the stored entries p = (a, b) of K
@@ -532,7 +535,7 @@ def _operator_index(k_indptr, k_indices, t_indptr):
     return np.int32 if max(terms, len(k_indices)) < 2**31 else np.int64
 
 
-@njit
+@njit(inline="always")
 def _selected_entries(k_indptr, k_indices, column, indptr, indices, position, banded, out):
     """For T a selection (coordinate a is the free coordinate ``column[a]``, or held: -1): the
     storage entry s of each stored entry p = (a, b) of K, in the band storage (lower part,
