@@ -203,7 +203,8 @@ def newton(kernel, reduction, linear, equation, z, settings, work, budget):
         values[PREVIOUS], values[STEP] = np.inf, np.inf
         if not np.isfinite(values[NORM]):
             return NON_FINITE
-        if _converged(values[NORM], values[FLOOR], np.inf, 0, z, s):
+        # counts[STAGNATION] (0) rather than a literal 0: the loop's compiled copy of _converged
+        if _converged(values[NORM], values[FLOOR], np.inf, counts[STAGNATION], z, s):
             return CONVERGED
     norm, floor, previous = values[NORM], values[FLOOR], values[PREVIOUS]
     iteration, growth, stagnation = counts[ITERATIONS], counts[GROWTH], counts[STAGNATION]
