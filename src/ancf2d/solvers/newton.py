@@ -66,6 +66,10 @@ REPORT_INTERVAL = 0.25
 FACTORIZE_ONLY = -1
 
 
+# The core's small helpers (_mass_part, _converged, _dot, _count_negative, _converged_state)
+# are inlined by numba into their compiled callers (inline="always"): compiled on their own,
+# each would be a compilation of its own and optimised and generated again in each caller's
+# code on a first run.
 @njit(cache=True)
 def _static_part(kernel, reduction, external, load_factor, z, residual):
     """Tᵀ[Q(u) - λ Q_e] into ``residual`` at u = T z + g (left in ``reduction.displacement``);
@@ -80,7 +84,7 @@ def _static_part(kernel, reduction, external, load_factor, z, residual):
     return scale
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _mass_part(mass, mass_factor, start, constant, z, residual, static, scale):
     """Adds a M_r (z - z₀) + c to ``residual`` (keeping its static part in ``static``) and
     the magnitudes of those terms to ``scale``."""
@@ -140,7 +144,7 @@ def factorize_tangent(kernel, reduction, linear, z):
     return factorize_storage(linear.kind, linear.key, linear.storage, linear.band_rows)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _dot(a, b):
     s = 0.0
     for i in range(a.shape[0]):
@@ -148,7 +152,7 @@ def _dot(a, b):
     return s
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _converged(norm, floor, step, stagnation, z, settings):
     """The convergence tests of the module docstring (``norm``, ``floor`` relative)."""
     s = settings
@@ -303,7 +307,7 @@ def begin(work):
     work.counts[STARTED] = 0
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _count_negative(linear, work, factorized):
     """``work.counts[NEGATIVE]`` after a factorisation of the tangent into ``linear``: its
     band LDLᵀ's negative pivots, -1 for SuperLU's (counted from Python), ``SINGULAR_TANGENT``
@@ -316,7 +320,7 @@ def _count_negative(linear, work, factorized):
         work.counts[NEGATIVE] = -1
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _converged_state(kernel, reduction, linear, load_factor, z, settings, work):
     """Statics' stability count and inversion measure of a converged state z.
 
