@@ -63,3 +63,25 @@ def test_a_cached_caller_of_an_edited_callee_is_compiled_again(tmp_path):
     inner.write_text(inner.read_text().replace("x + 1.0", "x + 2.0"))
     assert run() == {"value": 6.0, "hits": 0}  # numba alone: 4.0, the old inner inlined
     assert run() == {"value": 6.0, "hits": 1}  # and cached again
+
+
+def test_a_compilation_freezes_the_collector_meanwhile_and_unfreezes_it_after():
+    import gc
+
+    import numpy as np
+
+    seen = []
+    gc.callbacks.append(lambda phase, info: seen.append(gc.get_freeze_count()))
+    try:
+        before = gc.get_freeze_count()
+
+        @_jit.njit
+        def compiled_here(x):
+            return np.sum(x * x)
+
+        assert compiled_here(np.arange(3.0)) == 5.0
+        gc.collect()
+    finally:
+        gc.callbacks.pop()
+    assert gc.get_freeze_count() == before  # nothing left frozen by it
+    assert any(count > before for count in seen)  # collections during the compilation

@@ -37,6 +37,7 @@ numba's ``njit`` with these differences:
   changing the package; nothing when everything comes from the cache.
 """
 
+import gc
 import getpass
 import os
 import sys
@@ -431,9 +432,31 @@ class _BeforeLowering(event.Listener):
         pass
 
 
+class _CollectorFrozen(event.Listener):
+    """numba's compiler makes and drops many objects, and the garbage collector's walks over
+    every object of the process took ~10 % of a first static run through the Python API (the
+    command line pauses the collector while it sets up). While the outermost compilation runs,
+    the objects made before it are frozen (``gc.freeze``), so that collections go over the
+    compiler's own objects only; they return to the collector when it ends."""
+
+    def __init__(self):
+        self.depth = 0
+
+    def on_start(self, event):
+        self.depth += 1
+        if self.depth == 1:
+            gc.freeze()
+
+    def on_end(self, event):
+        self.depth -= 1
+        if self.depth == 0:
+            gc.unfreeze()
+
+
 _notice = _Notice()
 event.register("numba:compile", _BeforeLowering())
 event.register("numba:compile", _notice)
+event.register("numba:compile", _CollectorFrozen())
 
 
 def announce_compilation(stream=None):
