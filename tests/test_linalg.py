@@ -71,20 +71,25 @@ def test_sparse_slots_are_released(clamped_plate):
     assert len(sparse_call._SPARSE_SLOTS) == before
 
 
+def _clamped_and_pinned_inside_a_cell(model):
+    """A clamp on the left edge and a pin at a point inside a cell, which couples the
+    coordinates of the cell (a general T, not a selection)."""
+    from ancf2d.constraints import point_rows
+
+    constraints = Constraints(model.n)
+    constraints.add(boundary_rows(model, "left", "clamp"), "clamp")
+    constraints.add(point_rows(model, (0.6, 0.15), "pin"), "pin")
+    return eliminate_constraints(constraints.matrix, np.zeros(len(constraints)), model.n)
+
+
 @pytest.mark.parametrize("support", ["clamp", "pin off the nodes"])
 def test_csr_storage_is_the_reduced_matrix(clamped_plate, support):
     """The csr storage holds Tᵀ K T entry for entry: for a selection T (a clamp on nodes, whose
     triplets are already in CSR order and skip the sort) and for a general T (a pin at a point
     inside a cell couples the coordinates of the cell)."""
-    from ancf2d.constraints import point_rows
-
     model, elimination, data, dense = clamped_plate
     if support != "clamp":
-        constraints = Constraints(model.n)
-        constraints.add(boundary_rows(model, "left", "clamp"), "clamp")
-        constraints.add(point_rows(model, (0.6, 0.15), "pin"), "pin")
-        elimination = eliminate_constraints(constraints.matrix, np.zeros(len(constraints)),
-                                            model.n)
+        elimination = _clamped_and_pinned_inside_a_cell(model)
         dense = elimination.reduce_matrix(sp.csr_matrix(
             (data, model.kernel._indices, model.kernel._indptr),
             shape=(model.n, model.n))).toarray()
@@ -101,15 +106,9 @@ def test_csr_storage_keeps_the_matrix_by_columns(clamped_plate, support):
     the matrix's CSC in the (symmetric) pattern's arrays, which SuperLU reads without a copy.
     Values that are not symmetric on K's pattern tell the two readings apart: the element
     loop's placement (a clamp) and the operator's sums (a pin inside a cell)."""
-    from ancf2d.constraints import point_rows
-
     model, elimination, _, _ = clamped_plate
     if support != "clamp":
-        constraints = Constraints(model.n)
-        constraints.add(boundary_rows(model, "left", "clamp"), "clamp")
-        constraints.add(point_rows(model, (0.6, 0.15), "pin"), "pin")
-        elimination = eliminate_constraints(constraints.matrix, np.zeros(len(constraints)),
-                                            model.n)
+        elimination = _clamped_and_pinned_inside_a_cell(model)
     data = np.random.default_rng(7).standard_normal(len(model.kernel._indices))
     dense = elimination.reduce_matrix(sp.csr_matrix(
         (data, model.kernel._indices, model.kernel._indptr), shape=(model.n, model.n))).toarray()
