@@ -166,7 +166,6 @@ def _engine():
     if "engine" not in _state:
         import numba
         from llvmlite import binding as ll
-        from numba.core.runtime import _nrt_python
 
         from . import _fastload
         from ._jit import _cache_path
@@ -175,8 +174,7 @@ def _engine():
         runtime = _fastload.read_stored(_fastload._nrt_path(_cache_path(), codegen))
         if runtime is None:
             return None
-        for name, address in _nrt_python.c_helpers.items():  # as numba's runtime does
-            ll.add_symbol(name if name.startswith("_") else "NRT_" + name, address)
+        _fastload.register_runtime_symbols()
         options = {"opt": numba.config.OPT}  # numba's own target machine's options
         codegen._customize_tm_options(options)
         with _fastload.quiet_llvm():

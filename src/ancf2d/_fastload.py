@@ -340,6 +340,14 @@ def write_stored(path, object_code, bitcode):
 runtime_source = None
 
 
+def register_runtime_symbols():
+    """Register the C functions of numba's runtime (``NRT_MemInfo_alloc``, ...) with LLVM under
+    their names, as ``rtsys.initialize`` does: compiled code calls them by name."""
+    ll, _, _, nrt_python, _ = _internals()
+    for name, address in nrt_python.c_helpers.items():
+        ll.add_symbol(name if name.startswith("_") else "NRT_" + name, address)
+
+
 def initialize_runtime(target_context, cache_dir):
     """``rtsys.initialize(target_context)`` with the helper module from ``cache_dir`` (compiled
     and stored there when missing). Must run under numba's compiler lock."""
@@ -352,8 +360,7 @@ def initialize_runtime(target_context, cache_dir):
     # what rtsys.initialize does before compiling the helpers
     if numba.config.NRT_STATS:
         nrt_python.memsys_enable_stats()
-    for name, address in nrt_python.c_helpers.items():
-        ll.add_symbol(name if name.startswith("_") else "NRT_" + name, address)
+    register_runtime_symbols()
     global runtime_source
     if stored is not None:
         library = codegen_instance.unserialize_library(("nrt", "object", stored))
