@@ -207,11 +207,18 @@ def _external_symbols(objects):
 def _resolvable(external):
     """Whether every symbol of ``external`` is defined by the runtime module or in the process
     (numba's and the package's registered symbols, CPython, the C library): an unresolved one
-    would abort the process when the engine links the code."""
+    would abort the process when the engine links the code. Symbols found are kept for the
+    process (they stay where they are)."""
     from llvmlite import binding as ll
 
-    runtime = _state["runtime symbols"]
-    return all(name in runtime or ll.address_of_symbol(name) for name in external)
+    from ._fastload import quiet_llvm
+
+    known = _state.setdefault("resolved", set(_state["runtime symbols"]))
+    wanted = [name for name in external if name not in known]
+    with quiet_llvm():
+        found = [name for name in wanted if ll.address_of_symbol(name)]
+    known.update(found)
+    return len(found) == len(wanted)
 
 
 def _environment(name, modname, consts):
