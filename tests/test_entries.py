@@ -160,8 +160,10 @@ def test_an_entry_referring_to_a_missing_symbol_is_not_linked():
                                                  "environments": {}}) is None
 
 
-def test_switched_off_by_the_environment_variable():
-    run = subprocess.run([sys.executable, "-c", "from ancf2d import _entries; "
-                          "print(_entries.enabled())"], capture_output=True, text=True,
-                         env={**os.environ, "ANCF2D_NUMBA_ENTRIES": "0"})
-    assert run.stdout.strip() == "False"
+@pytest.mark.parametrize("variable", ["ANCF2D_NUMBA_ENTRIES=0", "NUMBA_NRT_STATS=1"])
+def test_switched_off_by_the_environment(variable):
+    name, value = variable.split("=")
+    code = "from ancf2d import _entries; print(_entries.enabled())"
+    run = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         env={**os.environ, name: value})
+    assert run.stdout.strip() == "False", run.stderr

@@ -28,8 +28,9 @@ compiled functions (:func:`ancf2d._jit._reject_stale`).
 
 This applies only where :mod:`ancf2d._fastload` applies (the numba versions it was checked
 against, not with ``ANCF2D_NUMBA_FULL_LOAD=1``), where numba's cache is in use, and not with
-``ANCF2D_NUMBA_ENTRIES=0``. Anything unexpected (numba's own reload hooks, object-mode code, a
-symbol or an environment the engine does not find) leaves that function to numba.
+``ANCF2D_NUMBA_ENTRIES=0`` or ``NUMBA_NRT_STATS=1``. Anything unexpected (numba's own reload
+hooks, object-mode code, a symbol or an environment the engine does not find) leaves that
+function to numba.
 """
 
 import ctypes
@@ -46,10 +47,15 @@ _stats = {}  # file -> (size, modification time), read once per process
 
 
 def enabled():
-    """Whether stored entries are used (and stored) in this process."""
+    """Whether stored entries are used (and stored) in this process: not where numba counts
+    its runtime's allocations (``NUMBA_NRT_STATS``, a debugging aid that needs numba's own
+    runtime set-up)."""
+    import numba
+
     from . import _fastload
 
-    return os.environ.get("ANCF2D_NUMBA_ENTRIES", "1") != "0" and _fastload.enabled()
+    return (os.environ.get("ANCF2D_NUMBA_ENTRIES", "1") != "0" and not numba.config.NRT_STATS
+            and _fastload.enabled())
 
 
 # -- keys and freshness ----------------------------------------------------------------------
