@@ -230,6 +230,17 @@ def test_a_worker_killed_mid_case_loses_nothing(tmp_path, client, reference_runs
     _check_against(rows, _case_files(tmp_path), reference_runs["slow"])
 
 
+def _scheduler_address(file, deadline):
+    """The address in dask's scheduler file, once the scheduler has written all of it (the
+    file exists before its contents do)."""
+    while time.monotonic() < deadline:
+        try:
+            return json.loads(file.read_text())["address"]
+        except (OSError, ValueError, KeyError):
+            time.sleep(0.05)
+    raise AssertionError(f"no scheduler address in {file} before the deadline")
+
+
 def test_existing_scheduler_and_a_solver_failure_row(tmp_path, capsys, reference_runs):
     file = tmp_path / "scheduler.json"
     dask = [sys.executable, "-m", "dask"]
@@ -238,10 +249,7 @@ def test_existing_scheduler_and_a_solver_failure_row(tmp_path, capsys, reference
                                  stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     worker = None
     try:
-        deadline = time.monotonic() + TIMEOUT
-        while not file.exists() and time.monotonic() < deadline:
-            time.sleep(0.05)
-        address = json.loads(file.read_text())["address"]
+        address = _scheduler_address(file, time.monotonic() + TIMEOUT)
         assert address.startswith("tcp://127.0.0.1:")
         worker = subprocess.Popen([*dask, "worker", address, "--nthreads", "1", "--host",
                                    "127.0.0.1", "--no-dashboard", "--no-nanny"],
