@@ -479,6 +479,15 @@ def _target_context():
     return cpu_target.target_context
 
 
+def _argument_types(args):
+    """numba's types of call arguments, the package's record classes registered first (else
+    numba composes each class's MRO at its first typing, ~0.4 ms a class)."""
+    from . import _fastload
+
+    _fastload.register_record_types()
+    return tuple(numba.typeof(value) for value in args)
+
+
 def load_compiled(dispatcher, *args):
     """Load ``dispatcher``'s code for the types of ``args`` from the cache (compiling it where
     it is not cached) without calling it: solvers do this while they are set up, so that their
@@ -491,10 +500,9 @@ def load_compiled(dispatcher, *args):
     array of another type is misread): only for calls whose arguments have those types by
     construction. Where numba gives no entry point, the dispatcher itself.
     """
-    from . import _entries, _fastload
+    from . import _entries
 
-    _fastload.register_record_types()
-    types = tuple(numba.typeof(value) for value in args)
+    types = _argument_types(args)
     use_stored = CACHE and _entries.enabled()
     if use_stored:
         entry = _entries.load(dispatcher, types)
@@ -512,7 +520,7 @@ def prepare(dispatcher, *args):
     """Load ``dispatcher``'s code for the types of ``args`` into the dispatcher itself (from
     numba's cache; compiled where it is not cached), for solvers whose calls go through the
     dispatcher: set up so that their solve time does not include the loading."""
-    dispatcher.compile(tuple(numba.typeof(value) for value in args))
+    dispatcher.compile(_argument_types(args))
 
 
 def call_compiled(dispatcher, *args):
