@@ -32,6 +32,10 @@ def compile(self, sig):
 
 
 Dispatcher.compile = compile
+from ancf2d import _jit
+typed = []
+original_types = _jit._argument_types
+_jit._argument_types = lambda args: typed.append(1) or original_types(args)
 scene = scenes()[int(sys.argv[1])]  # 0 statics, 1 relaxation, 2 generalized-alpha dynamics
 result = problem_from_scene(scene).solve()
 state = result.trajectory.displacement[-1] if result.is_transient else result.displacement
@@ -42,6 +46,7 @@ from ancf2d import _fastload
 out["records typed at once"] = all(cls in typeof_impl.registry
                                    for cls in _fastload._record_classes())
 out["stored"] = sorted(key[1] for key in _entries._loaded)
+out["typed through numba"] = len(typed)
 print(json.dumps(out))
 """
 
@@ -68,13 +73,14 @@ def _solve(index, **env):
 ], ids=["static", "relaxation", "generalized-alpha"])
 def test_stored_entries_give_numbas_results(index, entries):
     """The same bits as numba's loader; statics and generalized-alpha then load not one
-    function through numba's loader (relaxation's stop test and force calls still go
+    function through numba's loader and type no arguments through numba (their entries are
+    found by the arguments' signature; relaxation's stop test and force calls still go
     through numba's dispatchers)."""
     numba_own = _solve(index, ANCF2D_NUMBA_ENTRIES="0")
     _solve(index)  # stores what the first run of this source still lacks
     stored = _solve(index)
     assert stored["state"] == numba_own["state"]
-    assert stored["records typed at once"]  # no MRO composition at their first typing
+    assert numba_own["records typed at once"]  # no MRO composition at their first typing
     assert numba_own["stored"] == []
     for path in _stored_files():  # each library once (a separate function lists itself)
         record = pickle.loads(_fastload.read_stored(path)[0])
@@ -83,6 +89,7 @@ def test_stored_entries_give_numbas_results(index, entries):
     if entries is not None:
         assert numba_own["numba"]
         assert stored["numba"] == []
+        assert stored["typed through numba"] == 0
         assert set(stored["stored"]) == entries
 
 
@@ -91,9 +98,11 @@ def _scaled_sum(x, factor):
     return factor * np.sum(np.sqrt(x))
 
 
-def _fresh_load(types):
+def _fresh_load(signature):
+    """As a fresh process loads it (the stored code added again)."""
     _entries._loaded.clear()
-    return _entries.load(_scaled_sum, types)
+    _entries._added.clear()
+    return _entries.load(_scaled_sum, signature)
 
 
 def test_an_entry_is_stored_loaded_and_refused_when_stale_or_damaged():
@@ -101,10 +110,11 @@ def test_an_entry_is_stored_loaded_and_refused_when_stale_or_damaged():
     expected = _scaled_sum(x, 2.0)
     entry = _jit.load_compiled(_scaled_sum, x, 2.0)  # numba's, or a stored one already
     types = tuple(_jit.numba.typeof(v) for v in (x, 2.0))
-    _entries.store(_scaled_sum, types)
-    path = _entries._path(_scaled_sum.py_func, types)
+    signature = _entries.signature((x, 2.0))
+    _entries.store(_scaled_sum, types, signature)
+    path = _entries._path(_scaled_sum.py_func, signature)
     assert os.path.exists(path)
-    linked = _fresh_load(types)
+    linked = _fresh_load(signature)
     assert linked is not None and linked is not entry
     assert linked(x, 2.0) == entry(x, 2.0) == expected
     record = pickle.loads(_fastload.read_stored(path)[0])
@@ -112,20 +122,23 @@ def test_an_entry_is_stored_loaded_and_refused_when_stale_or_damaged():
 
     stale = dict(record, modules=[(p, size + 1, mtime) for p, size, mtime in record["modules"]])
     _fastload.write_stored(path, pickle.dumps(stale), b"")
-    assert _fresh_load(types) is None
+    assert _fresh_load(signature) is None
+    elsewhere = dict(record, target=("another", "cpu", ""))  # compiled for another CPU
+    _fastload.write_stored(path, pickle.dumps(elsewhere), b"")
+    assert _fresh_load(signature) is None
 
-    _entries.store(_scaled_sum, types)
+    _entries.store(_scaled_sum, types, signature)
     with open(path, "r+b") as f:  # one byte of the object code changed: its checksum fails
         f.seek(-100, os.SEEK_END)
         byte = f.read(1)
         f.seek(-100, os.SEEK_END)
         f.write(bytes([byte[0] ^ 0xFF]))
-    assert _fresh_load(types) is None
+    assert _fresh_load(signature) is None
 
     os.remove(path)
-    assert _fresh_load(types) is None
-    _entries.store(_scaled_sum, types)  # as it was
-    assert _fresh_load(types)(x, 2.0) == expected
+    assert _fresh_load(signature) is None
+    _entries.store(_scaled_sum, types, signature)  # as it was
+    assert _fresh_load(signature)(x, 2.0) == expected
 
 
 def _object_calling(symbol):

@@ -40,10 +40,13 @@ import pickle
 import sys
 import threading
 
+import numpy as np
+
 _lock = threading.RLock()
-_loaded = {}  # (module, qualname, argument types) -> entry point, for this process
-_state = {}  # "key": this process's part of every key; "engine": the JIT engine
+_loaded = {}  # (module, qualname, signature) -> entry point, for this process
+_state = {}  # "key", "target": this process's part of every key; "engine": the JIT engine
 _stats = {}  # file -> (size, modification time), read once per process
+_added = {}  # entry file -> its record once its code is in the engine; False: refused
 
 
 def enabled():
@@ -58,24 +61,85 @@ def enabled():
             and _fastload.enabled())
 
 
-# -- keys and freshness ----------------------------------------------------------------------
+# -- signatures, keys and freshness -----------------------------------------------------------
+class _Unknown(Exception):
+    """An argument :func:`signature` does not describe."""
+
+
+_SCALARS = {bool: "b", int: "i", float: "f", complex: "c", type(None): "n"}
+
+
+def _describe(value):
+    kind = type(value)
+    if kind is np.ndarray:
+        dtype, flags = value.dtype, value.flags
+        if dtype.fields is not None or dtype.kind not in "biufc":
+            raise _Unknown
+        return ("a", dtype.str, value.ndim, flags.c_contiguous, flags.f_contiguous,
+                flags.writeable, flags.aligned)
+    code = _SCALARS.get(kind)
+    if code is not None:
+        if code == "i" and not -2**63 <= value < 2**63:
+            raise _Unknown  # numba types it as uint64 or not at all
+        return code
+    if isinstance(value, np.generic) and kind.__module__ == "numpy" and value.dtype.kind in "biufc":
+        return ("s", value.dtype.str)
+    if kind is tuple or (isinstance(value, tuple) and hasattr(kind, "_fields")):
+        return (kind, *(_describe(item) for item in value))
+    raise _Unknown
+
+
+def signature(args):
+    """A key of the numba types of call arguments, made without numba: equal signatures give
+    equal types. numba's typing of the solvers' records costs about 1 ms in a fresh process;
+    this, a few µs. Arrays by dtype, dimension, layout flags, writability and alignment (what
+    numba's array type holds), Python and NumPy scalars by kind, tuples and the package's
+    records by class and items. None where an argument is anything else (then the caller types
+    the arguments through numba and no stored entry is used)."""
+    try:
+        return tuple(_describe(value) for value in args)
+    except _Unknown:
+        return None
+
+
+def _spelled(signature_):
+    """The signature with classes by module and qualified name (the same in every process)."""
+    if isinstance(signature_, tuple):
+        return tuple(_spelled(part) for part in signature_)
+    if isinstance(signature_, type):
+        return f"{signature_.__module__}.{signature_.__qualname__}"
+    return signature_
+
+
+def _versions():
+    if "key" not in _state:
+        import llvmlite
+        import numba
+
+        _state["key"] = (numba.__version__, llvmlite.__version__, sys.version, sys.platform,
+                         numba.config.OPT, numba.config.BOUNDSCHECK)
+    return _state["key"]
+
+
+def _target():
+    """numba's magic tuple of the CPU (triple, CPU name, features): what a record's code was
+    compiled for (checked after reading, ~0.2 ms a process)."""
+    if "target" not in _state:
+        _state["target"] = _codegen().magic_tuple()
+    return _state["target"]
+
+
 def _codegen():
     from ._jit import _target_context
 
     return _target_context().codegen()
 
 
-def _path(function, types):
-    if "key" not in _state:
-        import llvmlite
-        import numba
-
-        _state["key"] = (numba.__version__, llvmlite.__version__, sys.version, sys.platform,
-                         _codegen().magic_tuple(), numba.config.OPT, numba.config.BOUNDSCHECK)
+def _path(function, signature_):
     from ._jit import _cache_path
 
-    key = repr((function.__module__, function.__qualname__, tuple(str(t) for t in types),
-                _state["key"])).encode()
+    key = repr((function.__module__, function.__qualname__, _spelled(signature_),
+                _versions())).encode()
     return os.path.join(_cache_path(),
                         f"ancf2d-entry-{hashlib.sha256(key).hexdigest()[:24]}.bin")
 
@@ -145,27 +209,44 @@ def _record(dispatcher, types):
     external = _external_symbols(objects)
     if external is None:
         return None
-    return {"modules": _modules(dispatcher.py_func.__module__), "objects": objects,
-            "external": external,
+    return {"modules": _modules(dispatcher.py_func.__module__), "target": _target(),
+            "objects": objects, "external": external,
             "wrapper": cres.fndesc.llvm_cpython_wrapper_name,
             "environment": cres.environment.env_name, "environments": environments}
 
 
-def store(dispatcher, types):
-    """Keep the entry of ``dispatcher`` for ``types`` (just loaded or compiled by numba) for
-    later processes; nothing where it does not apply or the folder is read-only."""
+def store(dispatcher, types, signature_):
+    """Keep the entry of ``dispatcher`` for the numba ``types`` of arguments of
+    :func:`signature` ``signature_`` (just loaded or compiled by numba) for later processes;
+    nothing where it does not apply or the folder is read-only."""
     from . import _fastload
 
     try:
         record = _record(dispatcher, types)
         if record is not None:
-            _fastload.write_stored(_path(dispatcher.py_func, types),
+            _fastload.write_stored(_path(dispatcher.py_func, signature_),
                                    pickle.dumps(record, protocol=pickle.HIGHEST_PROTOCOL), b"")
     except Exception:  # noqa: BLE001 - only a speed-up: numba's cache still has the code
         pass
 
 
 # -- loading ---------------------------------------------------------------------------------
+def _runtime():
+    """numba's runtime helper module's object code, its C functions registered with LLVM under
+    their names (once per process; None where that module is not stored yet)."""
+    if "runtime" not in _state:
+        from . import _fastload
+        from ._jit import _cache_path
+
+        runtime = _fastload.read_stored(_fastload._nrt_path(_cache_path(), _codegen()))
+        if runtime is None:
+            return None
+        _fastload.register_runtime_symbols()
+        _state["runtime symbols"] = _fastload.elf_defined_symbols(runtime[0]) or set()
+        _state["runtime"] = runtime[0]
+    return _state["runtime"]
+
+
 def _engine():
     """This process's JIT engine for stored entries, with numba's runtime helper module as
     its first object (None where that module is not stored yet)."""
@@ -173,26 +254,19 @@ def _engine():
         import numba
         from llvmlite import binding as ll
 
-        from . import _fastload
-        from ._jit import _cache_path
-
-        codegen = _codegen()
-        runtime = _fastload.read_stored(_fastload._nrt_path(_cache_path(), codegen))
+        runtime = _runtime()
         if runtime is None:
             return None
-        _fastload.register_runtime_symbols()
         options = {"opt": numba.config.OPT}  # numba's own target machine's options
-        codegen._customize_tm_options(options)
-        with _fastload.quiet_llvm():
-            machine = ll.Target.from_triple(ll.get_process_triple()).create_target_machine(
-                **options)
-            module = ll.parse_assembly("")
-            engine = ll.create_mcjit_compiler(module, machine)
-            engine.set_object_cache(lambda _module, _code: None,
-                                    lambda asked: runtime[0] if asked is module else None)
-            engine.finalize_object()  # the empty module's "code": the runtime's object
+        _codegen()._customize_tm_options(options)
+        machine = ll.Target.from_triple(ll.get_process_triple()).create_target_machine(
+            **options)
+        module = ll.parse_assembly("")
+        engine = ll.create_mcjit_compiler(module, machine)
+        engine.set_object_cache(lambda _module, _code: None,
+                                lambda asked: runtime if asked is module else None)
+        engine.finalize_object()  # the empty module's "code": the runtime's object
         _state["engine"] = engine
-        _state["runtime symbols"] = _fastload.elf_defined_symbols(runtime[0]) or set()
     return _state["engine"]
 
 
@@ -217,14 +291,41 @@ def _resolvable(external):
     process (they stay where they are)."""
     from llvmlite import binding as ll
 
-    from ._fastload import quiet_llvm
-
+    if _runtime() is None:
+        return False
     known = _state.setdefault("resolved", set(_state["runtime symbols"]))
     wanted = [name for name in external if name not in known]
-    with quiet_llvm():
-        found = [name for name in wanted if ll.address_of_symbol(name)]
+    found = [name for name in wanted if ll.address_of_symbol(name)]
     known.update(found)
     return len(found) == len(wanted)
+
+
+def _read(path):
+    """The record stored at ``path`` where it is valid here (intact, for this CPU, no module
+    of the package changed since), else None."""
+    from . import _fastload
+
+    stored = _fastload.read_stored(path)
+    if stored is None:
+        return None
+    record = pickle.loads(stored[0])
+    if record.get("target") != _target() or not _fresh(record["modules"]):
+        return None
+    return record
+
+
+def _add_code(record):
+    """Add the record's object code to the engine; whether it is linked (False: not
+    linkable)."""
+    from llvmlite import binding as ll
+
+    engine = _engine()
+    if engine is None or not _resolvable(record["external"]):
+        return False
+    for code in record["objects"]:
+        engine.add_object_file(ll.ObjectFileRef.from_data(code))
+    engine.finalize_object()
+    return True
 
 
 def _environment(name, modname, consts):
@@ -242,27 +343,19 @@ def _environment(name, modname, consts):
     return env
 
 
-def _link(function, record):
-    """Add the record's object code to the engine; its entry point (None: not linkable)."""
-    from llvmlite import binding as ll
+def _entry_point(function, record):
+    """The callable of linked code (its environments set where the code finds them), or
+    None."""
     from numba import _dynfunc
 
-    from ._fastload import quiet_llvm
-
-    engine = _engine()
-    if engine is None or not _resolvable(record["external"]):
-        return None
-    with quiet_llvm():
-        for code in record["objects"]:
-            engine.add_object_file(ll.ObjectFileRef.from_data(code))
-        engine.finalize_object()
-        envs = {}
-        for name, (modname, consts) in record["environments"].items():
-            address = engine.get_global_value_address(name)
-            if address:
-                envs[name] = _environment(name, modname, consts)
-                ctypes.c_void_p.from_address(address).value = id(envs[name])
-        wrapper = engine.get_function_address(record["wrapper"])
+    engine = _state["engine"]
+    envs = {}
+    for name, (modname, consts) in record["environments"].items():
+        address = engine.get_global_value_address(name)
+        if address:
+            envs[name] = _environment(name, modname, consts)
+            ctypes.c_void_p.from_address(address).value = id(envs[name])
+    wrapper = engine.get_function_address(record["wrapper"])
     own = envs.get(record["environment"])
     if not wrapper or own is None:
         return None
@@ -271,26 +364,42 @@ def _link(function, record):
                                   wrapper, own, tuple(envs.values()))
 
 
-def load(dispatcher, types):
-    """The stored entry point of ``dispatcher`` for the argument ``types``, or None (not
-    stored, stale, damaged or not applicable: numba's loader then)."""
+def _link(function, record):
+    """Add the record's object code to the engine; its entry point (None: not linkable)."""
+    from ._fastload import quiet_llvm
+
+    with quiet_llvm():
+        if not _add_code(record):
+            return None
+        return _entry_point(function, record)
+
+
+def load(dispatcher, signature_):
+    """The stored entry point of ``dispatcher`` for arguments of :func:`signature`
+    ``signature_``, or None (not stored, stale, damaged or not applicable: numba's loader
+    then)."""
     function = dispatcher.py_func
-    key = (function.__module__, function.__qualname__, tuple(types))
+    key = (function.__module__, function.__qualname__, signature_)
     with _lock:
         if key in _loaded:
             return _loaded[key]
-        from . import _fastload
+        from ._fastload import quiet_llvm
 
         try:
-            stored = _fastload.read_stored(_path(function, types))
-            if stored is None:
-                return None
-            record = pickle.loads(stored[0])
-            if not _fresh(record["modules"]):
-                return None
-            entry = _link(function, record)
+            with quiet_llvm():
+                record = _added_record(_path(function, signature_))
+                entry = None if record is None else _entry_point(function, record)
         except Exception:  # noqa: BLE001 - numba loads it instead
             return None
         if entry is not None:
             _loaded[key] = entry
         return entry
+
+
+def _added_record(path):
+    """The record of the entry file ``path`` with its code in the engine (added once per
+    process), or None (not valid here)."""
+    if path not in _added:
+        record = _read(path)
+        _added[path] = record if record is not None and _add_code(record) else False
+    return _added[path] or None

@@ -491,9 +491,10 @@ def _argument_types(args):
 def load_compiled(dispatcher, *args):
     """Load ``dispatcher``'s code for the types of ``args`` from the cache (compiling it where
     it is not cached) without calling it: solvers do this while they are set up, so that their
-    solve time does not include it. A stored entry (:mod:`ancf2d._entries`) is linked where
-    one is valid; otherwise numba loads (or compiles) the code, and the entry is stored for
-    the next process.
+    solve time does not include it. A stored entry (:mod:`ancf2d._entries`, found by the
+    arguments' :func:`~ancf2d._entries.signature`, without typing them through numba) is
+    linked where one is valid; otherwise numba loads (or compiles) the code, and the entry is
+    stored for the next process.
 
     Returns the code's entry point: a callable that converts its arguments by the types of
     ``args``, without numba's per-call dispatch on their types and without checking them (an
@@ -502,17 +503,17 @@ def load_compiled(dispatcher, *args):
     """
     from . import _entries
 
-    types = _argument_types(args)
-    use_stored = CACHE and _entries.enabled()
-    if use_stored:
-        entry = _entries.load(dispatcher, types)
+    signature = _entries.signature(args) if CACHE and _entries.enabled() else None
+    if signature is not None:
+        entry = _entries.load(dispatcher, signature)
         if entry is not None:
             return entry
+    types = _argument_types(args)
     entry = dispatcher.compile(types)
     if not callable(entry):
         return dispatcher
-    if use_stored:
-        _entries.store(dispatcher, types)
+    if signature is not None:
+        _entries.store(dispatcher, types, signature)
     return entry
 
 
