@@ -180,3 +180,18 @@ def test_switched_off_by_the_environment(variable):
     run = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                          env={**os.environ, name: value})
     assert run.stdout.strip() == "False", run.stderr
+
+
+def test_an_environment_of_another_layout_is_not_used():
+    """Linked code reads its constants from its environment by position: an environment of
+    the same name that another layout made first is used only where one list of constants
+    begins the other."""
+    name = "ancf2d_test_environment"
+    first = _entries._environment(name, "numpy", [np.dtype(float)])
+    assert list(first.consts) == [np.dtype(float)]
+    longer = [np.dtype(float), np.dtype(np.int32)]
+    assert _entries._environment(name, "numpy", longer) is first
+    assert list(first.consts) == longer
+    assert _entries._environment(name, "numpy", [np.dtype(float)]) is first
+    assert _entries._environment(name, "numpy", [np.dtype(np.int64)]) is None
+    assert list(first.consts) == longer

@@ -329,6 +329,10 @@ def _add_code(record):
 
 
 def _environment(name, modname, consts):
+    """The process's environment ``name`` for code that reads ``consts`` from it by position:
+    made where there is none; where one exists (made by numba or another entry), used where
+    one list of constants begins the other (extended to ours where it is the shorter), else
+    None: code reading another layout would take one object for another."""
     from numba.core import environment
 
     from . import _fastload
@@ -340,6 +344,12 @@ def _environment(name, modname, consts):
         env.env_name = name
         environment.Environment._memo[name] = env
         _fastload.defer_globals(env, modname)
+        return env
+    common = min(len(env.consts), len(consts))
+    if any(a is not b and not (type(a) is type(b) and a == b)
+           for a, b in zip(env.consts[:common], consts[:common], strict=True)):
+        return None
+    env.consts.extend(consts[common:])
     return env
 
 
@@ -353,8 +363,11 @@ def _entry_point(function, record):
     for name, (modname, consts) in record["environments"].items():
         address = engine.get_global_value_address(name)
         if address:
-            envs[name] = _environment(name, modname, consts)
-            ctypes.c_void_p.from_address(address).value = id(envs[name])
+            env = _environment(name, modname, consts)
+            if env is None:
+                return None
+            envs[name] = env
+            ctypes.c_void_p.from_address(address).value = id(env)
     wrapper = engine.get_function_address(record["wrapper"])
     own = envs.get(record["environment"])
     if not wrapper or own is None:
