@@ -61,6 +61,7 @@ import sys
 import tempfile
 import threading
 import weakref
+import zlib
 
 import numba
 
@@ -296,7 +297,8 @@ def _nrt_path(cache_dir, codegen_instance):
     return os.path.join(cache_dir, f"ancf2d-nrt-{hashlib.sha256(key).hexdigest()[:20]}.bin")
 
 
-_MAGIC = b"ancf2d\x00\x02"
+_MAGIC = b"ancf2d\x00\x03"
+_HEADER = struct.Struct("<IQ")  # CRC-32 of the payload, length of its first part
 
 
 def read_stored(path):
@@ -308,19 +310,22 @@ def read_stored(path):
             blob = f.read()
     except OSError:
         return None
-    if len(blob) < 48 or blob[:8] != _MAGIC:
+    start = len(_MAGIC) + _HEADER.size
+    if len(blob) < start or blob[:len(_MAGIC)] != _MAGIC:
         return None
-    digest, (length,) = blob[8:40], struct.unpack_from("<Q", blob, 40)
-    payload = blob[48:]
-    if length > len(payload) or hashlib.sha256(payload).digest() != digest:
+    checksum, length = _HEADER.unpack_from(blob, len(_MAGIC))
+    payload = memoryview(blob)[start:]
+    if length > len(payload) or zlib.crc32(payload) != checksum:
         return None
-    return payload[:length], payload[length:]
+    return bytes(payload[:length]), bytes(payload[length:])
 
 
 def write_stored(path, object_code, bitcode):
-    """Write the two parts atomically, with their checksum (a read-only folder: nothing)."""
+    """Write the two parts atomically, with a checksum that finds a damaged or truncated file
+    (CRC-32: a quarter of SHA-256's time on the entries' few hundred kB, read at every start;
+    a read-only folder: nothing is written)."""
     payload = object_code + bitcode
-    blob = _MAGIC + hashlib.sha256(payload).digest() + struct.pack("<Q", len(object_code))
+    blob = _MAGIC + _HEADER.pack(zlib.crc32(payload), len(object_code))
     temporary = None
     try:
         fd, temporary = tempfile.mkstemp(dir=os.path.dirname(path), prefix=".ancf2d-stored-")
