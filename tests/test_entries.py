@@ -83,7 +83,10 @@ def test_stored_entries_give_numbas_results(index, entries):
     assert numba_own["records typed at once"]  # no MRO composition at their first typing
     assert numba_own["stored"] == []
     for path in _stored_files():  # each library once (a separate function lists itself)
-        record = pickle.loads(_fastload.read_stored(path)[0])
+        stored_file = _fastload.read_stored(path)
+        if stored_file is None:  # one of an earlier version's format
+            continue
+        record = pickle.loads(stored_file[0])
         if _entries._fresh(record["modules"]):  # (not one of an earlier source's)
             assert len(set(record["objects"])) == len(record["objects"]), path
     if entries is not None:
