@@ -85,3 +85,60 @@ def test_a_compilation_freezes_the_collector_meanwhile_and_unfreezes_it_after():
         gc.callbacks.pop()
     assert gc.get_freeze_count() == before  # nothing left frozen by it
     assert any(count > before for count in seen)  # collections during the compilation
+
+
+SEPARATE = {
+    "again_inner.py": """
+        from ancf2d._jit import njit
+
+        @njit(cache=True, separate=True)
+        def inner(x):
+            return x + 1.0
+    """,
+    "again_outer.py": """
+        from ancf2d._jit import njit
+        from again_inner import inner
+
+        @njit(cache=True)
+        def outer(x):
+            return 2.0 * inner(x)
+    """,
+}
+
+SHIFTED = """
+import json, sys
+from ancf2d._jit import njit
+for k in range(int(sys.argv[1])):  # uncached compilations first: other symbols' numbers
+    njit(lambda x: x + 1)(k)
+import again_outer
+value = again_outer.outer(1.0)
+print(json.dumps({"value": value, "hits": sum(again_outer.outer.stats.cache_hits.values())}))
+"""
+
+
+@pytest.mark.skipif(not _jit.CACHE, reason="needs numba's cache")
+@pytest.mark.parametrize("entries", ["1", "0"], ids=["stored entries", "numba's loader"])
+def test_a_cached_caller_of_a_separate_callee_compiled_again_is_compiled_again(tmp_path,
+                                                                                entries):
+    """A separate callee compiled again from the same source (its cache lost or found stale)
+    gets symbols numbered in the process that compiles it: a cached caller that linked it
+    would abort the process ("LLVM ERROR: Symbol not found") or read one environment for
+    another; it is compiled again instead."""
+    for name, text in SEPARATE.items():
+        (tmp_path / name).write_text(textwrap.dedent(text))
+    env = {key: value for key, value in os.environ.items() if not key.startswith("NUMBA_")}
+    env.update(PYTHONPATH=os.pathsep.join([str(tmp_path), SRC]), PYTHONDONTWRITEBYTECODE="1",
+               ANCF2D_NUMBA_ENTRIES=entries)
+
+    def run(shift):
+        done = subprocess.run([sys.executable, "-c", SHIFTED, str(shift)], env=env,
+                              cwd=tmp_path, capture_output=True, text=True, timeout=300)
+        assert done.returncode == 0, done.stderr
+        return json.loads(done.stdout)
+
+    assert run(0) == {"value": 4.0, "hits": 0}
+    assert run(0)["value"] == 4.0  # from the cache
+    for path in (tmp_path / "__pycache__").glob("again_inner.*.nb[ic]"):
+        path.unlink()  # the callee's cache lost: compiled again, its symbols numbered anew
+    assert run(5) == {"value": 4.0, "hits": 0}
+    assert run(0)["value"] == 4.0

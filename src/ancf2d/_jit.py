@@ -196,14 +196,20 @@ class _Require:
     """A compiled caller's need of one specialisation of a ``separate`` function, kept in the
     caller's cache entry (numba runs these before it loads the caller's object code, which
     refers to the callee's symbol): loads (or compiles) the callee first, and raises
-    :class:`_Stale` where the callee's source file has changed since the caller was compiled
-    (so that its calls keep the ABI they were compiled for)."""
+    :class:`_Stale` where the callee is not the code the caller was compiled against (so that
+    its calls keep the symbol and the ABI they were compiled for): where the callee's source
+    file has changed since, or where the callee was compiled again since (``code``: the
+    CRC-32 of its object code). A callee compiled again from the same source (its cache found
+    stale, missing or damaged) gets new symbols, or the same ones with environments of another
+    layout: a caller that linked it would abort in LLVM ("Symbol not found") or read one
+    object for another."""
 
-    def __init__(self, module, qualname, args, stamp):
+    def __init__(self, module, qualname, args, stamp, code=None):
         self.module, self.qualname, self.args, self.stamp = module, qualname, args, stamp
+        self.code = code  # None: a requirement of an earlier version, without it (stale)
 
     def _key(self):
-        return self.module, self.qualname, self.args, self.stamp
+        return self.module, self.qualname, self.args, self.stamp, self.code
 
     def __eq__(self, other):
         return isinstance(other, _Require) and self._key() == other._key()
@@ -227,10 +233,22 @@ class _Require:
         if _source_stamp(self.module) != self.stamp:
             raise _Stale(f"{self.module}.{self.qualname} changed")
         target.compile(self.args)
+        if self.code is None or _code_stamp(self.overload()) != self.code:
+            raise _Stale(f"{self.module}.{self.qualname} compiled again")
 
     def overload(self):
         """The callee's compile result in this process (loaded before its caller), or None."""
         return self._dispatcher().overloads.get(self.args)
+
+
+def _code_stamp(cres):
+    """The CRC-32 of a compile result's object code (None where there is none)."""
+    import zlib
+
+    from ._entries import _object_code
+
+    code = None if cres is None else _object_code(cres.library)
+    return None if not code else zlib.crc32(code)
 
 
 def _keep_requirements(dispatcher, separate):
@@ -250,7 +268,7 @@ def _keep_requirements(dispatcher, separate):
             function = dispatcher.py_func
             requirement = _Require(function.__module__, function.__qualname__,
                                    tuple(cres.signature.args),
-                                   _source_stamp(function.__module__))
+                                   _source_stamp(function.__module__), _code_stamp(cres))
             library._reload_init.add(requirement)
             library._ancf2d_separate = True
 
