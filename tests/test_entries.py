@@ -47,6 +47,12 @@ out["records typed at once"] = all(cls in typeof_impl.registry
                                    for cls in _fastload._record_classes())
 out["stored"] = sorted(key[1] for key in _entries._loaded)
 out["typed through numba"] = len(typed)
+from numba.core.registry import cpu_target
+out["target context made"] = "_toplevel_target_context" in vars(cpu_target)
+out["dispatchers made"] = sorted(
+    f"{name}.{key}" for name, module in list(sys.modules.items()) if name.startswith("ancf2d")
+    for key, value in vars(module).items()
+    if isinstance(value, _jit._Deferred) and value._made is not None)
 print(json.dumps(out))
 """
 
@@ -73,9 +79,9 @@ def _solve(index, **env):
 ], ids=["static", "relaxation", "generalized-alpha"])
 def test_stored_entries_give_numbas_results(index, entries):
     """The same bits as numba's loader; statics and generalized-alpha then load not one
-    function through numba's loader and type no arguments through numba (their entries are
-    found by the arguments' signature; relaxation's stop test and force calls still go
-    through numba's dispatchers)."""
+    function through numba's loader, type no arguments through numba (their entries are
+    found by the arguments' signature), make no dispatcher and no numba target context
+    (relaxation's stop test and force calls still go through numba's dispatchers)."""
     numba_own = _solve(index, ANCF2D_NUMBA_ENTRIES="0")
     _solve(index)  # stores what the first run of this source still lacks
     stored = _solve(index)
@@ -93,6 +99,9 @@ def test_stored_entries_give_numbas_results(index, entries):
         assert numba_own["numba"]
         assert stored["numba"] == []
         assert stored["typed through numba"] == 0
+        assert not stored["target context made"]  # nor numba's code generator
+        assert stored["dispatchers made"] == []
+        assert numba_own["dispatchers made"]
         assert set(stored["stored"]) == entries
 
 
@@ -198,3 +207,15 @@ def test_an_environment_of_another_layout_is_not_used():
     assert _entries._environment(name, "numpy", [np.dtype(float)]) is first
     assert _entries._environment(name, "numpy", [np.dtype(np.int64)]) is None
     assert list(first.consts) == longer
+
+
+def test_the_host_target_is_numbas():
+    """The magic tuple and target machine options found without numba's target context are
+    those of numba's code generator (the stored entries and runtime module are keyed by them,
+    and linked with them)."""
+    from numba.core.registry import cpu_target
+
+    codegen = cpu_target.target_context.codegen()
+    options = {"opt": _jit.numba.config.OPT}
+    codegen._customize_tm_options(options)
+    assert _fastload.host_target() == (codegen.magic_tuple(), options)

@@ -341,16 +341,15 @@ def test_a_fresh_process_loads_only_the_solvers_entries(index, entries):
     the Newton iterations likewise for statics' entry), and the entries of the model's
     sparsity patterns. (Through numba's loader: stored entries, tests/test_entries.py, link
     the same entries.)"""
-    from ancf2d import problem_from_scene
     from ancf2d.warmup import scenes
 
-    scene = scenes()[index]
-    assert scene.analysis.type == ("static", "relaxation", "dynamic")[index]
-    problem_from_scene(scene).solve()  # compiles here where the cache lacks something
-    run = subprocess.run([sys.executable, "-c", _LOADED_ENTRIES, str(index)],
-                         capture_output=True, text=True, timeout=600,
-                         env={**os.environ, "ANCF2D_NUMBA_ENTRIES": "0"})
-    assert run.returncode == 0, run.stderr
+    assert scenes()[index].analysis.type == ("static", "relaxation", "dynamic")[index]
+    for _ in range(2):  # the first compiles what the cache lacks or holds stale (as a fresh
+        # process sees it: not this one, which has the tests' compiled modules too)
+        run = subprocess.run([sys.executable, "-c", _LOADED_ENTRIES, str(index)],
+                             capture_output=True, text=True, timeout=600,
+                             env={**os.environ, "ANCF2D_NUMBA_ENTRIES": "0"})
+        assert run.returncode == 0, run.stderr
     import json
 
     assert set(json.loads(run.stdout)) == entries | _PATTERN_ENTRIES
@@ -610,17 +609,21 @@ def twice(x):
     return 2.0 * x
 
 
-print(json.dumps({"fresh": fresh, "made": "_toplevel_target_context" in vars(cpu_target),
-                  "events": sent.count("numba:llvm_lock"),
+deferred = "_toplevel_target_context" not in vars(cpu_target)  # no dispatcher made yet
+twice.targetoptions  # noqa: B018 - the dispatcher made, nothing compiled
+made = "_toplevel_target_context" in vars(cpu_target)
+events = sent.count("numba:llvm_lock")
+print(json.dumps({"fresh": fresh and deferred, "made": made, "events": events,
                   "restored": ffi.lib._lock._cblist == before, "value": twice(1.5)}))
 """
 
 
 @pytest.mark.parametrize("full", [False, True], ids=["fast", "numba"])
 def test_the_first_dispatcher_makes_numbas_target_context_without_lock_events(full):
-    """The process's first dispatcher creates numba's target context (some 300 LLVM calls):
-    numba sends an LLVM-lock event at each (``ANCF2D_NUMBA_FULL_LOAD=1``), ancf2d's fast
-    loading none, nothing being compiled or timed then; the lock's callbacks are restored."""
+    """The process's first dispatcher (made at its first use, not at ``njit``) creates numba's
+    target context (some 300 LLVM calls): numba sends an LLVM-lock event at each
+    (``ANCF2D_NUMBA_FULL_LOAD=1``), ancf2d's fast loading none, nothing being compiled or
+    timed then; the lock's callbacks are restored."""
     from ancf2d import _fastload
 
     env = dict(os.environ)

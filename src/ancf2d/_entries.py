@@ -123,16 +123,10 @@ def _versions():
 
 def _target():
     """numba's magic tuple of the CPU (triple, CPU name, features): what a record's code was
-    compiled for (checked after reading, ~0.2 ms a process)."""
-    if "target" not in _state:
-        _state["target"] = _codegen().magic_tuple()
-    return _state["target"]
+    compiled for (checked after reading)."""
+    from ._fastload import host_target
 
-
-def _codegen():
-    from ._jit import _target_context
-
-    return _target_context().codegen()
+    return host_target()[0]
 
 
 def _path(function, signature_):
@@ -238,10 +232,11 @@ def _runtime():
         from . import _fastload
         from ._jit import _cache_path
 
-        runtime = _fastload.read_stored(_fastload._nrt_path(_cache_path(), _codegen()))
+        runtime = _fastload.read_stored(_fastload._nrt_path(_cache_path(), _target()))
         if runtime is None:
             return None
         _fastload.register_runtime_symbols()
+        _fastload.register_helper_symbols()
         _state["runtime symbols"] = _fastload.elf_defined_symbols(runtime[0]) or set()
         _state["runtime"] = runtime[0]
     return _state["runtime"]
@@ -251,14 +246,14 @@ def _engine():
     """This process's JIT engine for stored entries, with numba's runtime helper module as
     its first object (None where that module is not stored yet)."""
     if "engine" not in _state:
-        import numba
         from llvmlite import binding as ll
+
+        from . import _fastload
 
         runtime = _runtime()
         if runtime is None:
             return None
-        options = {"opt": numba.config.OPT}  # numba's own target machine's options
-        _codegen()._customize_tm_options(options)
+        options = _fastload.host_target()[1]  # numba's own target machine's options
         machine = ll.Target.from_triple(ll.get_process_triple()).create_target_machine(
             **options)
         module = ll.parse_assembly("")

@@ -289,11 +289,33 @@ def _record_classes():
 
 
 # -- the runtime's helper module -------------------------------------------------------------
-def _nrt_path(cache_dir, codegen_instance):
+def host_target():
+    """(magic tuple, target machine options) of numba's JIT code generator for this CPU, as
+    ``JITCPUCodegen`` gives them (``magic_tuple()``: triple, CPU name, features; its
+    ``_customize_tm_options`` with numba's optimisation level), without making numba's target
+    context (~3 ms of a fresh process that only links stored code). Once per process."""
+    if not _HOST:
+        from llvmlite import binding as ll
+        from numba.core import codegen
+
+        codegen.initialize_llvm()  # (what numba's code generator does first)
+        host = codegen.JITCPUCodegen.__new__(codegen.JITCPUCodegen)  # its methods, no state
+        host._tm_features = host._customize_tm_features()
+        options = {"opt": numba.config.OPT}
+        host._customize_tm_options(options)
+        _HOST.append(((ll.get_process_triple(), host._get_host_cpu_name(), host._tm_features),
+                      options))
+    return _HOST[0]
+
+
+_HOST = []
+
+
+def _nrt_path(cache_dir, magic_tuple):
     import llvmlite
 
     key = repr((numba.__version__, llvmlite.__version__, sys.version, sys.platform,
-                codegen_instance.magic_tuple(), numba.config.OPT)).encode()
+                magic_tuple, numba.config.OPT)).encode()
     return os.path.join(cache_dir, f"ancf2d-nrt-{hashlib.sha256(key).hexdigest()[:20]}.bin")
 
 
@@ -353,6 +375,22 @@ def register_runtime_symbols():
         ll.add_symbol(name if name.startswith("_") else "NRT_" + name, address)
 
 
+def register_helper_symbols():
+    """Register with LLVM what numba's target context registers as it is made: ``Py_None``,
+    numba's C helpers (``numba_*``), the built-in exceptions (``PyExc_*``) and the C math
+    functions; for code linked without that context (:mod:`ancf2d._entries`; once per
+    process). On a 32-bit machine the math functions need the context itself: made there."""
+    from numba.core import base, externals, utils
+
+    base._load_global_helpers()
+    if utils.MACHINE_BITS == 32:
+        from numba.core.registry import cpu_target
+
+        cpu_target.target_context  # noqa: B018 - made for what it registers
+    else:
+        externals.c_math_functions.install(None)  # (the context is used on 32 bits only)
+
+
 def initialize_runtime(target_context, cache_dir):
     """``rtsys.initialize(target_context)`` with the helper module from ``cache_dir`` (compiled
     and stored there when missing). Must run under numba's compiler lock."""
@@ -360,7 +398,7 @@ def initialize_runtime(target_context, cache_dir):
     if rtsys._init:
         return
     codegen_instance = target_context.codegen()
-    path = _nrt_path(cache_dir, codegen_instance)
+    path = _nrt_path(cache_dir, codegen_instance.magic_tuple())
     stored = read_stored(path)
     # what rtsys.initialize does before compiling the helpers
     if numba.config.NRT_STATS:

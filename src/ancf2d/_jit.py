@@ -37,11 +37,13 @@ numba's ``njit`` with these differences:
   changing the package; nothing when everything comes from the cache.
 """
 
+import functools
 import gc
 import getpass
 import os
 import sys
 import tempfile
+import threading
 
 from ._numba_import import numba  # before anything of numba: without PyYAML until needed
 
@@ -221,12 +223,7 @@ class _Require:
         return _Require, self._key()
 
     def _dispatcher(self):
-        import importlib
-
-        target = importlib.import_module(self.module)
-        for name in self.qualname.split("."):
-            target = getattr(target, name)
-        return target
+        return _by_reference(self.module, self.qualname)
 
     def __call__(self):
         target = self._dispatcher()
@@ -388,33 +385,97 @@ _TARGET_READY = []  # numba's target context exists (made by the first dispatche
 def njit(function=None, *, separate=False, **options):
     """numba's ``njit`` (keyword options only) with the cache handling of this module and
     NumPy's error model; ``separate``: compiled callers call this function's one copy by its
-    symbol (see the module docstring)."""
+    symbol (see the module docstring). The dispatcher is made where it is first used
+    (:class:`_Deferred`)."""
     options.setdefault("error_model", "numpy")
     cache = bool(options.pop("cache", False)) and CACHE
 
     def decorate(py_function):
-        from ._fastload import decorating
-
         if cache:
             module = sys.modules.get(py_function.__module__)
             _COMPILED_MODULES[py_function.__module__] = getattr(module, "__file__", None)
-
-        # the process's first dispatcher creates numba's target context: quietly
-        with decorating(quiet=not _TARGET_READY):
-            dispatcher = numba.njit(**options)(py_function)
-        _TARGET_READY[:] = [True]
-        _keep_requirements(dispatcher, separate)
-        if cache:
-            fast = os.environ.get("ANCF2D_NUMBA_FULL_LOAD") != "1"
-            dispatcher._cache = _LazyCache(dispatcher, fast)
-            if fast and hasattr(dispatcher, "_compilation_chain_init_hook"):
-                # numba runs it (its extensions' entry points, ~4 ms) at a call from Python
-                # that finds no loaded code, before even typing the arguments; ancf2d's take no
-                # extension types, so it waits for a compilation (load_overload)
-                dispatcher._compilation_chain_init_hook = _nothing
-        return dispatcher
+        return _Deferred(py_function, options, separate, cache)
 
     return decorate if function is None else decorate(function)
+
+
+def _dispatcher(py_function, options, separate, cache):
+    """numba's dispatcher of ``py_function``, with this module's cache and requirements."""
+    from ._fastload import decorating
+
+    # the process's first dispatcher creates numba's target context: quietly
+    with decorating(quiet=not _TARGET_READY):
+        dispatcher = numba.njit(**options)(py_function)
+    _TARGET_READY[:] = [True]
+    _keep_requirements(dispatcher, separate)
+    if cache:
+        fast = os.environ.get("ANCF2D_NUMBA_FULL_LOAD") != "1"
+        dispatcher._cache = _LazyCache(dispatcher, fast)
+        if fast and hasattr(dispatcher, "_compilation_chain_init_hook"):
+            # numba runs it (its extensions' entry points, ~4 ms) at a call from Python
+            # that finds no loaded code, before even typing the arguments; ancf2d's take no
+            # extension types, so it waits for a compilation (load_overload)
+            dispatcher._compilation_chain_init_hook = _nothing
+    return dispatcher
+
+
+class _Deferred:
+    """A compiled function whose numba dispatcher is made where it is first used: called,
+    asked for anything but its Python function and names, or typed by numba (as a global of a
+    function being compiled). Making a dispatcher takes ~50 µs (its signature, compiler and
+    cache objects, and for the process's first numba's target context); a process that links
+    stored entries (:func:`load_compiled`) needs only the Python function, and makes none of
+    the ~50 the package defines."""
+
+    def __init__(self, py_function, options, separate, cache):
+        functools.update_wrapper(self, py_function)
+        self.py_func = py_function
+        self._making = (options, separate, cache)
+        self._made = None
+
+    def _create(self):
+        made = self._made
+        if made is None:
+            with _MAKING:
+                if self._made is None:
+                    self._made = _dispatcher(self.py_func, *self._making)
+            made = self._made
+        return made
+
+    def __call__(self, *args, **kwargs):
+        return (self._made or self._create())(*args, **kwargs)
+
+    def __getattr__(self, name):
+        if name.startswith("__") or name in ("_made", "_making", "py_func"):
+            raise AttributeError(name)
+        return getattr(self._create(), name)
+
+    def __reduce__(self):  # by reference, as numba's dispatchers of module functions
+        return _by_reference, (self.py_func.__module__, self.py_func.__qualname__)
+
+    def __repr__(self):
+        return f"<compiled {self.py_func.__module__}.{self.py_func.__qualname__}>"
+
+
+def _by_reference(module, qualname):
+    import importlib
+
+    target = importlib.import_module(module)
+    for name in qualname.split("."):
+        target = getattr(target, name)
+    return target
+
+
+_MAKING = threading.RLock()
+
+
+def _typeof_deferred(value, context):
+    from numba.core.typing.typeof import typeof_impl
+
+    return typeof_impl(value._create(), context)
+
+
+numba.core.typing.typeof.typeof_impl.register(_Deferred)(_typeof_deferred)
 
 
 class _Notice(event.Listener):
