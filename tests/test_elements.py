@@ -352,3 +352,29 @@ def test_registry_holds_the_family_facts_studies_and_advise_use():
         # slopes bend without locking: long base cells; positions only: near-square ones
         if family.kind == "plane":
             assert family.base_aspect == (8.0 if family.has_slopes else 2.0), code
+
+
+@pytest.mark.parametrize("refdom", [skfem.refdom.RefLine, skfem.refdom.RefQuad,
+                                    skfem.refdom.RefTri])
+@pytest.mark.parametrize("intorder", range(0, 14))
+def test_tabulated_quadrature_is_scikit_fem_s_bit_for_bit(refdom, intorder):
+    """The tabulated Gauss rules (the families' orders on lines and quads, and the facets of
+    the plane cells) are the arrays scikit-fem computes, every bit; the rest is its own."""
+    from skfem.quadrature import get_quadrature as skfem_rule
+
+    from ancf2d.elements.quadrature import get_quadrature
+
+    X, W = get_quadrature(refdom, intorder)
+    X0, W0 = skfem_rule(refdom, intorder)
+    for ours, theirs in ((X, X0), (W, W0)):
+        assert ours.dtype == theirs.dtype and ours.shape == theirs.shape
+        assert ours.tobytes() == theirs.tobytes()
+
+
+def test_the_families_rules_are_tabulated():
+    """Every family's line rule (the cells of the beam and the quads, the facets of every
+    plane cell) comes from the table: no model's set-up runs NumPy's leggauss."""
+    from ancf2d.elements.quadrature import _line_rule
+
+    for family in ELEMENTS.values():
+        assert _line_rule(family.intorder) is not None, family.code

@@ -18,6 +18,7 @@ import scipy.sparse as sp
 from skfem import BilinearForm, CellBasis, FacetBasis, LinearForm
 from skfem.assembly import Dofs
 
+from .elements.quadrature import get_quadrature
 from .elements.registry import ElementFamily
 from .errors import ArgumentError
 from .kernel import ElasticKernel
@@ -126,7 +127,8 @@ class Model:
         built where first asked for: statics with point loads and tractions never need it,
         and its values at every point are the largest arrays of the set-up."""
         return CellBasis(self.mesh, self.element, mapping=self.mapping,
-                         intorder=self.family.intorder, dofs=self.dofs)
+                         quadrature=get_quadrature(self.mesh.refdom, self.family.intorder),
+                         dofs=self.dofs)
 
     @cached_property
     def extent(self):
@@ -162,8 +164,6 @@ class Model:
         (gradient, or slope and curvature along a beam) and the weights (CellBasis's ``dx``),
         evaluated by a throwaway element instance in blocks of elements, so that nothing of it
         outlives the set-up and its temporaries stay small."""
-        from skfem.quadrature import get_quadrature
-
         X, W = get_quadrature(self.mesh.refdom, self.family.intorder)
         nel = self.mesh.t.shape[1]
         dx = np.abs(self.mapping.detDF(X)) * np.broadcast_to(W, (nel, W.shape[-1]))
@@ -240,7 +240,8 @@ class Model:
             force = np.zeros((self.n_scalar, 2))
             force[self.dofs.nodal_dofs[0, nodes]] += traction * self.section_area
             return force.ravel()
-        fbasis = FacetBasis(self.mesh, self.element, facets=facets, intorder=self.family.intorder)
+        fbasis = FacetBasis(self.mesh, self.element, facets=facets,
+                            quadrature=get_quadrature(self.mesh.brefdom, self.family.intorder))
         integral = LinearForm(lambda v, w: v).assemble(fbasis) * self.material.thickness
         return np.outer(integral, traction).ravel()
 
