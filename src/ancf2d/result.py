@@ -51,13 +51,32 @@ import numpy as np
 RESULTS_VERSION = 1
 
 
-class Field(NamedTuple):
-    """A field sampled at material points: ``reference`` (npoints, 2), ``position`` and
-    ``displacement`` ((npoints, 2), or (nsamples, npoints, 2) for a trajectory), m."""
+def _field_class():
+    """``Field``: a field sampled at material points, the :class:`typing.NamedTuple`
+    (``reference`` (npoints, 2), ``position`` and ``displacement`` ((npoints, 2), or
+    (nsamples, npoints, 2) for a trajectory), m), made at its first use: a named tuple's class
+    costs a fresh process about 0.2 ms, and only :meth:`Result.field` makes one."""
+    field = globals().get("Field")
+    if field is None:
+        class Field(NamedTuple):
+            """A field sampled at material points: ``reference`` (npoints, 2), ``position``
+            and ``displacement`` ((npoints, 2), or (nsamples, npoints, 2) for a trajectory),
+            m."""
 
-    reference: np.ndarray
-    position: np.ndarray
-    displacement: np.ndarray
+            reference: np.ndarray
+            position: np.ndarray
+            displacement: np.ndarray
+
+        Field.__qualname__ = "Field"  # ancf2d.result.Field, as pickle finds it
+        globals()["Field"] = field = Field
+    return field
+
+
+def __getattr__(name):
+    """``Field`` (:func:`_field_class`), made where first asked for."""
+    if name == "Field":
+        return _field_class()
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
 class ProbeResult:
@@ -230,7 +249,7 @@ class Result:
     def is_transient(self) -> bool:
         return self.analysis == "dynamic"
 
-    def field(self, points, sample=None) -> Field:
+    def field(self, points, sample=None):
         """Displacements and positions of any material points.
 
         Parameters
@@ -240,6 +259,12 @@ class Result:
             the section).
         sample : int, optional
             Dynamics: the index of one sample (default: all samples).
+
+        Returns
+        -------
+        Field
+            The named tuple (``reference``, ``position``, ``displacement``) of
+            :func:`_field_class`, m.
 
         Raises
         ------
@@ -257,7 +282,7 @@ class Result:
             moved = self.model.displacements(states, points)
         except ArgumentError as error:
             raise InputError(str(error.renamed("points", error.index))) from None
-        return Field(points, points + moved, moved)
+        return _field_class()(points, points + moved, moved)
 
     def to_json(self) -> dict:
         """The results JSON (see the module docstring) as a dict of plain lists and numbers."""

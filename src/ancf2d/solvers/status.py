@@ -1,28 +1,38 @@
 """The status codes of the compiled solver loops: one set for all of them, and
 :class:`Record`, the base of the solvers' counters.
 
-:class:`Status` is the enum; the module constants are its values as plain integers, which is
-what the compiled (numba) loops return.
+:class:`Status` is the enum (made at its first use); the module constants are its values as
+plain integers, which is what the compiled (numba) loops return.
 """
 
-from enum import IntEnum
+#: The codes, by name: how a compiled loop (static Newton, a time-step loop) ended.
+_CODES = {
+    "CONVERGED": 0,  # reached its target (converged step, end of the interval)
+    "NOT_CONVERGED": 1,  # Newton did not converge within its iterations, or diverged
+    "SINGULAR": 2,  # a tangent could not be factorised
+    "NON_FINITE": 3,  # the state or an update became non-finite
+    "RUNNING": 4,  # stopped after the iterations asked for, to be resumed (the Newton core)
+}
+
+CONVERGED = _CODES["CONVERGED"]
+NOT_CONVERGED = _CODES["NOT_CONVERGED"]
+SINGULAR = _CODES["SINGULAR"]
+NON_FINITE = _CODES["NON_FINITE"]
+RUNNING = _CODES["RUNNING"]
 
 
-class Status(IntEnum):
-    """How a compiled loop (static Newton, a time-step loop) ended."""
+def __getattr__(name):
+    """``Status``, the :class:`enum.IntEnum` of the codes, made at its first use: a class of
+    the enum module costs a fresh process about 0.25 ms, in the set-up of every static scene,
+    and the solvers use the plain integers."""
+    if name != "Status":
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    from enum import IntEnum
 
-    CONVERGED = 0  #: reached its target (converged step, end of the interval)
-    NOT_CONVERGED = 1  #: Newton did not converge within its iterations, or diverged
-    SINGULAR = 2  #: a tangent could not be factorised
-    NON_FINITE = 3  #: the state or an update became non-finite
-    RUNNING = 4  #: stopped after the iterations asked for, to be resumed (the Newton core)
-
-
-CONVERGED = int(Status.CONVERGED)
-NOT_CONVERGED = int(Status.NOT_CONVERGED)
-SINGULAR = int(Status.SINGULAR)
-NON_FINITE = int(Status.NON_FINITE)
-RUNNING = int(Status.RUNNING)
+    status = IntEnum("Status", _CODES, module=__name__, qualname="Status")
+    status.__doc__ = "How a compiled loop (static Newton, a time-step loop) ended."
+    globals()["Status"] = status
+    return status
 
 
 class Record:
