@@ -69,10 +69,16 @@ def _component_rows(scalar_rows, components):
     return sp.csr_matrix((data, indices, indptr), shape=(k * len(components), 2 * n_scalar))
 
 
-def _unit_rows(dofs, n_scalar):
-    dofs = np.asarray(dofs)
-    return sp.csr_matrix((np.ones(len(dofs)), (np.arange(len(dofs)), dofs)),
-                         shape=(len(dofs), n_scalar))
+def _stacked_rows(blocks, n):
+    """CSR rows (m, n) of ``blocks`` [(columns, values)], each a (k, w) pair: k rows of w
+    entries, in the blocks' order and in each row's order (explicit zeros kept), built at once:
+    the arrays that stacking one scipy matrix per block gives, without making them."""
+    columns = np.concatenate([c.ravel() for c, _ in blocks]).astype(np.int64)
+    values = np.concatenate([np.asarray(v, float).ravel() for _, v in blocks])
+    counts = np.concatenate([np.full(len(c), c.shape[1]) for c, _ in blocks])
+    indptr = np.zeros(len(counts) + 1, np.int64)
+    np.cumsum(counts, out=indptr[1:])
+    return sp.csr_matrix((values, columns, indptr), shape=(len(counts), n))
 
 
 COMPONENTS = {"clamp": (0, 1), "pin": (0, 1), "x": (0,), "y": (1,)}
@@ -89,6 +95,9 @@ def boundary_rows(model, boundary, fix):
     the position and the slope direction (r'·n = 0 with n the undeformed normal), ``x``/``y``
     one position component.
 
+    The rows come component by component (all the x rows of a kind of rows, then the y rows):
+    the positions, then the slopes.
+
     Raises :class:`~ancf2d.errors.ArgumentError` (``boundary = ...``) if the mesh has no
     boundary of that name.
     """
@@ -97,25 +106,20 @@ def boundary_rows(model, boundary, fix):
         nodes = model.boundary_nodes(boundary)
     except ArgumentError as error:
         raise error.renamed("boundary") from None
-    n_scalar = model.n_scalar
     dofnames = model.element.dofnames
     position = model.dofs.nodal_dofs[0, nodes]
-    rows = [_component_rows(_unit_rows(position, n_scalar), comps)]
+    ones = np.ones((len(nodes), 1))
+    blocks = [(2 * position[:, None] + c, ones) for c in comps]
     if model.is_beam:
         if fix == "clamp":
             slope = model.dofs.nodal_dofs[dofnames.index("u_x"), nodes]
-            rows.append(_component_rows(_unit_rows(slope, n_scalar), (1,)))
-        return sp.vstack(rows, format="csr")
-    if "u_x" in dofnames:
+            blocks.append((2 * slope[:, None] + 1, ones))
+    elif "u_x" in dofnames:
         tangents = _nodal_tangents(model, boundary, nodes)
-        ux = model.dofs.nodal_dofs[dofnames.index("u_x"), nodes]
-        uy = model.dofs.nodal_dofs[dofnames.index("u_y"), nodes]
-        k = len(nodes)
-        scalar = sp.csr_matrix((np.concatenate([tangents[:, 0], tangents[:, 1]]),
-                                (np.tile(np.arange(k), 2), np.concatenate([ux, uy]))),
-                               shape=(k, n_scalar))
-        rows.append(_component_rows(scalar, comps))
-    return sp.vstack(rows, format="csr")
+        slopes = np.column_stack([model.dofs.nodal_dofs[dofnames.index("u_x"), nodes],
+                                  model.dofs.nodal_dofs[dofnames.index("u_y"), nodes]])
+        blocks += [(2 * slopes + c, tangents) for c in comps]
+    return _stacked_rows(blocks, model.n)
 
 
 def _nodal_tangents(model, boundary, nodes):
