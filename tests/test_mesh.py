@@ -130,6 +130,19 @@ def test_line():
             create_line(*bad)
 
 
+@pytest.mark.parametrize("n", [1, 2, 7, 16])
+def test_line_boundaries_are_the_facets_of_its_end_points(n):
+    """create_line names its ends without building the facets: the indices that looking the
+    end points up among scikit-fem's facets gives (dtype included)."""
+    from ancf2d.mesh.cells import _point_facets
+
+    mesh = create_line(0.5, n)
+    for name, point in (("left", 0), ("right", n)):
+        expected = _point_facets(mesh, np.array([point]))
+        assert mesh.boundaries[name].dtype == expected.dtype
+        assert mesh.boundaries[name].tolist() == expected.tolist()
+
+
 def test_cell_kind_rejects_other_meshes():
     with pytest.raises(TypeError):
         cell_kind(skfem.MeshTet())

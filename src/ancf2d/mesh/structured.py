@@ -14,7 +14,7 @@ import skfem
 
 from ancf2d.errors import ArgumentError
 
-from .cells import _RTOL, _assert_ccw, _point_facets
+from .cells import _RTOL, _assert_ccw
 
 # ----------------------------------------------------------------------------------------
 # validation helpers
@@ -151,10 +151,7 @@ def create_line(length, n):
     n = _positive_int(n, "n")
     p = np.linspace(0.0, length, n + 1)[None, :]
     t = np.vstack((np.arange(n), np.arange(1, n + 1)))
-    mesh = skfem.MeshLine1(p, t)
-    return mesh.with_boundaries(
-        {
-            "left": _point_facets(mesh, np.array([0])),
-            "right": _point_facets(mesh, np.array([n])),
-        }
-    )
+    # every point is a vertex of a cell, so the facets (scikit-fem's sorted unique vertices)
+    # are the points in order: facet i is point i, without building them for a mesh that
+    # with_boundaries replaces
+    return skfem.MeshLine1(p, t).with_boundaries({"left": np.array([0]), "right": np.array([n])})
