@@ -333,3 +333,49 @@ def test_dense_components_label_as_scipy_does():
         count, label = _dense_components(adjacent)
         assert count == expected[0]
         np.testing.assert_array_equal(label, expected[1])
+
+
+@pytest.mark.parametrize("code", ["2432", "2412", "2332", "2312", "1222"])
+def test_dense_product_is_scipy_s_product_bit_for_bit(code, monkeypatch):
+    """check_restrained's dense product of the constraints on the motions (no hinges, few
+    motions) is what scipy's product of the motions' sparse matrix gives, every bit, for
+    supports that hold the body and for ones that leave it free."""
+    from ancf2d import restraint
+
+    calls = []
+
+    def checked(scaled, owner, owner_modes, k):
+        dense = product(scaled, owner, owner_modes, k)
+        a = np.flatnonzero(owner >= 0)
+        rows = (2 * a[:, None, None] + np.arange(2)[None, :, None]
+                + np.zeros(3, int)[None, None, :])
+        cols = 3 * owner[a][:, None, None] + np.zeros(2, int)[None, :, None] + np.arange(3)
+        motions = sp.csr_matrix((owner_modes[a].ravel(), (rows.ravel(), cols.ravel())),
+                                shape=(scaled.shape[1], k))
+        expected = (scaled @ motions).toarray()
+        assert dense.tobytes() == expected.tobytes()
+        calls.append(k)
+        return dense
+
+    product = restraint._dense_product
+    monkeypatch.setattr(restraint, "_dense_product", checked)
+    if code == "1222":
+        model = Model(line(1.0, 5), get_element(code), MATERIAL, section_height=0.05)
+        supports = [("left", "clamp"), ("left", "pin"), ("right", "y")]
+        points = [(0.3, 0.0), (1.0, 0.0)]
+    else:
+        strip = quad_strip if code in ("2432", "2412") else tri_strip
+        model = Model(strip(0.5, 0.05, 4, 2), get_element(code), MATERIAL)
+        supports = [("left", "clamp"), ("left", "x"), ("bottom", "y"), ("top", "pin")]
+        points = [(0.1, 0.02), (0.5, 0.0)]
+    for on, fix in supports:
+        for at in points:
+            for point_fix in ("pin", "x", "clamp"):
+                try:
+                    restrained(model, boundary_rows(model, on, fix),
+                               point_rows(model, at, point_fix))
+                except ArgumentError as error:
+                    assert "not held" in str(error)
+        with pytest.raises(ArgumentError, match="not held"):
+            restrained(model, point_rows(model, points[0], "x"))
+    assert calls and set(calls) == {3}

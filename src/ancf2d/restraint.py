@@ -94,7 +94,7 @@ def check_restrained(model, C):
     # motion of the first and adds rows that make the others agree with it
     owner = np.full(model.n_scalar, -1)
     owner_modes = np.zeros((model.n_scalar, 2, 3))
-    rows, cols, vals, agreement, frames = [], [], [], [], []
+    agreement, frames = [], []
     for index, cells in enumerate(pieces):
         dofs, modes, norms, centre = _piece_modes(model, cells, extent)
         frames.append((norms, centre))
@@ -102,28 +102,26 @@ def check_restrained(model, C):
         new_dofs = dofs[first]
         owner[new_dofs] = index
         owner_modes[new_dofs] = modes[first]
-        for c in range(2):
-            rows.append(np.repeat(2 * new_dofs + c, 3))
-            cols.append(np.tile(3 * index + np.arange(3), len(new_dofs)))
-            vals.append(modes[first, c].ravel())
         for dof, mine in zip(dofs[~first], modes[~first], strict=True):
             earlier = owner[dof]
             for c in range(2):
                 agreement.append((3 * index + np.arange(3), mine[c]))
                 agreement.append((3 * earlier + np.arange(3), -owner_modes[dof, c]))
-    motions = sp.csr_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
-                            shape=(model.n, k))
     scaling = np.ones(model.n)
     scaling[2 * model.dofs.nodal_dofs[0]] = extent
     scaling[2 * model.dofs.nodal_dofs[0] + 1] = extent
     scaled = _equilibrated(C, scaling)
-    pairs = len(agreement) // 2  # one agreement row per two entries
-    agree = sp.csr_matrix(
-        (np.concatenate([values for _, values in agreement]) if agreement else np.zeros(0),
-         (np.repeat(np.arange(pairs), 6),
-          np.concatenate([columns for columns, _ in agreement]) if agreement
-          else np.zeros(0, int))), shape=(pairs, k))
-    spectra = _spectra(scaled @ motions, agree)
+    if not agreement and k <= _DENSE_MOTIONS:
+        spectra = _dense_spectra(_dense_product(scaled, owner, owner_modes, k))
+    else:
+        motions = _motions(owner, owner_modes, k)
+        pairs = len(agreement) // 2  # one agreement row per two entries
+        agree = sp.csr_matrix(
+            (np.concatenate([values for _, values in agreement]) if agreement else np.zeros(0),
+             (np.repeat(np.arange(pairs), 6),
+              np.concatenate([columns for columns, _ in agreement]) if agreement
+              else np.zeros(0, int))), shape=(pairs, k))
+        spectra = _spectra(scaled @ motions, agree)
     scale = max(s.max(initial=0.0) for _, s, _ in spectra)
     for columns, s, vt in spectra:
         free = np.flatnonzero(s <= 1e-10 * scale) if scale > 0.0 else np.arange(len(s))
@@ -161,37 +159,77 @@ def _equilibrated(C, scaling):
 _DENSE_MOTIONS = 60
 
 
+def _motions(owner, owner_modes, k):
+    """The motions (n, k), CSR: coordinate 2 a + c of a scalar dof a of a piece moves by
+    ``owner_modes[a, c]`` in the three columns 3 ``owner[a]`` + 0, 1, 2 (those of the piece
+    that owns it; a dof of no piece stays put)."""
+    dofs = np.flatnonzero(owner >= 0)
+    coordinates = 2 * dofs[:, None] + np.arange(2)  # (dofs, 2)
+    rows = np.repeat(coordinates.ravel(), 3)
+    cols = np.repeat(3 * owner[dofs], 6) + np.tile(np.arange(3), 2 * len(dofs))
+    return sp.csr_matrix((owner_modes[dofs].ravel(), (rows, cols)), shape=(2 * len(owner), k))
+
+
+def _dense_product(scaled, owner, owner_modes, k):
+    """The constraints on the motions, ``scaled @ motions`` as a dense (rows, k) array, without
+    the sparse matrix of the motions: every entry (r, 2 a + c) of the CSR ``scaled`` adds its
+    value times the motions of its scalar dof a's owner (``owner_modes[a, c]``, columns 3
+    ``owner[a]`` + 0, 1, 2) to row r, in the row's order, as scipy's product sums them (the
+    same bits: both sum from 0.0, so that no sum is -0.0, and the product's dropped zeros read
+    0.0 as the sums do)."""
+    m = scaled.shape[0]
+    dense = np.zeros((m, k))
+    row = np.repeat(np.arange(m), np.diff(scaled.indptr))
+    dof, component = np.divmod(scaled.indices, 2)
+    piece = owner[dof]
+    held = piece >= 0  # a dof of no cell moves with no piece
+    row, dof, component, piece = row[held], dof[held], component[held], piece[held]
+    values = scaled.data[held]
+    for j in range(3):
+        np.add.at(dense, (row, 3 * piece + j), values * owner_modes[dof, component, j])
+    return dense
+
+
 def _spectra(product, agree):
     """The singular values and right singular vectors of the constraints on the motions,
     (columns, s, Vᵀ) per group of motions that some row couples (pieces that no row couples are
-    tested apart: one thin SVD per group; the rows are the constraints' ``product`` and the
-    hinges' agreement rows ``agree``). Small problems (no hinges, few motions) in dense
-    arrays: the same blocks, the same SVDs."""
+    tested apart: one thin SVD per group; the rows are the constraints' sparse ``product`` and
+    the hinges' agreement rows ``agree``). Without hinges and with few motions, those of
+    :func:`_dense_spectra` of the dense product: the same blocks, the same SVDs."""
     k = product.shape[1]
     if agree.shape[0] == 0 and k <= _DENSE_MOTIONS:
-        dense = product.toarray()  # a product of scipy's: no stored zeros
-        nonzero = dense != 0.0
-        count, group = _dense_components((nonzero.T.astype(float) @ nonzero.astype(float))
-                                         != 0.0)
-        blocks = []
-        for g in range(count):
-            columns = np.flatnonzero(group == g)
-            block = dense[:, columns]
-            blocks.append((columns, block[np.any(nonzero[:, columns], axis=1)]))
-    else:
-        product = sp.vstack([product, agree], format="csc")
-        pattern = abs(product)
-        count, group = connected_components((pattern.T @ pattern).tocsr(), directed=False)
-        blocks = []
-        for g in range(count):
-            columns = np.flatnonzero(group == g)
-            block = product[:, columns].tocsr()
-            blocks.append((columns, block[np.flatnonzero(np.diff(block.indptr))].toarray()))
+        return _dense_spectra(product.toarray())  # a product of scipy's: no stored zeros
+    product = sp.vstack([product, agree], format="csc")
+    pattern = abs(product)
+    count, group = connected_components((pattern.T @ pattern).tocsr(), directed=False)
+    blocks = []
+    for g in range(count):
+        columns = np.flatnonzero(group == g)
+        block = product[:, columns].tocsr()
+        blocks.append((columns, block[np.flatnonzero(np.diff(block.indptr))].toarray()))
+    return _block_spectra(blocks)
+
+
+def _dense_spectra(dense):
+    """:func:`_spectra` of a dense product (rows, motions) of the constraints on the motions,
+    with no hinges: the groups of motions that some row couples, in dense arrays."""
+    nonzero = dense != 0.0
+    count, group = _dense_components((nonzero.T.astype(float) @ nonzero.astype(float)) != 0.0)
+    blocks = []
+    for g in range(count):
+        columns = np.flatnonzero(group == g)
+        block = dense[:, columns]
+        blocks.append((columns, block[np.any(nonzero[:, columns], axis=1)]))
+    return _block_spectra(blocks)
+
+
+def _block_spectra(blocks):
+    """(columns, s, Vᵀ) of each block (columns, rows of the block): its singular values,
+    padded with zeros to one per motion, and all of Vᵀ where it has fewer rows than motions."""
     spectra = []
     for columns, block in blocks:
         if not len(block):
             block = np.zeros((1, len(columns)))
-        # all of Vᵀ when there are fewer rows than motions
         _, s, vt = np.linalg.svd(block, full_matrices=len(block) < len(columns))
         spectra.append((columns, np.concatenate([s, np.zeros(len(columns) - len(s))]), vt))
     return spectra
