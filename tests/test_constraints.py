@@ -88,6 +88,31 @@ def test_eliminate_contradictory_rows(kind):
         eliminate(sp.csr_matrix(np.vstack([C, extra])), np.append(d, rhs), n)
 
 
+@pytest.mark.parametrize("coupled", [False, True])
+def test_eliminate_selection_is_the_matrix_of_its_triplets(coupled):
+    """T of supports of single coordinates (built directly) and of coupled rows (from
+    triplets): the arrays, index types and format that scipy's triplet constructor gives."""
+    n = 12
+    C = np.zeros((4, n))
+    C[[0, 1, 2, 3], [7, 0, 3, 11]] = [1.0, 2.0, -1.0, 0.5]
+    C[0, 7] = 1.0
+    if coupled:
+        C[2, 5] = 1.0
+    elim = eliminate(sp.csr_matrix(C), np.zeros(4), n)
+    check_elimination(elim, C, np.zeros(4), n)
+    assert elim.is_selection != coupled
+    T = elim.T
+    rows, cols = T.nonzero()
+    expected = sp.csr_matrix((T.data, (rows, cols)), shape=T.shape)
+    for ours, theirs in ((T.data, expected.data), (T.indices, expected.indices),
+                         (T.indptr, expected.indptr)):
+        assert ours.dtype == theirs.dtype and ours.tobytes() == theirs.tobytes()
+    assert T.has_canonical_format
+    if not coupled:
+        assert T.indptr.tolist() == np.concatenate([[0], np.cumsum(
+            ~np.isin(np.arange(n), [7, 0, 3, 11]))]).tolist()
+
+
 def test_eliminate_no_constraints():
     elim = eliminate(sp.csr_matrix((0, 6)), np.zeros(0), 6)
     assert elim.rank == 0

@@ -327,6 +327,14 @@ def eliminate(C, d, n):
     independent = np.flatnonzero(~is_dependent)
     column_of = np.full(n, -1)
     column_of[independent] = np.arange(len(independent))
+    g = np.zeros(n)
+    g[dependent] = offset
+    if not coupling_rows:  # T places z: one 1 in each independent row, in column order
+        indptr = np.zeros(n + 1, np.int64)
+        np.cumsum(~is_dependent, out=indptr[1:])
+        T = sp.csr_matrix((np.ones(len(independent)), np.arange(len(independent)), indptr),
+                          shape=(n, len(independent)))
+        return Elimination(T, g, independent, dependent, len(dependent))
     # rows of T: identity on the independent coordinates, -R11⁻¹R12 on the dependent ones
     dep_rows = np.concatenate([np.zeros(0, int), *coupling_rows])
     dep_cols = np.concatenate([np.zeros(0, int), *coupling_cols])
@@ -335,8 +343,6 @@ def eliminate(C, d, n):
                        (np.concatenate([independent, dep_rows]),
                         np.concatenate([np.arange(len(independent)), column_of[dep_cols]]))),
                       shape=(n, len(independent)))
-    g = np.zeros(n)
-    g[dependent] = offset
     return Elimination(T, g, independent, dependent, len(dependent))
 
 

@@ -29,16 +29,18 @@ def rigid_pieces(model):
     """
     t = model.mesh.t
     ncells, nvertices = t.shape[1], model.mesh.p.shape[1]
-    cell_of = np.repeat(np.arange(ncells), t.shape[0])
     if "u_x" in model.element.dofnames:
         # one shared vertex joins: the components of the cell-vertex graph (cells first, so
         # that their labels are those of the cell graph)
-        graph = sp.csr_matrix((np.ones(t.size), (cell_of, ncells + t.T.ravel())),
+        indptr = np.concatenate([np.arange(ncells + 1) * t.shape[0],
+                                 np.full(nvertices, t.size)])
+        graph = sp.csr_matrix((np.ones(t.size), ncells + t.T.ravel(), indptr),
                               shape=(ncells + nvertices, ncells + nvertices))
         _, label = connected_components(graph, directed=False)
         label = label[:ncells]
         count = int(label.max()) + 1 if ncells else 0
     else:
+        cell_of = np.repeat(np.arange(ncells), t.shape[0])
         incidence = sp.csr_matrix((np.ones(t.size), (cell_of, t.T.ravel())),
                                   shape=(ncells, nvertices))
         shared = (incidence @ incidence.T).tocoo()
