@@ -407,3 +407,37 @@ def test_beam_small_tip_load_matches_euler_bernoulli():
     top = model.displacements(u, [(L, BEAM_HEIGHT / 2)])[0]
     rotation_angle = P * L**2 / (2 * BENDING)
     assert top[0] - tip[0] == pytest.approx(-BEAM_HEIGHT / 2 * rotation_angle, rel=1e-5)
+
+
+@pytest.mark.parametrize("code", ["2432", "2412", "2332", "2312", "1222"])
+def test_shape_matrix_is_the_matrix_of_its_triplets(code):
+    """The shape matrices (built row by row) have the arrays, index types and format that
+    scipy's triplet constructor gives the same values at the cells' dofs, explicit zeros (a
+    function that vanishes at a node) included, for points inside cells, on edges and at
+    nodes."""
+    import scipy.sparse as sp
+
+    if code == "1222":
+        model = Model(line(1.0, 3), get_element(code), Material(2e6, 0.3, 0.01),
+                      section_height=0.05)
+        points = [(0.0, 0.0), (0.2, 0.0), (1.0 / 3.0, 0.0), (0.9, 0.0), (1.0, 0.0)]
+    else:
+        strip = quad_strip if code in ("2432", "2412") else tri_strip
+        model = Model(strip(0.5, 0.05, 3, 2), get_element(code), Material(2e6, 0.3, 0.01))
+        points = [(0.0, 0.0), (0.1, 0.01), (0.25, 0.025), (0.5, 0.05), (0.3, 0.0)]
+    zeros = 0
+    for derivative in (None, 0) if code == "1222" else (None, 0, 1):
+        S = model.shape_matrix(points, derivative)
+        cells, fields = model._local_fields(np.array(points, float), {})
+        values = np.array([(f if derivative is None else f.grad[derivative]).ravel()
+                           for f in fields])
+        rows = np.tile(np.arange(len(points)), (len(fields), 1))
+        expected = sp.csr_matrix((values.ravel(), (rows.ravel(),
+                                                   model.dofs.element_dofs[:, cells].ravel())),
+                                 shape=S.shape)
+        for ours, theirs in ((S.data, expected.data), (S.indices, expected.indices),
+                             (S.indptr, expected.indptr)):
+            assert ours.dtype == theirs.dtype and ours.tobytes() == theirs.tobytes()
+        assert S.has_canonical_format
+        zeros += int(np.sum(S.data == 0.0))
+    assert zeros > 0  # explicit zeros were compared

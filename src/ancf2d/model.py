@@ -390,9 +390,13 @@ class Model:
         npoints = len(cells)
         values = np.array([(f if derivative is None else f.grad[derivative]).reshape(npoints)
                            for f in fields])  # (nb, npoints)
-        rows = np.tile(np.arange(npoints), (len(fields), 1))
-        cols = self.dofs.element_dofs[:, cells]
-        return sp.csr_matrix((values.ravel(), (rows.ravel(), cols.ravel())),
+        # one row per point: its cell's dofs in increasing order (a cell's dofs are
+        # distinct), what the triplet constructor's sorting and summing would leave
+        cols = self.dofs.element_dofs[:, cells].T
+        order = np.argsort(cols, axis=1, kind="stable")
+        indptr = np.arange(npoints + 1) * cols.shape[1]
+        return sp.csr_matrix((np.take_along_axis(values.T, order, axis=1).ravel(),
+                              np.take_along_axis(cols, order, axis=1).ravel(), indptr),
                              shape=(npoints, self.n_scalar))
 
     def displacements(self, displacement, points):
