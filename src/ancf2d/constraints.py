@@ -160,7 +160,7 @@ def point_rows(model, point, fix):
             dx = _component_rows(model.point_shape_matrix(point, 0), (1,))
             dy = _component_rows(model.point_shape_matrix(point, 1), (0,))
             rows.append(dx - dy)
-    return sp.vstack(rows, format="csr")
+    return rows[0] if len(rows) == 1 else sp.vstack(rows, format="csr")  # one: as stacked
 
 
 @dataclass
