@@ -196,11 +196,8 @@ def _spectra(product, agree):
     """The singular values and right singular vectors of the constraints on the motions,
     (columns, s, Vᵀ) per group of motions that some row couples (pieces that no row couples are
     tested apart: one thin SVD per group; the rows are the constraints' sparse ``product`` and
-    the hinges' agreement rows ``agree``). Without hinges and with few motions, those of
-    :func:`_dense_spectra` of the dense product: the same blocks, the same SVDs."""
-    k = product.shape[1]
-    if agree.shape[0] == 0 and k <= _DENSE_MOTIONS:
-        return _dense_spectra(product.toarray())  # a product of scipy's: no stored zeros
+    the hinges' agreement rows ``agree``), where there are hinges or many motions; the others
+    are :func:`_dense_spectra`'s, of the dense product: the same blocks, the same SVDs."""
     product = sp.vstack([product, agree], format="csc")
     pattern = abs(product)
     count, group = connected_components((pattern.T @ pattern).tocsr(), directed=False)
