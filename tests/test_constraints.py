@@ -88,6 +88,31 @@ def test_eliminate_contradictory_rows(kind):
         eliminate(sp.csr_matrix(np.vstack([C, extra])), np.append(d, rhs), n)
 
 
+@pytest.mark.parametrize("coupled", [False, True])
+def test_eliminate_selection_is_the_matrix_of_its_triplets(coupled):
+    """T of supports of single coordinates (built directly) and of coupled rows (from
+    triplets): the arrays, index types and format that scipy's triplet constructor gives."""
+    n = 12
+    C = np.zeros((4, n))
+    C[[0, 1, 2, 3], [7, 0, 3, 11]] = [1.0, 2.0, -1.0, 0.5]
+    C[0, 7] = 1.0
+    if coupled:
+        C[2, 5] = 1.0
+    elim = eliminate(sp.csr_matrix(C), np.zeros(4), n)
+    check_elimination(elim, C, np.zeros(4), n)
+    assert elim.is_selection != coupled
+    T = elim.T
+    rows, cols = T.nonzero()
+    expected = sp.csr_matrix((T.data, (rows, cols)), shape=T.shape)
+    for ours, theirs in ((T.data, expected.data), (T.indices, expected.indices),
+                         (T.indptr, expected.indptr)):
+        assert ours.dtype == theirs.dtype and ours.tobytes() == theirs.tobytes()
+    assert T.has_canonical_format
+    if not coupled:
+        assert T.indptr.tolist() == np.concatenate([[0], np.cumsum(
+            ~np.isin(np.arange(n), [7, 0, 3, 11]))]).tolist()
+
+
 def test_eliminate_no_constraints():
     elim = eliminate(sp.csr_matrix((0, 6)), np.zeros(0), 6)
     assert elim.rank == 0
@@ -333,3 +358,49 @@ def test_dense_components_label_as_scipy_does():
         count, label = _dense_components(adjacent)
         assert count == expected[0]
         np.testing.assert_array_equal(label, expected[1])
+
+
+@pytest.mark.parametrize("code", ["2432", "2412", "2332", "2312", "1222"])
+def test_dense_product_is_scipy_s_product_bit_for_bit(code, monkeypatch):
+    """check_restrained's dense product of the constraints on the motions (no hinges, few
+    motions) is what scipy's product of the motions' sparse matrix gives, every bit, for
+    supports that hold the body and for ones that leave it free."""
+    from ancf2d import restraint
+
+    calls = []
+
+    def checked(scaled, owner, owner_modes, k):
+        dense = product(scaled, owner, owner_modes, k)
+        a = np.flatnonzero(owner >= 0)
+        rows = (2 * a[:, None, None] + np.arange(2)[None, :, None]
+                + np.zeros(3, int)[None, None, :])
+        cols = 3 * owner[a][:, None, None] + np.zeros(2, int)[None, :, None] + np.arange(3)
+        motions = sp.csr_matrix((owner_modes[a].ravel(), (rows.ravel(), cols.ravel())),
+                                shape=(scaled.shape[1], k))
+        expected = (scaled @ motions).toarray()
+        assert dense.tobytes() == expected.tobytes()
+        calls.append(k)
+        return dense
+
+    product = restraint._dense_product
+    monkeypatch.setattr(restraint, "_dense_product", checked)
+    if code == "1222":
+        model = Model(line(1.0, 5), get_element(code), MATERIAL, section_height=0.05)
+        supports = [("left", "clamp"), ("left", "pin"), ("right", "y")]
+        points = [(0.3, 0.0), (1.0, 0.0)]
+    else:
+        strip = quad_strip if code in ("2432", "2412") else tri_strip
+        model = Model(strip(0.5, 0.05, 4, 2), get_element(code), MATERIAL)
+        supports = [("left", "clamp"), ("left", "x"), ("bottom", "y"), ("top", "pin")]
+        points = [(0.1, 0.02), (0.5, 0.0)]
+    for on, fix in supports:
+        for at in points:
+            for point_fix in ("pin", "x", "clamp"):
+                try:
+                    restrained(model, boundary_rows(model, on, fix),
+                               point_rows(model, at, point_fix))
+                except ArgumentError as error:
+                    assert "not held" in str(error)
+        with pytest.raises(ArgumentError, match="not held"):
+            restrained(model, point_rows(model, points[0], "x"))
+    assert calls and set(calls) == {3}
