@@ -29,7 +29,8 @@ from .compiled.abi import ElementArrays, Reduction
 from .compiled.sparse import csr_row, expand, reduce, sort_segment
 from .kinematics import beam_axis_point, deformation_jacobian_point
 from .laws import THIN_BEAM, evaluate_point
-from .linalg import ReducedPattern, _reduced_csr, elimination_arrays
+from .linalg import ReducedPattern, _reduced_csr
+from .patterns import element_pattern
 
 
 @njit(cache=True)
@@ -343,31 +344,24 @@ class ElasticKernel:
         self._patterns = {}
         self._entries = EntryCache()  # compiled_entry
 
-    def _kernel_pattern(self, elimination=None):
-        """The tangent's pattern and scatter map (built once); with the arrays of an
-        elimination, where the pattern is still to be built, the pattern of Tᵀ K T from the
-        same compiled call (else None)."""
-        if self._pattern is not None:
-            return self._pattern, None
-        if elimination is None:
-            self._pattern = _vector_pattern(self._elem, self._n_scalar)
-            return self._pattern, None
-        *pattern, reduced_indptr, reduced_indices = _vector_pattern(self._elem, self._n_scalar,
-                                                                     elimination)
-        self._pattern = tuple(pattern)
-        return self._pattern, (reduced_indptr, reduced_indices)
+    def _kernel_pattern(self):
+        """The tangent's pattern and scatter map (:func:`.patterns.element_pattern`, built
+        where first needed)."""
+        if self._pattern is None:
+            self._pattern = element_pattern(self._elem, self._n_scalar)
+        return self._pattern
 
     @property
     def _indptr(self):
-        return self._kernel_pattern()[0][0]
+        return self._kernel_pattern()[0]
 
     @property
     def _indices(self):
-        return self._kernel_pattern()[0][1]
+        return self._kernel_pattern()[1]
 
     @property
     def _scatter(self):
-        return self._kernel_pattern()[0][2]
+        return self._kernel_pattern()[2]
 
     def _run(self, displacement, with_tangent=False, with_magnitude=False):
         """(energy, force, tangent CSR data, force magnitudes) through :func:`assemble`, the
@@ -443,10 +437,8 @@ class ElasticKernel:
         """The :class:`ReducedPattern` of Tᵀ K T for an elimination (built once, cached)."""
         key = id(elimination)
         if key not in self._patterns:
-            arrays = elimination_arrays(elimination.T)
-            (indptr, indices, _), reduced = self._kernel_pattern(arrays)
-            self._patterns[key] = (elimination, ReducedPattern(indptr, indices, elimination.T,
-                                                               arrays=arrays, reduced=reduced))
+            self._patterns[key] = (elimination, ReducedPattern(self._indptr, self._indices,
+                                                               elimination.T))
         return self._patterns[key][1]
 
     @property

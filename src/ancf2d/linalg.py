@@ -27,8 +27,8 @@ keeps the factors in a slot owned by a :class:`Factorization` and released with 
 import numpy as np
 import scipy.sparse as sp
 
-from . import sparse_call
-from ._jit import call_compiled, njit
+from . import patterns, sparse_call
+from ._jit import njit
 from .compiled.abi import LinearSystem
 from .compiled.sparse import sort_segment
 from .sparse_call import FACTORIZE, SOLVE, call_sparse
@@ -391,7 +391,7 @@ def _selected_columns(T):
     n, m = T.shape
     if T.nnz != m or not np.all(T.data == 1.0) or np.any(np.diff(T.indptr) > 1):
         return None
-    column = np.full(n, -1, np.int64)
+    column = np.full(n, -1, np.int32 if n < 2**31 else np.int64)
     rows = np.flatnonzero(np.diff(T.indptr))
     column[rows] = T.indices[T.indptr[rows]]
     if np.any(np.bincount(column[rows], minlength=m) != 1):
@@ -433,20 +433,23 @@ class ReducedPattern:
         call that builds A's pattern).
     """
 
-    def __init__(self, indptr, indices, T, band_flops=4e6, arrays=None, reduced=None):
+    def __init__(self, indptr, indices, T, band_flops=4e6):
         from scipy.sparse.csgraph import reverse_cuthill_mckee
 
         T = sp.csr_matrix(T)
+        if not T.has_canonical_format:  # each T[a, i] once, the columns of a row in order
+            T = T.copy()
+            T.sum_duplicates()
         m = T.shape[1]
         self.size = m
-        t_indptr, t_indices, tt_indptr, tt_indices = (elimination_arrays(T) if arrays is None
-                                                      else arrays)
         k_indptr = np.ascontiguousarray(indptr, np.int64)
         k_indices = np.ascontiguousarray(indices)  # the kernel's int32
-        if reduced is None:
-            reduced = _reduced_csr(k_indptr, k_indices, t_indptr, t_indices, tt_indptr,
-                                   tt_indices)
-        csr_indptr, csr_indices = reduced
+        column = _selected_columns(T)
+        self.scatters_directly = column is not None
+        if column is not None and patterns.numbered_in_order(column):
+            csr_indptr, csr_indices = patterns.selected_pattern(k_indptr, k_indices, column)
+        else:
+            csr_indptr, csr_indices = patterns.reduced_pattern(k_indptr, k_indices, T)
         # nothing free (every coordinate held): an empty matrix, banded and trivially factorised
         if m:
             graph = sp.csr_matrix((np.ones(len(csr_indices), np.int8), csr_indices, csr_indptr),
@@ -457,27 +460,13 @@ class ReducedPattern:
             order = np.zeros(0, np.int32)
         position = np.empty(m, np.int64)
         position[order] = np.arange(m)
-        column = _selected_columns(T)
-        self.scatters_directly = column is not None
-        index = _operator_index(k_indptr, k_indices, t_indptr)
+        index = _operator_index(k_indptr, k_indices, T.indptr)
         # the storage's places: int32 where the storage has fewer than 2³¹ entries (at most
         # the CSR's, or (b + 1) m <= min(m², m + sqrt(band_flops m)) for the band's)
         bound = max(len(indices), len(csr_indices), min(m * m, m + (band_flops * m) ** 0.5))
         self._entries_index = np.int32 if bound < 2**31 else np.int64
-        # entries[p]: the storage entry of K's entry p (-1: none); entries[-1] = -1 keeps a
-        # -1 of a scatter map a -1 (NumPy's indexing)
-        entries = np.full(len(indices) + 1 if self.scatters_directly else 0, -1,
-                          self._entries_index)
-        arguments = (k_indptr, k_indices, t_indptr, t_indices, T.data.astype(float),
-                     csr_indptr, csr_indices, position, float(band_flops), np.empty(0, index))
-        band, banded, *operator = call_compiled(
-            _reduced_storage, *arguments, not self.scatters_directly,
-            np.zeros(0, np.int64) if column is None else column, entries[:-1])
-        if index is np.int64 and max(len(operator[1]), len(k_indices)) < 2**31:
-            operator = [operator[0].astype(np.int32), operator[1].astype(np.int32),
-                        operator[2]]
-        self._operator_arrays = tuple(operator)
-        band = int(band)
+        band = patterns.bandwidth(csr_indptr, csr_indices, position)
+        banded = float(m) * float(band) * float(band) <= band_flops
         self.kind = "banded" if banded else "csr"
         if banded:
             self.order, self.band = order, band
@@ -493,24 +482,43 @@ class ReducedPattern:
         self.order = np.ascontiguousarray(self.order, dtype=np.int64)
         self.storage_size = int(np.prod(self.shape))  # entries of the storage
         self._columns = len(indices)
+        # what places the entries of A in the storage: K's pattern, the reduced numbering
+        # and the reduced pattern (csr storage)
+        self._storage = (k_indptr, k_indices, position, banded, csr_indptr, csr_indices)
         if self.scatters_directly:  # no operator: the entries of A are placed, not summed
-            # kept until the element scatter map is composed with them; found again (the same
-            # compiled call) where needed after that
-            # (T's arrays are not needed for that: the same types, empty)
-            arguments = (k_indptr, k_indices, t_indptr[:0], t_indices[:0], np.zeros(0),
-                         *arguments[5:])
-            self._entries, self._selection = entries, (arguments, column)
+            # kept until the element scatter map is composed with them; found again where
+            # needed after that
+            self._column = column
+            self._entries = None
+            self._entries = self._places()
             self._operator_arrays = (np.zeros(0, index), np.zeros(0, index), np.zeros(0))
             self._element_scatter = None
+        else:
+            operator = patterns.operator(k_indptr, k_indices, T, position, banded,
+                                         self._csr_places(), self.storage_size, index)
+            if index is np.int64 and max(len(operator[1]), len(k_indices)) < 2**31:
+                operator = [operator[0].astype(np.int32), operator[1].astype(np.int32),
+                            operator[2]]
+            self._operator_arrays = tuple(operator)
+
+    def _csr_places(self):
+        """The places of the reduced pattern's entries (:func:`.patterns.csr_places`), for the
+        csr storage; None for the band's."""
+        _, _, _, banded, csr_indptr, csr_indices = self._storage
+        if banded:
+            return None
+        return patterns.csr_places(csr_indptr, csr_indices, self.size, self._entries_index)
 
     def _places(self):
         """entries[p]: the storage entry of A's entry p (-1: none), where T is a selection;
-        entries[-1] = -1."""
+        entries[-1] = -1 (which keeps a -1 of a scatter map a -1: NumPy's indexing)."""
         if self._entries is not None:
             return self._entries
-        arguments, column = self._selection
-        entries = np.full(self._columns + 1, -1, self._entries_index)
-        call_compiled(_reduced_storage, *arguments, False, column, entries[:-1])
+        k_indptr, k_indices, position, banded, csr_indptr, csr_indices = self._storage
+        entries = np.empty(self._columns + 1, self._entries_index)
+        entries[-1] = -1
+        patterns.selected_places(k_indptr, k_indices, self._column, position, banded,
+                                 (csr_indptr, csr_indices), entries[:-1])
         return entries
 
     def element_scatter(self, scatter):

@@ -1,0 +1,264 @@
+"""Sparsity patterns built once per model, in vectorised NumPy and scipy.sparse.
+
+* :func:`element_pattern`: the CSR pattern of the coupling of the coordinates by the elements
+  and the map of each element matrix entry into its data (the kernel's tangent);
+* :func:`reduced_pattern`: the CSR pattern of Tᵀ K T for an elimination u = T z + g;
+* :func:`bandwidth`, :func:`storage_places`, :func:`selected_places` and :func:`operator`:
+  the reduced matrix's storage (lower band in a given numbering, or CSR by columns) and the
+  map from K's CSR data to it (:class:`ancf2d.linalg.ReducedPattern`).
+
+The work is done by scipy.sparse's compiled routines (COO to CSR with duplicates merged,
+sparse products, CSC to CSR, sampling of CSR entries by bisection in their rows) and NumPy's
+array operations: no compiled code of this package to load in a fresh process or to compile on
+a first run.
+"""
+
+import numpy as np
+import scipy.sparse as sp
+
+
+def _ones(n):
+    """A structural pattern's data (no product or sum of them is zero)."""
+    return np.ones(n, dtype=bool)
+
+
+def _lookup(matrix, rows, columns):
+    """``matrix[rows[k], columns[k]]`` for each k (entries known to be stored), by bisection
+    in the (sorted) rows of a CSR matrix."""
+    if len(rows) == 0:
+        return np.zeros(0, matrix.dtype)
+    return matrix[rows, columns]
+
+
+def element_pattern(elements, n_scalar):
+    """CSR pattern of the element coupling of the 2 n_scalar coordinates and the scatter map.
+
+    Coordinate 2 a + c is component c of scalar DOF a; row 2 a + c holds, in increasing order,
+    the coordinates 2 b + d of every scalar DOF b that shares an element with a.
+
+    Parameters
+    ----------
+    elements : ndarray of int, shape (nel, nb)
+        The scalar DOF of each element.
+    n_scalar : int
+        Number of scalar DOF.
+
+    Returns
+    -------
+    indptr : ndarray of int64, shape (2 n_scalar + 1,)
+    indices : ndarray
+        int32 where the element matrices have fewer than 2³¹ entries in all (then so has the
+        pattern; always within ``limits.MAX_CELLS``), else int64.
+    scatter : ndarray, shape (nel, 4 nb²), of the dtype of ``indices``
+        ``scatter[e, k]``: the place in the CSR data of entry k of element e's (2nb x 2nb)
+        matrix, row-major over (a, c), (b, d).
+    """
+    nel, nb = elements.shape
+    index = np.int32 if nel * 4 * nb * nb < 2**31 else np.int64
+    # the scalar pattern: Eᵀ E of the element-DOF incidence E (nel x n_scalar), rows sorted
+    incidence = sp.csr_array((_ones(nel * nb), elements.ravel(), np.arange(0, nel * nb + 1, nb)),
+                             shape=(nel, n_scalar))
+    scalar = incidence.T.tocsr() @ incidence
+    del incidence
+    scalar.sort_indices()
+    s_indptr = scalar.indptr.astype(np.int64)
+    s_indices = scalar.indices.astype(index, copy=False)
+    # rows 2 a and 2 a + 1 each hold scalar row a's columns b as 2 b, 2 b + 1: the CSR of the
+    # block pattern with 2 x 2 blocks
+    blocks = sp.bsr_array((np.ones((len(s_indices), 2, 2), bool), s_indices, s_indptr),
+                          blocksize=(2, 2), shape=(2 * n_scalar, 2 * n_scalar)).tocsr()
+    del scalar
+    indptr = blocks.indptr.astype(np.int64)
+    indices = blocks.indices.astype(index, copy=False)
+    del blocks
+    width = np.diff(s_indptr)
+    # entry (2 a + c, 2 b + d) at indptr[2 a + c] + 2 (place of b in scalar row a) + d, that
+    # is 2 s_indptr[a] + 2 (place of (a, b) in the scalar pattern) + 2 c width[a] + d
+    places = sp.csr_array((np.arange(len(s_indices), dtype=index), s_indices, s_indptr),
+                          shape=(n_scalar, n_scalar))
+    rows = np.repeat(elements, nb, axis=1).ravel()  # pair (e, a, b): DOF a, DOF b of e
+    columns = np.tile(elements, (1, nb)).ravel()
+    place = _lookup(places, rows, columns).astype(index, copy=False).reshape(nel, nb, nb)
+    del places, rows, columns
+    first = (2 * s_indptr[elements]).astype(index)  # indptr[2 a] - 2 s_indptr[a]
+    offset = (2 * width[elements]).astype(index)  # indptr[2 a + 1] - indptr[2 a]
+    base = 2 * place + first[:, :, None]
+    del place
+    scatter = (base[:, :, None, :, None]
+               + offset[:, :, None, None, None] * np.arange(2, dtype=index)[:, None, None]
+               + np.arange(2, dtype=index))
+    return indptr, indices, scatter.reshape(nel, 4 * nb * nb)
+
+
+def reduced_pattern(k_indptr, k_indices, T):
+    """CSR pattern of Tᵀ K T: (i, j) where T[a, i] K[a, b] T[b, j] is stored for some a, b.
+
+    Parameters
+    ----------
+    k_indptr, k_indices : ndarray
+        CSR pattern of K (n x n).
+    T : scipy.sparse CSR matrix, shape (n, m)
+
+    Returns
+    -------
+    indptr : ndarray of int64, shape (m + 1,)
+    indices : ndarray of int32
+        The columns of each row, in increasing order.
+    """
+    n, m = T.shape
+    K = sp.csr_array((_ones(len(k_indices)), k_indices, k_indptr), shape=(n, n))
+    t = sp.csr_array((_ones(len(T.indices)), T.indices, T.indptr), shape=(n, m))
+    product = t.T.tocsr() @ (K @ t)
+    del K, t
+    product = sp.csr_array(product)
+    product.sort_indices()
+    return product.indptr.astype(np.int64), product.indices.astype(np.int32)
+
+
+def bandwidth(indptr, indices, position):
+    """Largest |position[i] - position[j]| over the entries (i, j) of a CSR pattern (0 if
+    none)."""
+    if len(indices) == 0:
+        return 0
+    position = position.astype(np.int32 if len(position) < 2**31 else np.int64)
+    rows = np.repeat(position, np.diff(indptr))
+    rows -= position[indices]
+    return int(np.abs(rows).max())
+
+
+def storage_places(rows, columns, position, banded, places, dtype):
+    """The storage entry of each entry (rows[k], columns[k]) of the reduced matrix (m x m).
+
+    Band storage (``banded``): the lower band in the numbering ``position``, entry (i, j) at
+    ``[pi - pj, pj]`` of the (b + 1) x m band flattened, -1 above the diagonal (pi < pj).
+    CSR storage, by columns: the place of (j, i) in the reduced pattern, whose entries'
+    places ``places`` (a CSR matrix of the pattern, data ``arange(nnz)``) hold.
+    """
+    if not banded:
+        return _lookup(places, columns, rows).astype(dtype, copy=False)
+    m = len(position)
+    pi, pj = position[rows], position[columns]
+    out = ((pi - pj) * m + pj).astype(dtype)
+    out[pi < pj] = -1
+    return out
+
+
+def csr_places(indptr, indices, m, dtype):
+    """The places of the entries of a CSR pattern (m x m) as a CSR matrix's data, for
+    :func:`storage_places`."""
+    return sp.csr_array((np.arange(len(indices), dtype=dtype), indices, indptr), shape=(m, m))
+
+
+def _entry_rows(k_indptr, dtype):
+    """The row of each stored entry of a CSR pattern."""
+    return np.repeat(np.arange(len(k_indptr) - 1, dtype=dtype), np.diff(k_indptr))
+
+
+def numbered_in_order(column):
+    """Whether a selection's free coordinates (``column[a] >= 0``: the free coordinate of
+    coordinate a) are numbered in increasing order of their coordinates."""
+    free = column[column >= 0]
+    return bool(np.all(free[1:] > free[:-1]))
+
+
+def _selected(k_indptr, k_indices, column):
+    """For each stored entry p = (a, b) of K: column[a], column[b], and whether both are
+    free."""
+    i = column[_entry_rows(k_indptr, column.dtype)]
+    j = column[k_indices]
+    return i, j, (i >= 0) & (j >= 0)
+
+
+def _kept_before(kept):
+    """before[p]: the number of kept entries before p (length len(kept) + 1)."""
+    before = np.zeros(len(kept) + 1, np.int64 if len(kept) >= 2**31 else np.int32)
+    np.cumsum(kept, out=before[1:])
+    return before
+
+
+def selected_pattern(k_indptr, k_indices, column):
+    """The CSR pattern of Tᵀ K T (as :func:`reduced_pattern`) for T a selection whose free
+    coordinates are numbered in order (:func:`numbered_in_order`): the entries of K between
+    free coordinates, renumbered, in K's order (which is theirs)."""
+    _, j, kept = _selected(k_indptr, k_indices, column)
+    before = _kept_before(kept)
+    indptr = np.zeros(np.count_nonzero(column >= 0) + 1, np.int64)
+    indptr[1:] = before[k_indptr[1:][column >= 0]]
+    return indptr, j[kept].astype(np.int32)
+
+
+def transposed_places(indptr, indices, m, dtype):
+    """``out[s]``: the place of (j, i) for the entry s = (i, j) of a symmetric CSR pattern
+    (m x m, columns in increasing order in each row): the places in CSC order (where the
+    storage keeps its matrix by columns, entry (i, j) lies at the place of (j, i))."""
+    places = sp.csr_array((np.arange(len(indices), dtype=dtype), indices, indptr),
+                          shape=(m, m))
+    return places.tocsc().data.astype(dtype, copy=False)
+
+
+def selected_places(k_indptr, k_indices, column, position, banded, csr, out):
+    """For T a selection (coordinate a is the free coordinate ``column[a]``, or held: -1): the
+    storage entry of each stored entry p = (a, b) of K, or -1 where a or b is held or the
+    entry lies above the band's diagonal: into ``out[p]``. Each storage entry is the place of
+    one p at most.
+
+    Band storage (``banded``): as :func:`storage_places`. CSR storage (``csr``: the reduced
+    pattern's (indptr, indices)), by columns: the place of (j, i) in the reduced pattern; where
+    the free coordinates are numbered in order, K's entries between free coordinates are the
+    pattern's in order (:func:`selected_pattern`), and that place is the transposed place
+    (:func:`transposed_places`) of their rank.
+    """
+    i, j, kept = _selected(k_indptr, k_indices, column)
+    out[:] = -1
+    if banded or not numbered_in_order(column):
+        places = None if banded else csr_places(*csr, len(position), out.dtype)
+        kept = np.flatnonzero(kept)
+        out[kept] = storage_places(i[kept], j[kept], position, banded, places, out.dtype)
+        return
+    del i, j
+    transposed = transposed_places(*csr, len(position), out.dtype)
+    before = _kept_before(kept)[:-1]
+    out[kept] = transposed[before[kept]]
+
+
+def operator(k_indptr, k_indices, T, position, banded, places, size, index):
+    """The operator from the CSR data of K to the storage of Tᵀ K T, as CSR arrays.
+
+    Storage entry s (:func:`storage_places`, ``size`` of them) is the sum of its terms
+    T[a, i] T[b, j] K.data[p] over the stored entries p = (a, b) of K that reach it, in
+    increasing p: row s of the operator holds those p (``indices``) and T[a, i] T[b, j]
+    (``data``). ``T``: CSR with sorted indices and no duplicates, (n x m). Returns (indptr,
+    indices, data), the first two of dtype ``index``.
+    """
+    t_indptr = T.indptr.astype(np.int64)
+    wide = np.int64 if max(len(k_indices), T.shape[0]) >= 2**31 else np.int32
+    a = _entry_rows(k_indptr, wide)
+    b = k_indices
+    width = np.diff(t_indptr)
+    wa, wb = width[a], width[b]
+    count = wa * wb  # the terms of each p: T's row a times T's row b
+    del wa
+    total = int(count.sum())
+    first = np.cumsum(count) - count
+    p = np.repeat(np.arange(len(b), dtype=wide), count)
+    within = np.arange(total, dtype=np.int64) - np.repeat(first, count)
+    del first, count
+    wb = wb[p]
+    qa = t_indptr[a[p]] + within // wb  # T's entries qa (row a), qb (row b): qa outer
+    qb = t_indptr[b[p]] + within % wb
+    del within, wb, a
+    i, j = T.indices[qa], T.indices[qb]
+    data = T.data[qa] * T.data[qb]
+    del qa, qb
+    s = storage_places(i, j, position, banded, places, index)
+    del i, j
+    if banded:  # the band keeps the lower part only
+        kept = s >= 0
+        s, p, data = s[kept], p[kept], data[kept]
+    # by columns p (the terms are in increasing p), then by rows s: a stable bucket sort
+    by_term = sp.csc_array((data, s, np.searchsorted(p, np.arange(len(b) + 1))),
+                           shape=(size, len(b)))
+    del s, p, data
+    out = by_term.tocsr()
+    return out.indptr.astype(index, copy=False), out.indices.astype(index, copy=False), \
+        out.data
