@@ -446,8 +446,10 @@ class ReducedPattern:
         k_indices = np.ascontiguousarray(indices)  # the kernel's int32
         column = _selected_columns(T)
         self.scatters_directly = column is not None
+        kept = None  # which entries of A lie between free coordinates, where found
         if column is not None and patterns.numbered_in_order(column):
-            csr_indptr, csr_indices = patterns.selected_pattern(k_indptr, k_indices, column)
+            csr_indptr, csr_indices, kept = patterns.selected_pattern(k_indptr, k_indices,
+                                                                      column)
         else:
             csr_indptr, csr_indices = patterns.reduced_pattern(k_indptr, k_indices, T)
         # nothing free (every coordinate held): an empty matrix, banded and trivially factorised
@@ -490,7 +492,7 @@ class ReducedPattern:
             # needed after that
             self._column = column
             self._entries = None
-            self._entries = self._places()
+            self._entries = self._places(kept)
             self._operator_arrays = (np.zeros(0, index), np.zeros(0, index), np.zeros(0))
             self._element_scatter = None
         else:
@@ -509,15 +511,17 @@ class ReducedPattern:
             return None
         return patterns.csr_places(csr_indptr, csr_indices, self.size, self._entries_index)
 
-    def _places(self):
+    def _places(self, kept=None):
         """entries[p]: the storage entry of A's entry p (-1: none), where T is a selection;
-        entries[-1] = -1 (which keeps a -1 of a scatter map a -1: NumPy's indexing)."""
+        entries[-1] = -1 (which keeps a -1 of a scatter map a -1: NumPy's indexing).
+        ``kept``: which entries of A lie between free coordinates, where the caller has them
+        (:func:`.patterns.selected_pattern`)."""
         if self._entries is not None:
             return self._entries
         k_indptr, k_indices, position, banded, csr_indptr, csr_indices = self._storage
         entries = np.empty(self._columns + 1, self._entries_index)
         entries[-1] = -1
-        patterns.selected_places(k_indptr, k_indices, self._column, position, banded,
+        patterns.selected_places(k_indptr, k_indices, self._column, kept, position, banded,
                                  (csr_indptr, csr_indices), entries[:-1])
         return entries
 

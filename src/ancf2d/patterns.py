@@ -22,6 +22,14 @@ def _ones(n):
     return np.ones(n, dtype=bool)
 
 
+def _compressed(kind, data, indices, indptr, shape):
+    """A scipy CSR or CSC array (``kind``) of these arrays, its indptr in the indices' integer
+    type where it fits (scipy then keeps both arrays as they are, without copies)."""
+    if indptr[-1] < np.iinfo(indices.dtype).max:
+        indptr = indptr.astype(indices.dtype, copy=False)
+    return kind((data, indices, indptr), shape=shape)
+
+
 def _lookup(matrix, rows, columns):
     """``matrix[rows[k], columns[k]]`` for each k (entries known to be stored), by bisection
     in the (sorted) rows of a CSR matrix."""
@@ -67,26 +75,28 @@ def element_pattern(elements, n_scalar):
     # block pattern with 2 x 2 blocks
     blocks = sp.bsr_array((np.ones((len(s_indices), 2, 2), bool), s_indices, s_indptr),
                           blocksize=(2, 2), shape=(2 * n_scalar, 2 * n_scalar)).tocsr()
-    del scalar
     indptr = blocks.indptr.astype(np.int64)
     indices = blocks.indices.astype(index, copy=False)
     del blocks
     width = np.diff(s_indptr)
     # entry (2 a + c, 2 b + d) at indptr[2 a + c] + 2 (place of b in scalar row a) + d, that
     # is 2 s_indptr[a] + 2 (place of (a, b) in the scalar pattern) + 2 c width[a] + d
-    places = sp.csr_array((np.arange(len(s_indices), dtype=index), s_indices, s_indptr),
-                          shape=(n_scalar, n_scalar))
-    rows = np.repeat(elements, nb, axis=1).ravel()  # pair (e, a, b): DOF a, DOF b of e
-    columns = np.tile(elements, (1, nb)).ravel()
+    places = _compressed(sp.csr_array, np.arange(len(s_indices), dtype=index), s_indices,
+                         s_indptr, (n_scalar, n_scalar))
+    dof = elements.astype(scalar.indices.dtype)
+    rows = np.repeat(dof, nb, axis=1).ravel()  # pair (e, a, b): DOF a, DOF b of e
+    columns = np.tile(dof, (1, nb)).ravel()
     place = _lookup(places, rows, columns).astype(index, copy=False).reshape(nel, nb, nb)
-    del places, rows, columns
-    first = (2 * s_indptr[elements]).astype(index)  # indptr[2 a] - 2 s_indptr[a]
-    offset = (2 * width[elements]).astype(index)  # indptr[2 a + 1] - indptr[2 a]
-    base = 2 * place + first[:, :, None]
+    del places, rows, columns, dof, scalar
+    # rows (e, a), columns (b, d): 2 s_indptr[a] + 2 place + d, then c = 0 and c = 1
+    by_d = np.repeat(place, 2, axis=2).reshape(nel * nb, 2 * nb)
+    by_d *= 2
+    by_d += (2 * s_indptr[elements]).astype(index).reshape(nel * nb, 1)
+    by_d += np.arange(2, dtype=index)[np.arange(2 * nb) % 2]
     del place
-    scatter = (base[:, :, None, :, None]
-               + offset[:, :, None, None, None] * np.arange(2, dtype=index)[:, None, None]
-               + np.arange(2, dtype=index))
+    scatter = np.empty((nel * nb, 2, 2 * nb), index)
+    scatter[:, 0] = by_d
+    np.add(by_d, (2 * width[elements]).astype(index).reshape(nel * nb, 1), out=scatter[:, 1])
     return indptr, indices, scatter.reshape(nel, 4 * nb * nb)
 
 
@@ -106,7 +116,7 @@ def reduced_pattern(k_indptr, k_indices, T):
         The columns of each row, in increasing order.
     """
     n, m = T.shape
-    K = sp.csr_array((_ones(len(k_indices)), k_indices, k_indptr), shape=(n, n))
+    K = _compressed(sp.csr_array, _ones(len(k_indices)), k_indices, k_indptr, (n, n))
     t = sp.csr_array((_ones(len(T.indices)), T.indices, T.indptr), shape=(n, m))
     product = t.T.tocsr() @ (K @ t)
     del K, t
@@ -115,15 +125,23 @@ def reduced_pattern(k_indptr, k_indices, T):
     return product.indptr.astype(np.int64), product.indices.astype(np.int32)
 
 
+def _row_reduce(ufunc, values, indptr, dtype=None):
+    """``ufunc`` reduced over each non-empty row of a CSR pattern's entry ``values`` (in
+    ``dtype``), and those rows."""
+    rows = np.flatnonzero(np.diff(indptr))
+    return ufunc.reduceat(values, indptr[rows], dtype=dtype), rows
+
+
 def bandwidth(indptr, indices, position):
     """Largest |position[i] - position[j]| over the entries (i, j) of a CSR pattern (0 if
     none)."""
     if len(indices) == 0:
         return 0
     position = position.astype(np.int32 if len(position) < 2**31 else np.int64)
-    rows = np.repeat(position, np.diff(indptr))
-    rows -= position[indices]
-    return int(np.abs(rows).max())
+    columns = position[indices]
+    lowest, rows = _row_reduce(np.minimum, columns, indptr)
+    highest, _ = _row_reduce(np.maximum, columns, indptr)
+    return int(max((position[rows] - lowest).max(), (highest - position[rows]).max()))
 
 
 def storage_places(rows, columns, position, banded, places, dtype):
@@ -146,7 +164,8 @@ def storage_places(rows, columns, position, banded, places, dtype):
 def csr_places(indptr, indices, m, dtype):
     """The places of the entries of a CSR pattern (m x m) as a CSR matrix's data, for
     :func:`storage_places`."""
-    return sp.csr_array((np.arange(len(indices), dtype=dtype), indices, indptr), shape=(m, m))
+    return _compressed(sp.csr_array, np.arange(len(indices), dtype=dtype), indices, indptr,
+                       (m, m))
 
 
 def _entry_rows(k_indptr, dtype):
@@ -161,46 +180,47 @@ def numbered_in_order(column):
     return bool(np.all(free[1:] > free[:-1]))
 
 
-def _selected(k_indptr, k_indices, column):
-    """For each stored entry p = (a, b) of K: column[a], column[b], and whether both are
-    free."""
-    i = column[_entry_rows(k_indptr, column.dtype)]
+def _select(k_indptr, k_indices, column):
+    """K's entries under a selection T (coordinate a is the free coordinate ``column[a]``, or
+    held: -1): for each stored entry p = (a, b) of K (CSR pattern ``k_indptr``,
+    ``k_indices``), column[b] and whether a and b are both free."""
     j = column[k_indices]
-    return i, j, (i >= 0) & (j >= 0)
-
-
-def _kept_before(kept):
-    """before[p]: the number of kept entries before p (length len(kept) + 1)."""
-    before = np.zeros(len(kept) + 1, np.int64 if len(kept) >= 2**31 else np.int32)
-    np.cumsum(kept, out=before[1:])
-    return before
+    kept = np.repeat(column >= 0, np.diff(k_indptr))
+    kept &= j >= 0
+    return j, kept
 
 
 def selected_pattern(k_indptr, k_indices, column):
-    """The CSR pattern of Tᵀ K T (as :func:`reduced_pattern`) for T a selection whose free
+    """The CSR pattern (indptr, indices) of Tᵀ K T (as :func:`reduced_pattern`) for T a
+    selection (coordinate a is the free coordinate ``column[a]``, or held: -1) whose free
     coordinates are numbered in order (:func:`numbered_in_order`): the entries of K between
-    free coordinates, renumbered, in K's order (which is theirs)."""
-    _, j, kept = _selected(k_indptr, k_indices, column)
-    before = _kept_before(kept)
-    indptr = np.zeros(np.count_nonzero(column >= 0) + 1, np.int64)
-    indptr[1:] = before[k_indptr[1:][column >= 0]]
-    return indptr, j[kept].astype(np.int32)
+    free coordinates, renumbered, in K's order (which is theirs); and, for
+    :func:`selected_places`, which entries of K those are."""
+    j, kept = _select(k_indptr, k_indices, column)
+    free = column >= 0
+    counts = np.zeros(len(column), np.int64)  # the kept entries of each row of K
+    if len(kept):
+        per_row, rows = _row_reduce(np.add, kept, k_indptr, np.int64)
+        counts[rows] = per_row
+    indptr = np.zeros(np.count_nonzero(free) + 1, np.int64)
+    np.cumsum(counts[free], out=indptr[1:])
+    return indptr, j[kept].astype(np.int32, copy=False), kept
 
 
 def transposed_places(indptr, indices, m, dtype):
     """``out[s]``: the place of (j, i) for the entry s = (i, j) of a symmetric CSR pattern
     (m x m, columns in increasing order in each row): the places in CSC order (where the
     storage keeps its matrix by columns, entry (i, j) lies at the place of (j, i))."""
-    places = sp.csr_array((np.arange(len(indices), dtype=dtype), indices, indptr),
-                          shape=(m, m))
+    places = _compressed(sp.csr_array, np.arange(len(indices), dtype=dtype), indices, indptr,
+                         (m, m))
     return places.tocsc().data.astype(dtype, copy=False)
 
 
-def selected_places(k_indptr, k_indices, column, position, banded, csr, out):
+def selected_places(k_indptr, k_indices, column, kept, position, banded, csr, out):
     """For T a selection (coordinate a is the free coordinate ``column[a]``, or held: -1): the
     storage entry of each stored entry p = (a, b) of K, or -1 where a or b is held or the
     entry lies above the band's diagonal: into ``out[p]``. Each storage entry is the place of
-    one p at most.
+    one p at most. ``kept``: where p lies between free coordinates (None: found here).
 
     Band storage (``banded``): as :func:`storage_places`. CSR storage (``csr``: the reduced
     pattern's (indptr, indices)), by columns: the place of (j, i) in the reduced pattern; where
@@ -208,17 +228,18 @@ def selected_places(k_indptr, k_indices, column, position, banded, csr, out):
     pattern's in order (:func:`selected_pattern`), and that place is the transposed place
     (:func:`transposed_places`) of their rank.
     """
-    i, j, kept = _selected(k_indptr, k_indices, column)
     out[:] = -1
     if banded or not numbered_in_order(column):
-        places = None if banded else csr_places(*csr, len(position), out.dtype)
+        j, kept = _select(k_indptr, k_indices, column)
         kept = np.flatnonzero(kept)
-        out[kept] = storage_places(i[kept], j[kept], position, banded, places, out.dtype)
+        i = np.repeat(column, np.diff(k_indptr))[kept]
+        places = None if banded else csr_places(*csr, len(position), out.dtype)
+        out[kept] = storage_places(i, j[kept], position, banded, places, out.dtype)
         return
-    del i, j
-    transposed = transposed_places(*csr, len(position), out.dtype)
-    before = _kept_before(kept)[:-1]
-    out[kept] = transposed[before[kept]]
+    if kept is None:
+        kept = _select(k_indptr, k_indices, column)[1]
+    # the kept entries, in order, are the reduced pattern's
+    out[kept] = transposed_places(*csr, len(position), out.dtype)
 
 
 def operator(k_indptr, k_indices, T, position, banded, places, size, index):
@@ -230,35 +251,46 @@ def operator(k_indptr, k_indices, T, position, banded, places, size, index):
     (``data``). ``T``: CSR with sorted indices and no duplicates, (n x m). Returns (indptr,
     indices, data), the first two of dtype ``index``.
     """
-    t_indptr = T.indptr.astype(np.int64)
-    wide = np.int64 if max(len(k_indices), T.shape[0]) >= 2**31 else np.int32
-    a = _entry_rows(k_indptr, wide)
-    b = k_indices
+    n = T.shape[0]
+    small = max(len(k_indices), n, T.nnz) < 2**31
+    t_indptr = T.indptr.astype(np.int32 if small else np.int64)
     width = np.diff(t_indptr)
-    wa, wb = width[a], width[b]
-    count = wa * wb  # the terms of each p: T's row a times T's row b
-    del wa
-    total = int(count.sum())
-    first = np.cumsum(count) - count
-    p = np.repeat(np.arange(len(b), dtype=wide), count)
-    within = np.arange(total, dtype=np.int64) - np.repeat(first, count)
-    del first, count
-    wb = wb[p]
-    qa = t_indptr[a[p]] + within // wb  # T's entries qa (row a), qb (row b): qa outer
-    qb = t_indptr[b[p]] + within % wb
-    del within, wb, a
+    a = np.repeat(np.arange(n, dtype=t_indptr.dtype), np.diff(k_indptr))
+    count = width[a]
+    count *= width[k_indices]  # the terms of each p: T's row a times T's row b
+    by_p = np.zeros(len(k_indices) + 1, np.int64)  # the terms of p: by_p[p] ... by_p[p + 1]
+    np.cumsum(count, out=by_p[1:])
+    total = int(by_p[-1])
+    wide = np.int32 if small and total < 2**31 else np.int64
+    p = np.repeat(np.arange(len(k_indices), dtype=wide), count)
+    # the term's place among p's: qa outer (T's entries in row a), qb inner (row b)
+    within = np.arange(total, dtype=wide)
+    within -= np.repeat(by_p[:-1].astype(wide), count)
+    del count
+    wb = width[k_indices[p]]
+    qb = within % wb
+    qb += t_indptr[k_indices[p]]
+    within //= wb
+    del wb
+    within += t_indptr[a[p]]
+    qa = within
+    del a, within
     i, j = T.indices[qa], T.indices[qb]
-    data = T.data[qa] * T.data[qb]
+    data = T.data[qa]
+    data *= T.data[qb]
     del qa, qb
     s = storage_places(i, j, position, banded, places, index)
     del i, j
     if banded:  # the band keeps the lower part only
         kept = s >= 0
         s, p, data = s[kept], p[kept], data[kept]
+        by_p = np.zeros(len(k_indices) + 1, np.int64)
+        np.cumsum(np.bincount(p, minlength=len(k_indices)), out=by_p[1:])
+    del p
     # by columns p (the terms are in increasing p), then by rows s: a stable bucket sort
-    by_term = sp.csc_array((data, s, np.searchsorted(p, np.arange(len(b) + 1))),
-                           shape=(size, len(b)))
-    del s, p, data
+    by_term = _compressed(sp.csc_array, data, s, by_p, (size, len(k_indices)))
+    del s, data, by_p
     out = by_term.tocsr()
+    del by_term
     return out.indptr.astype(index, copy=False), out.indices.astype(index, copy=False), \
         out.data
