@@ -62,9 +62,9 @@ def _solve(index, **env):
 
 
 @pytest.mark.parametrize(("index", "entries"), [
-    (0, {"static_newton", "_patterns", "_reduced_storage"}),
+    (0, {"static_newton"}),
     (1, None),
-    (2, {"advance", "_patterns", "_reduced_storage"}),
+    (2, {"advance"}),
 ], ids=["static", "relaxation", "generalized-alpha"])
 def test_stored_entries_give_numbas_results(index, entries):
     """The same bits as numba's loader; statics and generalized-alpha then load not one

@@ -320,12 +320,6 @@ problem_from_scene(scene).solve()
 print(json.dumps(sorted(loaded)))
 """
 
-# the model's patterns: the kernel's with the reduced one, and the reduced storage (two: the
-# reverse Cuthill-McKee ordering between them is scipy's), which, T being a selection in both
-# scenes, also places the kernel's entries in that storage (the direct scatter, the mass's)
-_PATTERN_ENTRIES = {"_patterns", "_reduced_storage"}
-
-
 @pytest.mark.skipif(not _jit.CACHE, reason="needs numba's cache")
 @pytest.mark.parametrize(("index", "entries"), [
     (0, {"static_newton", "newton", "assemble"}),
@@ -338,9 +332,9 @@ def test_a_fresh_process_loads_only_the_solvers_entries(index, entries):
     step loop alone (it sets the initial acceleration itself, and measures the samples'
     strain energy and det F); both the element loop, compiled ``separate`` (``assemble``:
     its code is in no caller's, so that it is not compiled again into each on a first run;
-    the Newton iterations likewise for statics' entry), and the entries of the model's
-    sparsity patterns. (Through numba's loader: stored entries, tests/test_entries.py, link
-    the same entries.)"""
+    the Newton iterations likewise for statics' entry); the model's sparsity patterns load
+    none (NumPy and scipy.sparse, :mod:`ancf2d.patterns`). (Through numba's loader: stored
+    entries, tests/test_entries.py, link the same entries.)"""
     from ancf2d import problem_from_scene
     from ancf2d.warmup import scenes
 
@@ -353,7 +347,7 @@ def test_a_fresh_process_loads_only_the_solvers_entries(index, entries):
     assert run.returncode == 0, run.stderr
     import json
 
-    assert set(json.loads(run.stdout)) == entries | _PATTERN_ENTRIES
+    assert set(json.loads(run.stdout)) == entries
 
 
 _CSR_SCENE = """

@@ -12,9 +12,9 @@ from conftest import quad_strip, tri_strip
 
 from ancf2d.constraints import Constraints, boundary_rows, eliminate, point_rows
 from ancf2d.elements import get_element
-from ancf2d.kernel import _vector_pattern
 from ancf2d.linalg import ReducedPattern
 from ancf2d.model import Material, Model
+from ancf2d.patterns import element_pattern
 from ancf2d.sparse_call import lower_by_columns
 
 MATERIAL = Material(1e7, 0.3, 0.1, 7800.0)
@@ -42,7 +42,7 @@ def test_vector_pattern_is_the_element_coupling(code):
     element, and scatter[e, k] is where entry k of element e's matrix lands."""
     model = _model(code, seed=3)
     elements = model.kernel._elem
-    indptr, indices, scatter = _vector_pattern(elements, model.n_scalar)
+    indptr, indices, scatter = element_pattern(elements, model.n_scalar)
     nel, nb = elements.shape
     coordinates = (2 * elements[:, :, None] + np.arange(2)).reshape(nel, 2 * nb)  # (a, c)
     rows = np.repeat(coordinates, 2 * nb, axis=1).ravel()
@@ -116,27 +116,6 @@ def test_reduced_pattern_holds_the_reduced_matrix(code, band_flops):
             assert np.all(np.diff(terms) > 0)
         view = sp.csr_matrix((op_data, op_indices, op_indptr))
         assert np.shares_memory(view.indices, op_indices)
-
-
-@pytest.mark.parametrize("code", ["2432", "2312"])
-def test_patterns_found_in_one_call_are_those_found_apart(code):
-    """A kernel whose first use is the reduced pattern finds its own pattern and that of
-    Tᵀ K T in one compiled call: the same arrays as the kernel's pattern alone and a
-    ReducedPattern built from it."""
-    for elimination, again in zip(_eliminations(_model(code, seed=4)),
-                                  _eliminations(_model(code, seed=4)), strict=True):
-        fused_model = _model(code, seed=4)
-        assert fused_model.kernel._pattern is None  # built by the reduced pattern's call
-        fused = fused_model.kernel.reduced_pattern(elimination)
-        kernel = _model(code, seed=4).kernel
-        apart = ReducedPattern(kernel._indptr, kernel._indices, again.T)
-        for name in ("_indptr", "_indices", "_scatter"):
-            ours, theirs = getattr(fused_model.kernel, name), getattr(kernel, name)
-            assert ours.dtype == theirs.dtype and np.array_equal(ours, theirs)
-        assert (fused.kind, fused.shape, fused.band) == (apart.kind, apart.shape, apart.band)
-        assert np.array_equal(fused.order, apart.order)
-        for ours, theirs in zip(fused.operator_arrays(), apart.operator_arrays(), strict=True):
-            assert ours.dtype == theirs.dtype and np.array_equal(ours, theirs)
 
 
 @pytest.mark.parametrize("seed", [0, 1, 2])

@@ -14,7 +14,8 @@ lost to round-off in the absolute coordinates. A law gives W(g), ∂W/∂g and �
 
 are Eq. (18) and its consistent tangent. One compiled loop (numba) runs over the elements and
 their points and scatters each element's entries through a map built once into the CSR data of
-the tangent; a sparse operator, also built once, takes that data to the storage of the reduced
+the tangent (:func:`ancf2d.patterns.element_pattern`, NumPy and scipy.sparse); a sparse
+operator, also built once, takes that data to the storage of the reduced
 tangent Tᵀ K T of the supports (:class:`ancf2d.linalg.ReducedPattern`); where T is a selection,
 the map composed with the entries' places there scatters straight into that storage. Small
 problems are thereby not dominated by the per-call overhead of many small array operations,
@@ -24,12 +25,12 @@ and large ones do no temporary work.
 import numpy as np
 import scipy.sparse as sp
 
-from ._jit import EntryCache, call_compiled, load_compiled, njit, prepare
+from ._jit import EntryCache, load_compiled, njit, prepare
 from .compiled.abi import ElementArrays, Reduction
-from .compiled.sparse import csr_row, expand, reduce, sort_segment
+from .compiled.sparse import csr_row, expand, reduce
 from .kinematics import beam_axis_point, deformation_jacobian_point
 from .laws import THIN_BEAM, evaluate_point
-from .linalg import ReducedPattern, _reduced_csr
+from .linalg import ReducedPattern
 from .patterns import element_pattern
 
 
@@ -180,133 +181,6 @@ def affine_residual_loop(kernel, reduction, mass, z0, increment, alpha, mass_fac
                    + constant[i])
         norm += out[i] * out[i]
     return np.sqrt(norm)
-
-
-# the pattern passes below are inlined by numba into their one compiled caller, _patterns:
-# compiled on their own, each would be optimised and turned into machine code again inside
-# it (~0.6 s of a first run for the three)
-@njit(inline="always")
-def _scalar_pattern(elements, n_scalar):
-    """CSR pattern (indptr, indices in increasing order in each row) of the coupling of the
-    scalar DOF by the elements: row a holds every b that shares an element with a."""
-    nel, nb = elements.shape
-    # the elements of each DOF (CSR by DOF)
-    first = np.zeros(n_scalar + 1, np.int64)
-    for e in range(nel):
-        for k in range(nb):
-            first[elements[e, k] + 1] += 1
-    for a in range(n_scalar):
-        first[a + 1] += first[a]
-    fill = first[:-1].copy()
-    owners = np.empty(first[n_scalar], np.int64)
-    for e in range(nel):
-        for k in range(nb):
-            a = elements[e, k]
-            owners[fill[a]] = e
-            fill[a] += 1
-    marker = np.full(n_scalar, -1, np.int64)
-    indptr = np.zeros(n_scalar + 1, np.int64)
-    for sweep in range(2):  # count the columns of each row, then place them
-        indices = np.empty(indptr[n_scalar] if sweep else 0, np.int64)
-        for a in range(n_scalar):
-            count = 0
-            stamp = a + sweep * n_scalar
-            for q in range(first[a], first[a + 1]):
-                e = owners[q]
-                for k in range(nb):
-                    b = elements[e, k]
-                    if marker[b] != stamp:
-                        marker[b] = stamp
-                        if sweep:
-                            indices[indptr[a] + count] = b
-                        count += 1
-            if sweep:
-                sort_segment(indices, indptr[a], indptr[a] + count)
-            else:
-                indptr[a + 1] = indptr[a] + count
-    return indptr, indices
-
-
-@njit(inline="always")
-def _spread_to_vector(elements, scalar_indptr, scalar_indices, indptr, indices, scatter):
-    """The vector pattern's ``indices`` and the ``scatter`` map from the scalar pattern: row
-    2 a + c holds the columns 2 b + d of scalar row a in order, so entry (2 a + c, 2 b + d) is
-    at indptr[2 a + c] + 2 (position of b in scalar row a) + d (found by bisection)."""
-    for a in range(len(scalar_indptr) - 1):
-        for c in range(2):
-            start = indptr[2 * a + c] - 2 * scalar_indptr[a]
-            for q in range(scalar_indptr[a], scalar_indptr[a + 1]):
-                indices[start + 2 * q] = 2 * scalar_indices[q]
-                indices[start + 2 * q + 1] = 2 * scalar_indices[q] + 1
-    nel, nb = elements.shape
-    for e in range(nel):
-        for a in range(nb):
-            row = elements[e, a]
-            for b in range(nb):
-                column = elements[e, b]
-                lo, hi = scalar_indptr[row], scalar_indptr[row + 1]
-                while hi - lo > 1:
-                    mid = (lo + hi) // 2
-                    if scalar_indices[mid] <= column:
-                        lo = mid
-                    else:
-                        hi = mid
-                within = lo - scalar_indptr[row]
-                for c in range(2):
-                    start = indptr[2 * row + c] + 2 * within
-                    for d in range(2):
-                        scatter[e, ((2 * a + c) * nb + b) * 2 + d] = start + d
-
-
-@njit(inline="always")
-def _vector_pattern_loop(elements, n_scalar, index):
-    """:func:`_vector_pattern` compiled: ``index`` is an empty array of the dtype of the
-    indices and the scatter map."""
-    nel, nb = elements.shape
-    scalar_indptr, scalar_indices = _scalar_pattern(elements, n_scalar)
-    indptr = np.zeros(2 * n_scalar + 1, np.int64)
-    for a in range(n_scalar):  # rows 2 a and 2 a + 1 hold twice scalar row a's entries
-        width = 2 * (scalar_indptr[a + 1] - scalar_indptr[a])
-        indptr[2 * a + 1] = indptr[2 * a] + width
-        indptr[2 * a + 2] = indptr[2 * a + 1] + width
-    indices = np.empty(indptr[2 * n_scalar], index.dtype)
-    scatter = np.empty((nel, 4 * nb * nb), index.dtype)
-    _spread_to_vector(elements, scalar_indptr, scalar_indices, indptr, indices, scatter)
-    return indptr, indices, scatter
-
-
-@njit(cache=True)
-def _patterns(elements, n_scalar, index, t_indptr, t_indices, tt_indptr, tt_indices):
-    """The kernel's pattern and scatter map (:func:`_vector_pattern`) and the pattern of
-    Tᵀ K T (:func:`~ancf2d.linalg._reduced_csr`) of an elimination T (CSR by rows ``t_`` and
-    by columns ``tt_``; none: ``tt_indptr`` = [0]), in one compiled call: one entry to load in
-    a fresh process for a model's patterns. Returns (indptr, indices, scatter, reduced
-    indptr, reduced indices)."""
-    indptr, indices, scatter = _vector_pattern_loop(elements, n_scalar, index)
-    reduced_indptr, reduced_indices = _reduced_csr(indptr, indices, t_indptr, t_indices,
-                                                   tt_indptr, tt_indices)
-    return indptr, indices, scatter, reduced_indptr, reduced_indices
-
-
-_NO_ELIMINATION = (np.zeros(1, np.int64), np.zeros(0, np.int64), np.zeros(1, np.int64),
-                   np.zeros(0, np.int64))
-
-
-def _vector_pattern(elements, n_scalar, elimination=_NO_ELIMINATION):
-    """CSR pattern (indptr, indices) of the element coupling of the 2 n_scalar coordinates and
-    the map ``scatter[e, k]`` of entry k of element e's matrix (row-major over (a, c), (b, d))
-    into its data; with ``elimination`` (:func:`~ancf2d.linalg.elimination_arrays`) the
-    pattern (indptr, indices) of Tᵀ K T as well.
-
-    The pattern is found among the scalar DOF (:func:`_scalar_pattern`) and spread to the
-    2 x 2 blocks (:func:`_spread_to_vector`), in one compiled call (:func:`_patterns`). The
-    indices and the scatter map are int32 where the element matrices have fewer than 2³¹
-    entries in all (then so has the pattern; always within ``limits.MAX_CELLS``).
-    """
-    nel, nb = elements.shape
-    index = np.int32 if nel * 4 * nb * nb < 2**31 else np.int64
-    out = call_compiled(_patterns, elements, n_scalar, np.empty(0, index), *elimination)
-    return out if elimination is not _NO_ELIMINATION else out[:3]
 
 
 class ElasticKernel:

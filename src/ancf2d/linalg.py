@@ -30,7 +30,6 @@ import scipy.sparse as sp
 from . import patterns, sparse_call
 from ._jit import njit
 from .compiled.abi import LinearSystem
-from .compiled.sparse import sort_segment
 from .sparse_call import FACTORIZE, SOLVE, call_sparse
 
 BANDED, SPARSE = 0, 1
@@ -191,163 +190,6 @@ class Factorization:
                                     self.pattern.band_rows)
 
 
-@njit(cache=True)
-def _reduced_row(i, stamp, k_indptr, k_indices, t_indptr, t_indices, tt_indptr, tt_indices,
-                 marker, out, start):
-    """The columns j of row i of Tᵀ K T (T[a, i] K[a, b] T[b, j] stored for some a, b), each
-    once: written from ``out[start]`` on where ``out`` is not empty; returns their number.
-    ``marker[j] == stamp`` marks a column already seen in this row."""
-    count = 0
-    for qa in range(tt_indptr[i], tt_indptr[i + 1]):
-        a = tt_indices[qa]
-        for p in range(k_indptr[a], k_indptr[a + 1]):
-            b = k_indices[p]
-            for qb in range(t_indptr[b], t_indptr[b + 1]):
-                j = t_indices[qb]
-                if marker[j] != stamp:
-                    marker[j] = stamp
-                    if out.shape[0] > 0:
-                        out[start + count] = j
-                    count += 1
-    return count
-
-
-def elimination_arrays(T):
-    """The CSR arrays of an elimination's T (n x m) by rows and by columns (Tᵀ by rows), int64
-    (indptr, indices each), as the compiled pattern functions take them."""
-    T = sp.csr_matrix(T)
-    Tt = sp.csr_matrix(T.T)
-    return (T.indptr.astype(np.int64), T.indices.astype(np.int64),
-            Tt.indptr.astype(np.int64), Tt.indices.astype(np.int64))
-
-
-@njit(cache=True)
-def _reduced_csr(k_indptr, k_indices, t_indptr, t_indices, tt_indptr, tt_indices):
-    """CSR pattern (indptr, indices in increasing order in each row) of Tᵀ K T, for the CSR
-    pattern of K and T (n x m) by rows (``t_``) and by columns (``tt_``: Tᵀ by rows)."""
-    m = len(tt_indptr) - 1
-    marker = np.full(m, -1, np.int64)
-    indptr = np.zeros(m + 1, np.int64)
-    none = np.empty(0, np.int32)
-    for i in range(m):  # np.int64(0), not a literal 0: the two calls share one compiled copy
-        indptr[i + 1] = indptr[i] + _reduced_row(i, i, k_indptr, k_indices, t_indptr,
-                                                 t_indices, tt_indptr, tt_indices, marker,
-                                                 none, np.int64(0))
-    indices = np.empty(indptr[m], np.int32)
-    for i in range(m):
-        _reduced_row(i, m + i, k_indptr, k_indices, t_indptr, t_indices, tt_indptr,
-                     tt_indices, marker, indices, indptr[i])
-        sort_segment(indices, indptr[i], indptr[i + 1])
-    return indptr, indices
-
-
-@njit(inline="always")
-def _transposed_places(indptr, indices, out):
-    """``out[s]``: the place of (j, i) for the entry s = (i, j) of a symmetric CSR pattern
-    (columns in increasing order in each row): where the storage keeps its matrix by columns,
-    entry (i, j) lies at the place of (j, i) of the pattern."""
-    fill = indptr[:-1].copy()
-    for i in range(len(indptr) - 1):  # column j's rows i come in increasing order, as row j's
-        for s in range(indptr[i], indptr[i + 1]):
-            j = indices[s]
-            out[s] = fill[j]
-            fill[j] += 1
-
-
-# _transposed_places, _bandwidth, _operator_terms and _selected_entries are inlined by numba
-# into their one compiled caller, _reduced_storage: compiled on their own, each would be
-# optimised and turned into machine code again inside it (~0.6 s of a first run for three)
-@njit(inline="always")
-def _bandwidth(indptr, indices, position):
-    """Largest |position[i] - position[j]| over the entries (i, j) of a CSR pattern."""
-    band = 0
-    for i in range(len(indptr) - 1):
-        for p in range(indptr[i], indptr[i + 1]):
-            band = max(band, abs(position[i] - position[indices[p]]))
-    return band
-
-
-@njit(inline="always")
-def _operator_terms(k_indptr, k_indices, t_indptr, t_indices, t_data, indptr, indices,
-                    transposed, position, banded, counts, fill, op_indices, op_data):
-    """The terms T[a, i] T[b, j] K.data[p] of Tᵀ K T, over the stored entries p = (a, b) of K
-    in order: counted into ``counts[s + 1]`` (``op_indices`` empty) or placed at ``fill[s]``
-    of the storage entry s that keeps (i, j): in the band storage (lower part, permuted:
-    ``[pi - pj, pj]`` flattened, none above the diagonal) or in the CSR storage, by columns
-    (the place of (j, i) in the pattern, ``transposed``: row i's places spread into ``where``
-    once per (a, i))."""
-    m = len(position)
-    place = op_indices.shape[0] > 0
-    where = np.empty(0 if banded else m, np.int64)
-    for a in range(len(k_indptr) - 1):
-        for qa in range(t_indptr[a], t_indptr[a + 1]):
-            i = t_indices[qa]
-            if not banded:
-                for s in range(indptr[i], indptr[i + 1]):
-                    where[indices[s]] = transposed[s]
-            for p in range(k_indptr[a], k_indptr[a + 1]):
-                b = k_indices[p]
-                for qb in range(t_indptr[b], t_indptr[b + 1]):
-                    j = t_indices[qb]
-                    if banded:
-                        pi, pj = position[i], position[j]
-                        if pi < pj:
-                            continue
-                        s = (pi - pj) * m + pj
-                    else:
-                        s = where[j]
-                    if place:
-                        op_indices[fill[s]] = p
-                        op_data[fill[s]] = t_data[qa] * t_data[qb]
-                        fill[s] += 1
-                    else:
-                        counts[s + 1] += 1
-
-
-@njit(cache=True)
-def _reduced_storage(k_indptr, k_indices, t_indptr, t_indices, t_data, indptr, indices,
-                     position, band_flops, index, with_operator, column, entries):
-    """The storage of Tᵀ K T and the operator to it, in one compiled call (one entry to load
-    in a fresh process): the bandwidth b of the CSR pattern (``indptr``, ``indices``) of Tᵀ K T
-    in the numbering ``position``; band storage where m b² <= ``band_flops``, else CSR; and
-    the operator (CSR: indptr, indices, data; indices of the dtype of the empty array
-    ``index``) from the CSR data of K to that storage: storage[s] is the sum of its terms
-    T[a, i] T[b, j] K.data[p] in increasing p (:func:`_operator_terms`). Returns (b, whether
-    banded, the operator's indptr, indices, data), the operator empty unless
-    ``with_operator``; where T is a selection (``column``, :func:`_selected_entries`) the
-    place in the storage of each entry of K goes into ``entries`` instead (not empty), with
-    which :meth:`ReducedPattern.element_scatter` and :meth:`ReducedPattern.reduce` place A's
-    entries."""
-    m = len(position)
-    band = _bandwidth(indptr, indices, position)
-    banded = float(m) * float(band) * float(band) <= band_flops
-    transposed = np.empty(0 if banded else len(indices), entries.dtype)
-    if not banded:
-        _transposed_places(indptr, indices, transposed)
-    if entries.shape[0] > 0:
-        _selected_entries(k_indptr, k_indices, column, indptr, indices, transposed, position,
-                          banded, entries)
-    if not with_operator:
-        return band, banded, np.zeros(0, index.dtype), np.zeros(0, index.dtype), np.zeros(0)
-    size = (band + 1) * m if banded else len(indices)
-    counts = np.zeros(size + 1, np.int64)
-    empty = np.empty(0, index.dtype)
-    _operator_terms(k_indptr, k_indices, t_indptr, t_indices, t_data, indptr, indices,
-                    transposed, position, banded, counts, empty, empty, np.empty(0))
-    for s in range(size):
-        counts[s + 1] += counts[s]
-    op_indptr = np.empty(size + 1, index.dtype)
-    for s in range(size + 1):
-        op_indptr[s] = counts[s]
-    fill = counts[:-1]
-    op_indices = np.empty(counts[size], index.dtype)
-    op_data = np.empty(counts[size])
-    _operator_terms(k_indptr, k_indices, t_indptr, t_indices, t_data, indptr, indices,
-                    transposed, position, banded, np.empty(0, np.int64), fill, op_indices,
-                    op_data)
-    return band, banded, op_indptr, op_indices, op_data
-
-
 def _operator_index(k_indptr, k_indices, t_indptr):
     """The dtype of the reduction operator's indices: int32 where its terms (at most the
     entries of K times the square of the most entries in a row of T) and K's entries are
@@ -356,33 +198,6 @@ def _operator_index(k_indptr, k_indices, t_indptr):
     widest = int(np.diff(t_indptr).max()) if len(t_indptr) > 1 else 0
     terms = len(k_indices) * widest * widest
     return np.int32 if max(terms, len(k_indices)) < 2**31 else np.int64
-
-
-@njit(inline="always")
-def _selected_entries(k_indptr, k_indices, column, indptr, indices, transposed, position,
-                      banded, out):
-    """For T a selection (coordinate a is the free coordinate ``column[a]``, or held: -1): the
-    storage entry s of each stored entry p = (a, b) of K, in the band storage (lower part,
-    permuted, as in :func:`_operator_terms`) or in the CSR storage (``indptr``, ``indices``
-    of Tᵀ K T, by columns: ``transposed``; unused where ``banded``), or -1 where a or b is
-    held or the entry lies above the band's diagonal: into ``out[p]``. Each s is the place of
-    one p at most."""
-    m = len(position)
-    where = np.empty(0 if banded else m, np.int64)
-    for a in range(len(k_indptr) - 1):
-        i = column[a]
-        if i >= 0 and not banded:
-            for s in range(indptr[i], indptr[i + 1]):
-                where[indices[s]] = transposed[s]
-        for p in range(k_indptr[a], k_indptr[a + 1]):
-            j = column[k_indices[p]] if i >= 0 else -1
-            s = -1
-            if j >= 0:
-                if not banded:
-                    s = where[j]
-                elif position[i] >= position[j]:
-                    s = (position[i] - position[j]) * m + position[j]
-            out[p] = s
 
 
 def _selected_columns(T):
@@ -425,12 +240,13 @@ class ReducedPattern:
         The elimination's map from independent to all coordinates.
     band_flops : float
         Largest cost n b² of a band factorisation for which the band storage is chosen.
-    arrays : tuple, optional
-        :func:`elimination_arrays` of T, where the caller has them.
-    reduced : tuple, optional
-        The CSR pattern (indptr, indices) of Tᵀ A T (:func:`_reduced_csr`), where the caller
-        found it already (:meth:`ancf2d.kernel.ElasticKernel.reduced_pattern` finds it in the
-        call that builds A's pattern).
+
+    Notes
+    -----
+    The pattern of Tᵀ A T, its bandwidth, the places of the storage and the operator are
+    found by :mod:`ancf2d.patterns` (vectorised NumPy and scipy.sparse; the pattern of A must
+    be symmetric, with sorted rows, as the kernel's is); T's duplicate entries, if any, are
+    summed first.
     """
 
     def __init__(self, indptr, indices, T, band_flops=4e6):

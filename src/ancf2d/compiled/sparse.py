@@ -57,21 +57,3 @@ def reduce(t_indptr, t_indices, t_data, vector, out):
     for i in range(vector.shape[0]):
         for p in range(t_indptr[i], t_indptr[i + 1]):
             out[t_indices[p]] += t_data[p] * vector[i]
-
-
-_GAPS = (57, 23, 10, 4, 1)  # Ciura's gaps: a sparsity pattern's row has tens of entries
-
-
-@njit(cache=True)
-def sort_segment(values, start, stop):
-    """Sort ``values[start:stop]`` in place (Shell sort; the sparsity patterns' rows are short
-    and nearly in order). NumPy's sort in compiled code would compile numba's quicksort for
-    every integer type (~1 s on a first run)."""
-    for gap in _GAPS:
-        for i in range(start + gap, stop):
-            value = values[i]
-            j = i
-            while j - gap >= start and values[j - gap] > value:
-                values[j] = values[j - gap]
-                j -= gap
-            values[j] = value
