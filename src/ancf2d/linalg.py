@@ -270,7 +270,10 @@ class ReducedPattern:
             csr_indptr, csr_indices = patterns.reduced_pattern(k_indptr, k_indices, T)
         # nothing free (every coordinate held): an empty matrix, banded and trivially factorised
         if m:
-            graph = sp.csr_matrix((np.ones(len(csr_indices), np.int8), csr_indices, csr_indptr),
+            # (indptr as int32 where it fits, as the indices: scipy then copies neither)
+            small = csr_indptr[-1] < 2**31
+            graph = sp.csr_matrix((np.ones(len(csr_indices), np.int8), csr_indices,
+                                   csr_indptr.astype(np.int32) if small else csr_indptr),
                                   shape=(m, m))
             order = reverse_cuthill_mckee(graph, symmetric_mode=True)
             del graph
@@ -309,6 +312,7 @@ class ReducedPattern:
             self._column = column
             self._entries = None
             self._entries = self._places(kept)
+            del kept
             self._operator_arrays = (np.zeros(0, index), np.zeros(0, index), np.zeros(0))
             self._element_scatter = None
         else:
@@ -335,11 +339,8 @@ class ReducedPattern:
         if self._entries is not None:
             return self._entries
         k_indptr, k_indices, position, banded, csr_indptr, csr_indices = self._storage
-        entries = np.empty(self._columns + 1, self._entries_index)
-        entries[-1] = -1
-        patterns.selected_places(k_indptr, k_indices, self._column, kept, position, banded,
-                                 (csr_indptr, csr_indices), entries[:-1])
-        return entries
+        return patterns.selected_places(k_indptr, k_indices, self._column, kept, position,
+                                        banded, (csr_indptr, csr_indices), self._entries_index)
 
     def element_scatter(self, scatter):
         """Where T is a selection (:attr:`scatters_directly`): the element loop's scatter map

@@ -216,30 +216,33 @@ def transposed_places(indptr, indices, m, dtype):
     return places.tocsc().data.astype(dtype, copy=False)
 
 
-def selected_places(k_indptr, k_indices, column, kept, position, banded, csr, out):
-    """For T a selection (coordinate a is the free coordinate ``column[a]``, or held: -1): the
-    storage entry of each stored entry p = (a, b) of K, or -1 where a or b is held or the
-    entry lies above the band's diagonal: into ``out[p]``. Each storage entry is the place of
-    one p at most. ``kept``: where p lies between free coordinates (None: found here).
+def selected_places(k_indptr, k_indices, column, kept, position, banded, csr, dtype):
+    """For T a selection (coordinate a is the free coordinate ``column[a]``, or held: -1):
+    ``out[p]``, the storage entry of each stored entry p = (a, b) of K, or -1 where a or b is
+    held or the entry lies above the band's diagonal, and ``out[-1] = -1`` (so that indexing
+    ``out`` keeps a -1 a -1); integers of ``dtype``. Each storage entry is the place of one p
+    at most. ``kept``: where p lies between free coordinates (None: found here).
 
     Band storage (``banded``): as :func:`storage_places`. CSR storage (``csr``: the reduced
     pattern's (indptr, indices)), by columns: the place of (j, i) in the reduced pattern; where
     the free coordinates are numbered in order, K's entries between free coordinates are the
-    pattern's in order (:func:`selected_pattern`), and that place is the transposed place
-    (:func:`transposed_places`) of their rank.
+    pattern's in order (:func:`selected_pattern`), and those places are the transposed places
+    (:func:`transposed_places`) in order.
     """
-    out[:] = -1
     if banded or not numbered_in_order(column):
         j, kept = _select(k_indptr, k_indices, column)
         kept = np.flatnonzero(kept)
         i = np.repeat(column, np.diff(k_indptr))[kept]
-        places = None if banded else csr_places(*csr, len(position), out.dtype)
-        out[kept] = storage_places(i, j[kept], position, banded, places, out.dtype)
-        return
+        places = None if banded else csr_places(*csr, len(position), dtype)
+        out = np.full(len(k_indices) + 1, -1, dtype)
+        out[kept] = storage_places(i, j[kept], position, banded, places, dtype)
+        return out
     if kept is None:
         kept = _select(k_indptr, k_indices, column)[1]
-    # the kept entries, in order, are the reduced pattern's
-    out[kept] = transposed_places(*csr, len(position), out.dtype)
+    transposed = transposed_places(*csr, len(position), dtype)  # (before out: a lower peak)
+    out = np.full(len(k_indices) + 1, -1, dtype)
+    out[:-1][kept] = transposed
+    return out
 
 
 def operator(k_indptr, k_indices, T, position, banded, places, size, index):
