@@ -254,44 +254,54 @@ def operator(k_indptr, k_indices, T, position, banded, places, size, index):
     (``data``). ``T``: CSR with sorted indices and no duplicates, (n x m). Returns (indptr,
     indices, data), the first two of dtype ``index``.
     """
-    n = T.shape[0]
-    small = max(len(k_indices), n, T.nnz) < 2**31
-    t_indptr = T.indptr.astype(np.int32 if small else np.int64)
+    n, entries = T.shape[0], len(k_indices)
+    itype = np.int32 if max(entries, n, T.nnz) < 2**31 else np.int64
+    t_indptr = T.indptr.astype(itype)
     width = np.diff(t_indptr)
-    a = np.repeat(np.arange(n, dtype=t_indptr.dtype), np.diff(k_indptr))
-    count = width[a]
+    per_row = np.diff(k_indptr)
+    count = np.repeat(width, per_row)
     count *= width[k_indices]  # the terms of each p: T's row a times T's row b
-    by_p = np.zeros(len(k_indices) + 1, np.int64)  # the terms of p: by_p[p] ... by_p[p + 1]
+    total = int(count.sum(dtype=np.int64))
+    wide = itype if total < 2**31 else np.int64
+    by_p = np.zeros(entries + 1, wide)  # p's terms: by_p[p] ... by_p[p + 1] - 1
     np.cumsum(count, out=by_p[1:])
-    total = int(by_p[-1])
-    wide = np.int32 if small and total < 2**31 else np.int64
-    p = np.repeat(np.arange(len(k_indices), dtype=wide), count)
-    # the term's place among p's: qa outer (T's entries in row a), qb inner (row b)
-    within = np.arange(total, dtype=wide)
-    within -= np.repeat(by_p[:-1].astype(wide), count)
+    qa, qb = np.empty(total, itype), np.empty(total, itype)  # T's entries in rows a, b
+    # most p have one term: the entries of T's rows a and b, each alone in its row
+    one = count == 1
+    start = by_p[:-1][one]
+    qa[start] = np.repeat(t_indptr[:-1], per_row)[one]
+    qb[start] = t_indptr[k_indices[one]]
+    del start, one
+    many = np.flatnonzero(count > 1)  # the others (rows of T that couple coordinates): few
+    if len(many):
+        terms = count[many]
+        p = np.repeat(many, terms)
+        within = np.arange(len(p)) - np.repeat(np.cumsum(terms) - terms, terms)
+        a = np.searchsorted(k_indptr, p, side="right") - 1
+        b = k_indices[p]
+        at = by_p[p] + within  # qa outer (T's row a), qb inner (row b)
+        qa[at] = t_indptr[a] + within // width[b]
+        qb[at] = t_indptr[b] + within % width[b]
+        del terms, p, within, a, b, at
     del count
-    wb = width[k_indices[p]]
-    qb = within % wb
-    qb += t_indptr[k_indices[p]]
-    within //= wb
-    del wb
-    within += t_indptr[a[p]]
-    qa = within
-    del a, within
-    i, j = T.indices[qa], T.indices[qb]
     data = T.data[qa]
     data *= T.data[qb]
-    del qa, qb
+    i = T.indices[qa]
+    del qa
+    j = T.indices[qb]
+    del qb
     s = storage_places(i, j, position, banded, places, index)
     del i, j
     if banded:  # the band keeps the lower part only
         kept = s >= 0
-        s, p, data = s[kept], p[kept], data[kept]
-        by_p = np.zeros(len(k_indices) + 1, np.int64)
-        np.cumsum(np.bincount(p, minlength=len(k_indices)), out=by_p[1:])
-    del p
+        s, data = s[kept], data[kept]
+        before = np.zeros(len(kept) + 1, wide)
+        np.cumsum(kept, out=before[1:])
+        del kept
+        by_p = before[by_p]
+        del before
     # by columns p (the terms are in increasing p), then by rows s: a stable bucket sort
-    by_term = _compressed(sp.csc_array, data, s, by_p, (size, len(k_indices)))
+    by_term = _compressed(sp.csc_array, data, s, by_p, (size, entries))
     del s, data, by_p
     out = by_term.tocsr()
     del by_term
