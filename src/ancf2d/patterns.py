@@ -2,15 +2,16 @@
 
 * :func:`element_pattern`: the CSR pattern of the coupling of the coordinates by the elements
   and the map of each element matrix entry into its data (the kernel's tangent);
-* :func:`reduced_pattern`: the CSR pattern of Tᵀ K T for an elimination u = T z + g;
+* :func:`reduced_pattern`: the CSR pattern of Tᵀ K T for an elimination u = T z + g
+  (:func:`selected_pattern` where T is a selection numbered in order: K's entries between
+  free coordinates);
 * :func:`bandwidth`, :func:`storage_places`, :func:`selected_places` and :func:`operator`:
   the reduced matrix's storage (lower band in a given numbering, or CSR by columns) and the
   map from K's CSR data to it (:class:`ancf2d.linalg.ReducedPattern`).
 
-The work is done by scipy.sparse's compiled routines (COO to CSR with duplicates merged,
-sparse products, CSC to CSR, sampling of CSR entries by bisection in their rows) and NumPy's
-array operations: no compiled code of this package to load in a fresh process or to compile on
-a first run.
+The work is done by scipy.sparse's compiled routines (sparse products, BSR to CSR, CSR to
+CSC, sampling of CSR entries by bisection in their rows) and NumPy's array operations: no
+compiled code of this package to load in a fresh process or to compile on a first run.
 """
 
 import numpy as np
@@ -166,11 +167,6 @@ def csr_places(indptr, indices, m, dtype):
     :func:`storage_places`."""
     return _compressed(sp.csr_array, np.arange(len(indices), dtype=dtype), indices, indptr,
                        (m, m))
-
-
-def _entry_rows(k_indptr, dtype):
-    """The row of each stored entry of a CSR pattern."""
-    return np.repeat(np.arange(len(k_indptr) - 1, dtype=dtype), np.diff(k_indptr))
 
 
 def numbered_in_order(column):
