@@ -601,9 +601,3 @@ def prepare(dispatcher, *args):
     numba's cache; compiled where it is not cached), for solvers whose calls go through the
     dispatcher: set up so that their solve time does not include the loading."""
     dispatcher.compile(_argument_types(args))
-
-
-def call_compiled(dispatcher, *args):
-    """``dispatcher(*args)`` through :func:`load_compiled`'s entry (for calls made once or
-    twice per solver set-up, where numba's loader would be most of their cost)."""
-    return load_compiled(dispatcher, *args)(*args)
