@@ -328,8 +328,8 @@ _PATTERN_ENTRIES = {"_patterns", "_reduced_storage"}
 
 @pytest.mark.skipif(not _jit.CACHE, reason="needs numba's cache")
 @pytest.mark.parametrize(("index", "entries"), [
-    (0, {"static_newton", "newton", "assemble"}),
-    (2, {"advance", "assemble"}),
+    (0, {"static_newton", "newton", "assemble", "element_loop"}),
+    (2, {"advance", "assemble", "element_loop"}),
 ], ids=["static", "generalized-alpha"])
 def test_a_fresh_process_loads_only_the_solvers_entries(index, entries):
     """Each compiled entry a process loads costs 1-5 ms of start-up (its own copy of the call
@@ -338,7 +338,8 @@ def test_a_fresh_process_loads_only_the_solvers_entries(index, entries):
     step loop alone (it sets the initial acceleration itself, and measures the samples'
     strain energy and det F); both the element loop, compiled ``separate`` (``assemble``:
     its code is in no caller's, so that it is not compiled again into each on a first run;
-    the Newton iterations likewise for statics' entry), and the entries of the model's
+    the Newton iterations likewise for statics' entry; and ``element_loop``, whose two copies
+    are likewise not compiled again into ``assemble``), and the entries of the model's
     sparsity patterns. (Through numba's loader: stored entries, tests/test_entries.py, link
     the same entries.)"""
     from ancf2d import problem_from_scene

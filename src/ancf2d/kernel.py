@@ -32,7 +32,7 @@ from .laws import THIN_BEAM, evaluate_point
 from .linalg import ReducedPattern, _reduced_csr, elimination_arrays
 
 
-@njit(cache=True)
+@njit(cache=True, separate=True)
 def element_loop(derivatives, weights, elements, displacement, law, parameters, with_tangent,
                   force, magnitude, scatter, target):
     """Energy; adds forces into ``force`` and, if asked, tangent entries into ``target``.
@@ -43,6 +43,8 @@ def element_loop(derivatives, weights, elements, displacement, law, parameters, 
     contributions to each force entry (the scale of its round-off). Called by
     :func:`assemble` only, with ``with_tangent`` a literal: two copies are compiled, and the
     force-only one, which Newton's residuals and the time steps run, has no tangent code.
+    Compiled ``separate``: :func:`assemble` calls the two copies rather than compiling them
+    again into its own code on a first run (~1.5 s of LLVM; one call per assembly).
     """
     nel, nq, m, nb = derivatives.shape
     h = np.empty((2, 2))
