@@ -77,10 +77,16 @@ def _static_part(kernel, reduction, external, load_factor, z, residual):
     r = reduction
     expand(r.t_indptr, r.t_indices, r.t_data, r.offset, z, r.displacement)
     assemble(kernel, r.displacement, r.force, bool(False), bool(True))  # noqa: UP018
-    reduce(r.t_indptr, r.t_indices, r.t_data, r.force - load_factor * external, residual)
+    # loops rather than array expressions (each compiles a kernel of its own on a first run)
+    force, magnitude = r.force, kernel.magnitude
+    loaded = np.empty(force.shape[0])
+    for i in range(force.shape[0]):
+        loaded[i] = force[i] - load_factor * external[i]
+    reduce(r.t_indptr, r.t_indices, r.t_data, loaded, residual)
+    for i in range(force.shape[0]):
+        loaded[i] = magnitude[i] + load_factor * abs(external[i])
     scale = np.empty(residual.shape[0])
-    reduce(r.t_indptr, r.t_indices, r.t_data, kernel.magnitude + load_factor * np.abs(external),
-           scale)
+    reduce(r.t_indptr, r.t_indices, r.t_data, loaded, scale)
     return scale
 
 
@@ -237,9 +243,15 @@ def newton(kernel, reduction, linear, equation, z, settings, work, budget):
         # solved for the residual scaled to unit norm, so that a tiny one (a load of 1e-320 N)
         # does not lose its digits to subnormal arithmetic in the substitutions
         size = vector_norm(residual)
+        rhs = residual
+        if size > 0.0:  # loops rather than array expressions: see _static_part
+            rhs = np.empty(residual.shape[0])
+            for i in range(residual.shape[0]):
+                rhs[i] = residual[i] / size
         correction = solve_storage(linear.kind, linear.key, storage, linear.band_rows,
-                                   linear.order,
-                                   residual / size if size > 0.0 else residual) * size
+                                   linear.order, rhs)
+        for i in range(correction.shape[0]):
+            correction[i] *= size
         step = vector_norm(correction)
         slope = _dot(correction, residual)  # -dΠ/dα at α = 0: > 0 where K is definite
         if not np.isfinite(step):
