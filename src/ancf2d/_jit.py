@@ -49,7 +49,7 @@ from ._numba_import import numba  # before anything of numba: without PyYAML unt
 
 event = numba.core.event
 
-_NOTICE = ("ancf2d: compiling the solver, first run only (some 20 s; "
+_NOTICE = ("ancf2d: compiling the solver, first run only (some 15 s; "
            "'ancf2d warmup' does it ahead) ...")
 
 
