@@ -8,6 +8,7 @@ from collections import namedtuple
 import numba
 import numpy as np
 import pytest
+from _scenes import BEAM_SCENE
 
 from ancf2d import load_scene, problem_from_scene
 from ancf2d._entries import signature
@@ -76,27 +77,10 @@ def test_arguments_it_does_not_know_have_none(value):
 
 
 def test_the_solvers_records_of_two_models_of_one_kind_share_a_signature(tmp_path):
-    scene = """
-[mesh]
-element = "1222"
-line = {{ length = 1.0, n = {n}, height = 0.01 }}
-[material]
-E = 1e9
-nu = 0.3
-thickness = 0.01
-[[support]]
-on = "left"
-fix = "clamp"
-[[load]]
-at = [1.0, 0.0]
-force = [0.0, -1.0]
-[analysis]
-type = "static"
-"""
     kernels = []
     for n in (3, 8):
         path = tmp_path / f"beam{n}.toml"
-        path.write_text(scene.format(n=n))
+        path.write_text(BEAM_SCENE.replace("n = 4", f"n = {n}"))
         kernels.append(problem_from_scene(load_scene(path)).model.kernel)
     records = [kernel.element_arrays() for kernel in kernels]
     assert signature(records[:1]) == signature(records[1:])

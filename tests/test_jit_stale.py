@@ -43,19 +43,27 @@ print(json.dumps({"value": value, "hits": sum(stale_outer.outer.stats.cache_hits
 """
 
 
-@pytest.mark.skipif(not _jit.CACHE, reason="needs numba's cache")
-def test_a_cached_caller_of_an_edited_callee_is_compiled_again(tmp_path):
-    for name, text in MODULES.items():
-        (tmp_path / name).write_text(textwrap.dedent(text))
+def _runner(folder, modules, script, **variables):
+    """A function running ``script`` (with its arguments) in a fresh process that imports the
+    ``modules`` written into ``folder``; it returns the JSON the script prints."""
+    for name, text in modules.items():
+        (folder / name).write_text(textwrap.dedent(text))
     env = {key: value for key, value in os.environ.items() if not key.startswith("NUMBA_")}
-    env.update(PYTHONPATH=os.pathsep.join([str(tmp_path), SRC]), PYTHONDONTWRITEBYTECODE="1")
+    env.update(PYTHONPATH=os.pathsep.join([str(folder), SRC]), PYTHONDONTWRITEBYTECODE="1",
+               **variables)
 
-    def run():
-        done = subprocess.run([sys.executable, "-c", REPORT], env=env, cwd=tmp_path,
-                              capture_output=True, text=True, timeout=300)
+    def run(*args):
+        done = subprocess.run([sys.executable, "-c", script, *map(str, args)], env=env,
+                              cwd=folder, capture_output=True, text=True, timeout=300)
         assert done.returncode == 0, done.stderr
         return json.loads(done.stdout)
 
+    return run
+
+
+@pytest.mark.skipif(not _jit.CACHE, reason="needs numba's cache")
+def test_a_cached_caller_of_an_edited_callee_is_compiled_again(tmp_path):
+    run = _runner(tmp_path, MODULES, REPORT)
     assert run() == {"value": 4.0, "hits": 0}
     assert run() == {"value": 4.0, "hits": 1}  # from the cache
     time.sleep(0.01)  # a modification time after the cached code's
@@ -124,18 +132,7 @@ def test_a_cached_caller_of_a_separate_callee_compiled_again_is_compiled_again(t
     gets symbols numbered in the process that compiles it: a cached caller that linked it
     would abort the process ("LLVM ERROR: Symbol not found") or read one environment for
     another; it is compiled again instead."""
-    for name, text in SEPARATE.items():
-        (tmp_path / name).write_text(textwrap.dedent(text))
-    env = {key: value for key, value in os.environ.items() if not key.startswith("NUMBA_")}
-    env.update(PYTHONPATH=os.pathsep.join([str(tmp_path), SRC]), PYTHONDONTWRITEBYTECODE="1",
-               ANCF2D_NUMBA_ENTRIES=entries)
-
-    def run(shift):
-        done = subprocess.run([sys.executable, "-c", SHIFTED, str(shift)], env=env,
-                              cwd=tmp_path, capture_output=True, text=True, timeout=300)
-        assert done.returncode == 0, done.stderr
-        return json.loads(done.stdout)
-
+    run = _runner(tmp_path, SEPARATE, SHIFTED, ANCF2D_NUMBA_ENTRIES=entries)
     assert run(0) == {"value": 4.0, "hits": 0}
     assert run(0)["value"] == 4.0  # from the cache
     for path in (tmp_path / "__pycache__").glob("again_inner.*.nb[ic]"):
