@@ -179,10 +179,8 @@ def test_an_entry_referring_to_a_missing_symbol_is_not_linked():
     assert not _entries._resolvable(_entries._external_symbols([missing]))
     calling_runtime = _object_calling("NRT_MemInfo_alloc")  # numba's runtime module
     assert _entries._resolvable(_entries._external_symbols([calling_runtime]))
-    assert _entries._link(_scaled_sum.py_func, {"objects": [missing], "wrapper": "w",
-                                                 "external": ["ancf2d_no_such_symbol"],
-                                                 "environment": "e",
-                                                 "environments": {}}) is None
+    assert not _entries._add_code({"objects": [missing],
+                                   "external": ["ancf2d_no_such_symbol"]})
 
 
 @pytest.mark.parametrize("variable", ["ANCF2D_NUMBA_ENTRIES=0", "NUMBA_NRT_STATS=1"])

@@ -15,11 +15,14 @@ constants) its code reads. That is kept as a *stored entry* in numba's cache fol
 object code to a JIT engine of its own (LLVM's MCJIT, as numba's, with the same target
 options; numba's runtime helper module, stored by :mod:`ancf2d._fastload`, is its first
 object, so that the engine never generates code) and makes the callable numba would
-(``_dynfunc.make_function``), with the environments set where the code finds them.
+(``_dynfunc.make_function``), with the environments set where the code finds them. Neither
+numba's target context nor any dispatcher is made for it: the engine takes the host's target
+options and numba's helper symbols from :mod:`ancf2d._fastload`.
 
-A stored entry is keyed by the function, its argument types, the versions of numba, llvmlite
-and Python, the CPU (numba's magic tuple: triple, CPU name and features) and numba's
-optimisation and bounds-check settings. It holds the size and modification time of every
+A stored entry is keyed by the function, the :func:`signature` of its arguments (made without
+numba's typing), the versions of numba, llvmlite and Python and numba's optimisation and
+bounds-check settings; it is used only for the CPU it was compiled for (numba's magic tuple:
+triple, CPU name and features, kept in it). It holds the size and modification time of every
 module of the package that was imported when it was stored (those include every module whose
 code numba compiled into it) and is not used where any of them differs. A stale, missing or
 damaged entry is never used: numba loads or compiles the function as before, and the entry is
@@ -370,16 +373,6 @@ def _entry_point(function, record):
     return _dynfunc.make_function(sys.modules.get(function.__module__), function.__name__,
                                   f"compiled wrapper for {function.__qualname__!r}",
                                   wrapper, own, tuple(envs.values()))
-
-
-def _link(function, record):
-    """Add the record's object code to the engine; its entry point (None: not linkable)."""
-    from ._fastload import quiet_llvm
-
-    with quiet_llvm():
-        if not _add_code(record):
-            return None
-        return _entry_point(function, record)
 
 
 def load(dispatcher, signature_):
