@@ -256,9 +256,8 @@ def _engine():
         runtime = _runtime()
         if runtime is None:
             return None
-        options = _fastload.host_target()[1]  # numba's own target machine's options
-        machine = ll.Target.from_triple(ll.get_process_triple()).create_target_machine(
-            **options)
+        (triple, _, _), options = _fastload.host_target()  # numba's own machine's options
+        machine = ll.Target.from_triple(triple).create_target_machine(**options)
         module = ll.parse_assembly("")
         engine = ll.create_mcjit_compiler(module, machine)
         engine.set_object_cache(lambda _module, _code: None,
