@@ -139,3 +139,16 @@ def test_a_cached_caller_of_a_separate_callee_compiled_again_is_compiled_again(t
         path.unlink()  # the callee's cache lost: compiled again, its symbols numbered anew
     assert run(5) == {"value": 4.0, "hits": 0}
     assert run(0)["value"] == 4.0
+
+
+def test_the_packages_code_is_not_stale_for_a_newer_module_outside_it(tmp_path, monkeypatch):
+    """The package's compiled code calls no compiled function of another module (a test's, a
+    user's): such a module edited after the package's code was cached makes code outside the
+    package stale, not the package's."""
+    newer = tmp_path / "user_module.py"
+    newer.write_text("x = 1\n")
+    monkeypatch.setitem(_jit._COMPILED_MODULES, "user_module", str(newer))
+    monkeypatch.setattr(_jit, "_NEWEST", {})
+    edited = newer.stat().st_mtime_ns
+    assert _jit._newest_compiled_source(within_package=False) == edited
+    assert _jit._newest_compiled_source(within_package=True) < edited

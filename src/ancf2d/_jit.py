@@ -297,32 +297,42 @@ def _call_separate_by_symbol():
 
 
 _COMPILED_MODULES = {}  # module name -> its source file, for every module with a cached njit
-_NEWEST = [0, -1]  # [modules counted, newest modification time of their sources, ns]
+_NEWEST = {}  # within the package or not -> (modules counted, newest source time, ns)
 
 
-def _newest_compiled_source():
+def _in_package(module):
+    return module == "ancf2d" or module.startswith("ancf2d.")
+
+
+def _newest_compiled_source(within_package):
     """The newest modification time (ns) of the source files of the modules that define
-    cached compiled functions (those already imported); times in the future are left out
-    (a clock's skew must not make every cached function look stale)."""
-    if _NEWEST[0] != len(_COMPILED_MODULES):
+    cached compiled functions (those already imported): the package's alone where
+    ``within_package`` (the package's code calls no other module's compiled functions, e.g.
+    the tests'), else all. Times in the future are left out (a clock's skew must not make
+    every cached function look stale)."""
+    counted, newest = _NEWEST.get(within_package, (-1, -1))
+    if counted != len(_COMPILED_MODULES):
         import time
 
         now, newest = time.time_ns(), -1
-        for path in list(_COMPILED_MODULES.values()):
+        for module, path in list(_COMPILED_MODULES.items()):
+            if within_package and not _in_package(module):
+                continue
             try:
                 mtime = os.stat(path).st_mtime_ns
             except (OSError, TypeError):
                 continue
             if mtime <= now:
                 newest = max(newest, mtime)
-        _NEWEST[:] = [len(_COMPILED_MODULES), newest]
-    return _NEWEST[1]
+        _NEWEST[within_package] = (len(_COMPILED_MODULES), newest)
+    return newest
 
 
-def _reject_stale(cache):
-    """Let ``cache`` load nothing (so that numba compiles) for a stale cached caller: one
-    compiled against a separate callee whose source has changed since (:class:`_Stale`), or
-    one whose cached code is older than the source of any module with compiled functions.
+def _reject_stale(cache, module):
+    """Let ``cache`` (of a function of ``module``) load nothing (so that numba compiles) for a
+    stale cached caller: one compiled against a separate callee that is not the code it was
+    compiled against (:class:`_Stale`), or one whose cached code is older than the source of
+    any module with compiled functions that it may call (:func:`_newest_compiled_source`).
     numba checks only the function's own file, but its code holds the code of every compiled
     function it calls (inlined from other modules): one of those edited since would otherwise
     stay in it, with environments whose constants no longer match the callee's own code."""
@@ -330,9 +340,10 @@ def _reject_stale(cache):
     cache_file = getattr(cache, "_cache_file", None)
     load_data = getattr(cache_file, "_load_data", None)
     data_path = getattr(cache_file, "_data_path", None)
+    within = _in_package(module)
     if load_data is not None and data_path is not None:
         def checked_load_data(name):
-            if os.stat(data_path(name)).st_mtime_ns < _newest_compiled_source():
+            if os.stat(data_path(name)).st_mtime_ns < _newest_compiled_source(within):
                 raise OSError("cached before a compiled module's source changed")  # a miss
             return load_data(name)
 
@@ -372,7 +383,7 @@ class _LazyCache:
         else:
             if self._fast:
                 _load_without_compiler(dispatcher)
-            _reject_stale(dispatcher._cache)
+            _reject_stale(dispatcher._cache, dispatcher.py_func.__module__)
         return dispatcher._cache
 
     def __getattr__(self, name):
